@@ -1,0 +1,23 @@
+//! Global intersection analysis (GIA): every intersection path of a cloth mesh, classified as in
+//! the paper, with its partner and its inside region.
+//!
+//! One file a stage, in the order a frame flows through them:
+//! - [`predicates`]: exact orientation tests with symbolic perturbation (simulation of simplicity).
+//! - [`broad_phase`]: candidate triangle pairs from parry's BVH over triangle boxes.
+//! - [`tri_tri`]: exact triangle/triangle intersection segments with labelled end points.
+//! - [`chains`]: path assembly: segments joined by their end point labels (one hash lookup each).
+//! - [`classify`]: the parameter-domain paths of each chain, their kinds, splits and partners.
+//! - [`regions`]: inside regions by parallel flood fill (and the BLI disc).
+
+pub(crate) mod broad_phase;
+pub(crate) mod chains;
+pub(crate) mod classify;
+pub mod predicates;
+pub(crate) mod regions;
+pub(crate) mod tri_tri;
+
+mod analyze;
+mod types;
+
+pub use analyze::{analyze, analyze_with_topology, Analyzer};
+pub use types::*;

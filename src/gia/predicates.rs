@@ -1,0 +1,1 @@
+//! Exact orientation predicates with symbolic perturbation.
