@@ -11,6 +11,8 @@
 //!   triangle/triangle segments with labelled end points) -> `chains` (path assembly by hash
 //!   lookup) -> `classify` (kinds, splitting, partners) -> `regions` (inside regions by flood fill).
 //! - [`io`]: OBJ/PLY reading and writing and the JSON report.
+//! - [`scenes`]: built-in tangled meshes of every path kind, for tests, benchmarks and the demo.
 pub mod gia;
 pub mod io;
 pub mod mesh;
+pub mod scenes;
