@@ -1,0 +1,45 @@
+//! `cone`: a disc around a centre vertex wound twice around into a cone, so that it overlaps
+//! itself everywhere, with a slope that varies around the cone so that the two sheets cross.
+//!
+//! The disc has `size - 1` rings and `3 size - 2` spokes (an odd count, so the sheets' spokes
+//! interleave). Disc point `(r, theta)` (`r` in `[0, 1]`) goes to world angle
+//! `phi = 2 psi`, `psi = theta + 0.35 sin theta` (a degree-two winding, monotone in theta), world
+//! radius `r f(psi)` with `f = 1 + 0.3 sin(psi - 0.3)`, height `0.6 r cos(psi - 0.3)`. The sheets
+//! at `psi` and `psi + pi` share a world angle; their slopes `0.6 cos(psi - 0.3) / f` and
+//! `-0.6 cos(psi - 0.3) / f(psi + pi)` are equal only at `psi1 = 0.3 + pi / 2` and
+//! `psi2 = psi1 + pi`, where they cross: the intersection is the ray from the apex at world angle
+//! `2 psi1`, ending where the sheet at `psi2` (world radius `0.7 r`) runs out at its rim.
+//!
+//! Expected: one world chain from the apex, a loop vertex (vertex 0), to the rim: a **BLI**
+//! path (its own partner), boundary end on the rim at `theta2`, inside end at uv radius
+//! `0.5 * 0.7 / 1.3` on the spoke direction `theta1`. Its inside region (the paper's disc around
+//! the loop vertex just large enough to hold the inside end, cut by the path) is the disc's
+//! smaller sector, from `theta2` to `theta1 + 2 pi` (2.5 rad, against 3.8).
+
+use super::sheet::Builder;
+use super::Scene;
+
+/// The winding's parameters (see the module docs).
+pub(crate) const WIND: f64 = 0.35;
+pub(crate) const PSI0: f64 = 0.3;
+
+/// The spoke offset (in spokes) that keeps every spoke well away from `theta1` and `theta2`.
+const OFFSET: f64 = 0.5;
+
+pub(crate) fn build(size: usize) -> Scene {
+    let rings = size - 1;
+    let spokes = 3 * size - 2;
+    let spokes = if spokes % 2 == 0 { spokes + 1 } else { spokes };
+    let mut b = Builder::default();
+    b.polar_disc(rings, spokes, OFFSET, |r, th| {
+        let psi = th + WIND * th.sin();
+        let phi = 2.0 * psi;
+        let rho = r * (1.0 + 0.3 * (psi - PSI0).sin());
+        [
+            rho * phi.cos(),
+            rho * phi.sin(),
+            0.6 * r * (psi - PSI0).cos(),
+        ]
+    });
+    b.finish()
+}
