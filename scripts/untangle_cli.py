@@ -1,0 +1,60 @@
+"""Running the `untangle` binary from the check scripts: build a scene, analyse a mesh."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+# Every built-in scene; `degenerate` ones have exact contacts (edge on edge, coplanar faces),
+# where the answer depends on each implementation's tie-breaking rule.
+SCENES = [
+    ("default", False),
+    ("folded_flap_through", False),
+    ("flap_edge_dip", False),
+    ("slotted_cards", False),
+    ("cone", False),
+    ("fold_through_itself", False),
+    ("crease_eight", False),
+    ("crease_cross", False),
+    ("tangled_sheet", False),
+    ("flat_floor", False),
+    ("two_layers_same_grid", True),
+]
+
+
+def find_binary(explicit: str | None) -> str:
+    """The `untangle` binary: --untangle, $UNTANGLE, target/release, or PATH."""
+    if explicit:
+        return explicit
+    if os.environ.get("UNTANGLE"):
+        return os.environ["UNTANGLE"]
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    target = os.environ.get("CARGO_TARGET_DIR", os.path.join(root, "target"))
+    for cand in (os.path.join(target, "release", "untangle"), os.path.join(target, "debug", "untangle")):
+        if os.path.exists(cand):
+            return cand
+    found = shutil.which("untangle")
+    if found:
+        return found
+    sys.exit("untangle binary not found: build it (cargo build --release) or pass --untangle PATH")
+
+
+def run(cmd: list[str]) -> str:
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"`{' '.join(cmd)}` exited with {p.returncode}: {p.stderr.strip()}")
+    return p.stdout
+
+
+def write_scene(binary: str, name: str, path: str, size: int | None = None) -> None:
+    cmd = [binary, "scene", name, "-o", path]
+    if size is not None:
+        cmd += ["--size", str(size)]
+    run(cmd)
+
+
+def analyze(binary: str, path: str) -> dict:
+    return json.loads(run([binary, "analyze", path, "--json"]))
