@@ -4,17 +4,20 @@
 //! The disc has `size - 1` rings and `3 size - 2` spokes (an odd count, so the sheets' spokes
 //! interleave). Disc point `(r, theta)` (`r` in `[0, 1]`) goes to world angle
 //! `phi = 2 psi`, `psi = theta + 0.35 sin theta` (a degree-two winding, monotone in theta), world
-//! radius `r f(psi)` with `f = 1 + 0.3 sin(psi - 0.3)`, height `0.6 r cos(psi - 0.3)`. The sheets
-//! at `psi` and `psi + pi` share a world angle; their slopes `0.6 cos(psi - 0.3) / f` and
-//! `-0.6 cos(psi - 0.3) / f(psi + pi)` are equal only at `psi1 = 0.3 + pi / 2` and
-//! `psi2 = psi1 + pi`, where they cross: the intersection is the ray from the apex at world angle
-//! `2 psi1`, ending where the sheet at `psi2` (world radius `0.7 r`) runs out at its rim.
+//! radius `g(r) f(psi)` with `g(r) = r (1 + 0.15 r)` and `f = 1 + 0.3 sin(psi - 0.3)`, height
+//! `0.6 r cos(psi - 0.3)`. (The `0.15 r` bends the spokes, so no three vertices of a spoke are
+//! collinear with the apex.) The sheets at `psi` and `psi + pi` share a world angle; their
+//! heights have opposite signs except where `cos(psi - 0.3) = 0`, at `psi1 = 0.3 + pi / 2` and
+//! `psi2 = psi1 + pi`, where both are zero and they cross: the intersection is the ray from the
+//! apex at world angle `2 psi1`, ending where the sheet at `psi2` (world radius `0.7 g(r)`) runs
+//! out at its rim.
 //!
 //! Expected: one world chain from the apex, a loop vertex (vertex 0), to the rim: a **BLI**
-//! path (its own partner), boundary end on the rim at `theta2`, inside end at uv radius
-//! `0.5 * 0.7 / 1.3` on the spoke direction `theta1`. Its inside region (the paper's disc around
-//! the loop vertex just large enough to hold the inside end, cut by the path) is the disc's
-//! smaller sector, from `theta2` to `theta1 + 2 pi` (2.5 rad, against 3.8).
+//! path (its own partner), boundary end on the rim at `theta2`, inside end on spoke direction
+//! `theta1` at the `r1` with `1.3 g(r1) = 0.7 g(1)` (uv radius `r1 / 2`, about 0.285). Its
+//! inside region (the paper's disc around the loop vertex just large enough to hold the inside
+//! end, cut by the path) is the disc's smaller sector, from `theta2` to `theta1 + 2 pi` (2.5
+//! rad, against 3.8).
 
 use super::sheet::Builder;
 use super::Scene;
@@ -22,6 +25,7 @@ use super::Scene;
 /// The winding's parameters (see the module docs).
 pub(crate) const WIND: f64 = 0.35;
 pub(crate) const PSI0: f64 = 0.3;
+pub(crate) const BEND: f64 = 0.15;
 
 /// The spoke offset (in spokes) that keeps every spoke well away from `theta1` and `theta2`.
 const OFFSET: f64 = 0.5;
@@ -34,7 +38,7 @@ pub(crate) fn build(size: usize) -> Scene {
     b.polar_disc(rings, spokes, OFFSET, |r, th| {
         let psi = th + WIND * th.sin();
         let phi = 2.0 * psi;
-        let rho = r * (1.0 + 0.3 * (psi - PSI0).sin());
+        let rho = r * (1.0 + BEND * r) * (1.0 + 0.3 * (psi - PSI0).sin());
         [
             rho * phi.cos(),
             rho * phi.sin(),

@@ -4,7 +4,9 @@
 //! `nb+1..=nb+na` the lower sheet A; uv `(i, j) / (n - 1)`, cell size `h = 1 / (n - 1)`.
 //! A lies flat: `(i h, a h, 0)` for its row `a` (the crease is `a = 0`), `z == 0.0` exactly.
 //! B is folded back over A about the crease: B's row `b` (counted from the crease, `b = 1..=nb`)
-//! is at `(i h + 0.37 b h, b h, z)`, sheared so that no B edge lies over an A edge. Its height is
+//! is at `(i h + 0.29 b h, 0.83 b h, z)`, sheared and compressed so that no B row, column or
+//! diagonal lies over an A edge line (for `b <= 6`; so no intersection point lies on two
+//! edges). Its height is
 //! `z = +EPS b h (1 + w / 10)` (`w` a fixed pseudo-random number in `[0, 1)`) except at the
 //! vertices in the scene's *pushed* set, where it is `-EPS b h (0.6 + w / 10)`: there B has been
 //! pushed through A.
@@ -22,7 +24,10 @@ use super::{Role, Scene};
 const EPS: f64 = 0.25;
 
 /// The shear of B's rows in x, in cells per row.
-const SHEAR: f64 = 0.37;
+const SHEAR: f64 = 0.29;
+
+/// B's row spacing in y, in cells.
+const SPACING: f64 = 0.83;
 
 /// Builds the creased sheet. `pushed(i, b)`: whether B's vertex in column `i`, row `b` (from the
 /// crease) is below A. `flip(i)`: whether B's quad in column `i` next to the crease uses the
@@ -52,7 +57,7 @@ pub(crate) fn build(
                 } else {
                     EPS * s * (1.0 + 0.1 * w)
                 };
-                [i as f64 * h + SHEAR * s, s, z]
+                [i as f64 * h + SHEAR * s, SPACING * s, z]
             }
         },
         |_, j| match j.cmp(&nb) {
