@@ -1,0 +1,337 @@
+//! The analysis against a brute-force reference, and its invariance.
+//!
+//! - Reference: on random small tangled meshes (random perturbations of small folded sheets),
+//!   the intersecting pairs of `analyze` are exactly the pairs found by testing every pair of
+//!   triangles that share no edge with the public exact test `gia::intersect_triangles`, and
+//!   each pair's segment has the same end point features.
+//! - Symmetry: `intersect_triangles(a, b)` and `(b, a)` give the same segment up to order.
+//! - Invariance: the same intersecting pairs and the same multiset of path kinds under exactly
+//!   representable rigid motions (axis permutations, sign flips, translations by powers of
+//!   two; coordinates are first snapped to a dyadic grid so that translation is exact), uniform
+//!   scaling by powers of two, and renumbering of vertices and triangles (pairs mapped back).
+
+use std::collections::{BTreeMap, BTreeSet};
+use untangle::gia::{analyze, intersect_triangles, Analysis, Feature, PathKind, Segment};
+use untangle::mesh::{validate, Mesh, Topology};
+use untangle::scenes;
+
+/// SplitMix64: a small deterministic generator, so failures reproduce from the seed.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [-1, 1).
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+}
+
+/// Snaps a coordinate to the dyadic grid of step 2^-20 (exact: |x| < 2^10).
+fn snap(x: f64) -> f64 {
+    (x * (1u64 << 20) as f64).round() / (1u64 << 20) as f64
+}
+
+/// A random tangled mesh: a small folded scene with every vertex moved at random by up to
+/// `amp` in each coordinate (snapped to the dyadic grid), regenerated until it is valid.
+fn random_mesh(seed: u64) -> Mesh {
+    let mut rng = Rng(seed);
+    let bases = [
+        ("folded_flap_through", 16),
+        ("flap_edge_dip", 16),
+        ("crease_eight", 8),
+        ("fold_through_itself", 10),
+        ("slotted_cards", 5),
+        ("cone", 6),
+    ];
+    let (name, size) = bases[rng.below(bases.len())];
+    let base = scenes::build(name, Some(size)).unwrap();
+    let amp = [0.02, 0.05, 0.1][rng.below(3)];
+    loop {
+        let mut m = base.clone();
+        for p in &mut m.positions {
+            for x in p.iter_mut() {
+                *x = snap(*x + amp * rng.unit());
+            }
+        }
+        if validate(&m).is_ok() {
+            return m;
+        }
+    }
+}
+
+fn shares_edge(m: &Mesh, a: usize, b: usize) -> bool {
+    let tb = m.triangles[b];
+    m.triangles[a].iter().filter(|v| tb.contains(v)).count() >= 2
+}
+
+/// The segment's end points as an order-free set of (feature, point bits).
+fn ends(s: &Segment) -> BTreeSet<(Feature, [u64; 3])> {
+    (0..2)
+        .map(|k| (s.ends[k], s.points[k].map(f64::to_bits)))
+        .collect()
+}
+
+fn features(s: &Segment) -> BTreeSet<Feature> {
+    s.ends.iter().copied().collect()
+}
+
+#[test]
+fn analysis_matches_all_pairs_brute_force() {
+    let mut total_pairs = 0;
+    for seed in 0..24u64 {
+        let m = random_mesh(seed);
+        let topo = Topology::build(&m).unwrap();
+        let a = analyze(&m).unwrap();
+        let mut brute = BTreeMap::new();
+        let n = m.triangle_count();
+        for i in 0..n {
+            for j in i + 1..n {
+                if shares_edge(&m, i, j) {
+                    continue;
+                }
+                if let Some(s) = intersect_triangles(&m, &topo, i as u32, j as u32) {
+                    assert_eq!(s.tris, [i as u32, j as u32], "seed {seed}: tris ordered");
+                    brute.insert([i as u32, j as u32], s);
+                }
+            }
+        }
+        let want: Vec<[u32; 2]> = brute.keys().copied().collect();
+        assert_eq!(
+            a.intersecting_pairs, want,
+            "seed {seed}: pairs differ from brute force"
+        );
+        for s in &a.segments {
+            let b = &brute[&s.tris];
+            assert_eq!(
+                features(s),
+                features(b),
+                "seed {seed}: segment {:?}",
+                s.tris
+            );
+        }
+        total_pairs += want.len();
+    }
+    assert!(
+        total_pairs > 100,
+        "the random meshes are tangled ({total_pairs} pairs)"
+    );
+}
+
+#[test]
+fn intersect_triangles_is_symmetric() {
+    let mut hits = 0;
+    for seed in 100..112u64 {
+        let m = random_mesh(seed);
+        let topo = Topology::build(&m).unwrap();
+        let n = m.triangle_count() as u32;
+        for i in 0..n {
+            for j in 0..n {
+                if i == j || shares_edge(&m, i as usize, j as usize) {
+                    continue;
+                }
+                let ab = intersect_triangles(&m, &topo, i, j);
+                let ba = intersect_triangles(&m, &topo, j, i);
+                match (&ab, &ba) {
+                    (None, None) => {}
+                    (Some(x), Some(y)) => {
+                        hits += 1;
+                        assert_eq!(x.tris, y.tris, "seed {seed} ({i}, {j})");
+                        assert_eq!(ends(x), ends(y), "seed {seed} ({i}, {j})");
+                    }
+                    _ => panic!("seed {seed}: ({i}, {j}) and ({j}, {i}) disagree: {ab:?} {ba:?}"),
+                }
+            }
+        }
+    }
+    assert!(hits > 0);
+}
+
+/// The sorted (kind, split) of every path.
+fn kinds(a: &Analysis) -> Vec<(PathKind, Option<&'static str>)> {
+    let mut k: Vec<_> = a
+        .paths
+        .iter()
+        .map(|p| (p.kind, p.split_from.map(|s| s.name())))
+        .collect();
+    k.sort();
+    k
+}
+
+/// Applies `f` to every position.
+fn map_positions(m: &Mesh, f: impl Fn([f64; 3]) -> [f64; 3]) -> Mesh {
+    let mut out = m.clone();
+    for p in &mut out.positions {
+        *p = f(*p);
+    }
+    out
+}
+
+fn check_same(name: &str, a: &Analysis, b: &Analysis) {
+    assert_eq!(a.intersecting_pairs, b.intersecting_pairs, "{name}: pairs");
+    assert_eq!(kinds(a), kinds(b), "{name}: path kinds");
+}
+
+/// Exact transforms of a mesh, by name.
+fn exact_transforms(m: &Mesh) -> Vec<(String, Mesh)> {
+    let mut out = Vec::new();
+    let perms = [
+        [0, 1, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [1, 0, 2],
+        [0, 2, 1],
+        [2, 1, 0],
+    ];
+    for (k, perm) in perms.iter().enumerate() {
+        let signs = [
+            if k & 1 == 0 { 1.0 } else { -1.0 },
+            if k & 2 == 0 { 1.0 } else { -1.0 },
+            if k >= 3 { -1.0 } else { 1.0 },
+        ];
+        out.push((
+            format!("axes {perm:?} signs {signs:?}"),
+            map_positions(m, |p| {
+                [
+                    signs[0] * p[perm[0]],
+                    signs[1] * p[perm[1]],
+                    signs[2] * p[perm[2]],
+                ]
+            }),
+        ));
+    }
+    out.push((
+        "translate (4, -1, 16)".into(),
+        map_positions(m, |p| [p[0] + 4.0, p[1] - 1.0, p[2] + 16.0]),
+    ));
+    out.push((
+        "translate (-0.5, 2, -8)".into(),
+        map_positions(m, |p| [p[0] - 0.5, p[1] + 2.0, p[2] - 8.0]),
+    ));
+    out.push(("scale 8".into(), map_positions(m, |p| p.map(|x| x * 8.0))));
+    out.push((
+        "scale 1/1024".into(),
+        map_positions(m, |p| p.map(|x| x / 1024.0)),
+    ));
+    out
+}
+
+/// Renumbers vertices and triangles at random and rotates each triangle's corners; returns the
+/// new mesh and, for each new triangle, its old index.
+fn renumber(m: &Mesh, rng: &mut Rng) -> (Mesh, Vec<u32>) {
+    let nv = m.vertex_count();
+    let nt = m.triangle_count();
+    let shuffle = |n: usize, rng: &mut Rng| {
+        let mut p: Vec<u32> = (0..n as u32).collect();
+        for i in (1..n).rev() {
+            p.swap(i, rng.below(i + 1));
+        }
+        p
+    };
+    let vperm = shuffle(nv, rng); // new vertex of old vertex v: vperm[v]
+    let tnew_to_old = shuffle(nt, rng);
+    let mut out = Mesh {
+        positions: vec![[0.0; 3]; nv],
+        uvs: vec![[0.0; 2]; nv],
+        triangles: Vec::with_capacity(nt),
+        tri_uvs: Vec::with_capacity(nt),
+    };
+    for (v, &new) in vperm.iter().enumerate() {
+        out.positions[new as usize] = m.positions[v];
+    }
+    // uvs stay indexed per corner: keep the uv table, rotate the corners with the vertices.
+    out.uvs = m.uvs.clone();
+    for &old in &tnew_to_old {
+        let t = m.triangles[old as usize];
+        let u = m.tri_uvs[old as usize];
+        let r = rng.below(3);
+        out.triangles
+            .push([0, 1, 2].map(|k| vperm[t[(k + r) % 3] as usize]));
+        out.tri_uvs.push([0, 1, 2].map(|k| u[(k + r) % 3]));
+    }
+    (out, tnew_to_old)
+}
+
+fn map_pairs_back(a: &Analysis, new_to_old: &[u32]) -> Vec<[u32; 2]> {
+    let mut v: Vec<[u32; 2]> = a
+        .intersecting_pairs
+        .iter()
+        .map(|p| {
+            let (x, y) = (new_to_old[p[0] as usize], new_to_old[p[1] as usize]);
+            [x.min(y), x.max(y)]
+        })
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+#[test]
+fn analysis_is_invariant_under_exact_motions_scaling_and_renumbering() {
+    let mut rng = Rng(7);
+    for seed in 200..212u64 {
+        let m = random_mesh(seed);
+        let a = analyze(&m).unwrap();
+        for (name, t) in exact_transforms(&m) {
+            let b = analyze(&t).unwrap();
+            check_same(&format!("seed {seed}, {name}"), &a, &b);
+        }
+        for round in 0..3 {
+            let (r, new_to_old) = renumber(&m, &mut rng);
+            let b = analyze(&r).unwrap();
+            assert_eq!(
+                map_pairs_back(&b, &new_to_old),
+                a.intersecting_pairs,
+                "seed {seed}, renumbering {round}: pairs"
+            );
+            assert_eq!(
+                kinds(&a),
+                kinds(&b),
+                "seed {seed}, renumbering {round}: kinds"
+            );
+        }
+    }
+}
+
+#[test]
+fn scenes_are_invariant_under_exact_motions_and_renumbering() {
+    // The built-in scenes are generic (no exact contacts) except the degenerate ones, and their
+    // coordinates are not dyadic, so only the transforms exact for any float: permutations, sign
+    // flips, power-of-two scaling.
+    let mut rng = Rng(11);
+    for name in [
+        "folded_flap_through",
+        "flap_edge_dip",
+        "slotted_cards",
+        "cone",
+        "fold_through_itself",
+        "crease_eight",
+        "crease_cross",
+        "flat_floor",
+    ] {
+        let m = scenes::build(name, None).unwrap();
+        let a = analyze(&m).unwrap();
+        for (tname, t) in exact_transforms(&m) {
+            if tname.starts_with("translate") {
+                continue;
+            }
+            let b = analyze(&t).unwrap();
+            check_same(&format!("{name}, {tname}"), &a, &b);
+        }
+        let (r, new_to_old) = renumber(&m, &mut rng);
+        let b = analyze(&r).unwrap();
+        assert_eq!(
+            map_pairs_back(&b, &new_to_old),
+            a.intersecting_pairs,
+            "{name}: renumbered"
+        );
+        assert_eq!(kinds(&a), kinds(&b), "{name}: renumbered kinds");
+    }
+}
