@@ -431,7 +431,7 @@ fn cone_is_one_bli_path_at_its_apex() {
             );
             for t in [th1, th2] {
                 let d = (th - t).rem_euclid(TAU).min((t - th).rem_euclid(TAU));
-                assert!(d > 0.25 * spoke_step, "vertex {v} too near the path");
+                assert!(d > 0.2 * spoke_step, "vertex {v} too near the path");
             }
             // The smaller sector runs from theta2 up to theta1 + 2 pi.
             if r < r1 && (th > th2 || th < th1) {

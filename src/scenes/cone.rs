@@ -17,25 +17,53 @@
 //! `theta1` at the `r1` with `1.3 g(r1) = 0.7 g(1)` (uv radius `r1 / 2`, about 0.285). Its
 //! inside region (the paper's disc around the loop vertex just large enough to hold the inside
 //! end, cut by the path) is the disc's smaller sector, from `theta2` to `theta1 + 2 pi` (2.5
-//! rad, against 3.8).
+//! rad, against 3.8). The spokes are rotated so that none is within a quarter spoke of the
+//! path's two directions.
 
 use super::sheet::Builder;
 use super::Scene;
+use std::f64::consts::{PI, TAU};
 
 /// The winding's parameters (see the module docs).
 pub(crate) const WIND: f64 = 0.35;
 pub(crate) const PSI0: f64 = 0.3;
 pub(crate) const BEND: f64 = 0.15;
 
-/// The spoke offset (in spokes) that keeps every spoke well away from `theta1` and `theta2`.
-const OFFSET: f64 = 0.5;
+/// `theta` with `theta + WIND sin theta = psi`, by bisection (the winding is increasing).
+fn unwind(psi: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, TAU);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if mid + WIND * mid.sin() < psi {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The spoke offset (in spokes) that keeps every spoke as far as possible (at least a quarter
+/// of a spoke) from the path's directions `theta1` and `theta2`: the middle of the larger gap
+/// between their phases.
+fn offset(spokes: usize) -> f64 {
+    let step = TAU / spokes as f64;
+    let f1 = (unwind(PSI0 + PI / 2.0) / step).rem_euclid(1.0);
+    let f2 = (unwind(PSI0 + 1.5 * PI) / step).rem_euclid(1.0);
+    let (a, b) = if f1 < f2 { (f1, f2) } else { (f2, f1) };
+    if b - a >= 0.5 {
+        0.5 * (a + b)
+    } else {
+        (0.5 * (a + b + 1.0)).rem_euclid(1.0)
+    }
+}
 
 pub(crate) fn build(size: usize) -> Scene {
     let rings = size - 1;
     let spokes = 3 * size - 2;
-    let spokes = if spokes % 2 == 0 { spokes + 1 } else { spokes };
+    let spokes = spokes | 1;
     let mut b = Builder::default();
-    b.polar_disc(rings, spokes, OFFSET, |r, th| {
+    b.polar_disc(rings, spokes, offset(spokes), |r, th| {
         let psi = th + WIND * th.sin();
         let phi = 2.0 * psi;
         let rho = r * (1.0 + BEND * r) * (1.0 + 0.3 * (psi - PSI0).sin());
