@@ -73,11 +73,20 @@ fn shares_edge(m: &Mesh, a: usize, b: usize) -> bool {
     m.triangles[a].iter().filter(|v| tb.contains(v)).count() >= 2
 }
 
-/// The segment's end points as an order-free set of (feature, point bits).
-fn ends(s: &Segment) -> BTreeSet<(Feature, [u64; 3])> {
-    (0..2)
-        .map(|k| (s.ends[k], s.points[k].map(f64::to_bits)))
-        .collect()
+/// Whether two segments have the same end points up to order: the same features exactly, and
+/// at each feature the same world point (computed in floating point, so compared to within a
+/// relative 1e-12; no decision depends on it).
+fn same_ends(x: &Segment, y: &Segment) -> bool {
+    let close = |p: [f64; 3], q: [f64; 3]| {
+        let scale = p.iter().chain(&q).fold(1.0f64, |m, v| m.max(v.abs()));
+        (0..3).all(|k| (p[k] - q[k]).abs() <= 1e-12 * scale)
+    };
+    let direct =
+        x.ends == y.ends && close(x.points[0], y.points[0]) && close(x.points[1], y.points[1]);
+    let swapped = x.ends == [y.ends[1], y.ends[0]]
+        && close(x.points[0], y.points[1])
+        && close(x.points[1], y.points[0]);
+    direct || swapped
 }
 
 fn features(s: &Segment) -> BTreeSet<Feature> {
@@ -145,7 +154,7 @@ fn intersect_triangles_is_symmetric() {
                     (Some(x), Some(y)) => {
                         hits += 1;
                         assert_eq!(x.tris, y.tris, "seed {seed} ({i}, {j})");
-                        assert_eq!(ends(x), ends(y), "seed {seed} ({i}, {j})");
+                        assert!(same_ends(x, y), "seed {seed} ({i}, {j}): {x:?} vs {y:?}");
                     }
                     _ => panic!("seed {seed}: ({i}, {j}) and ({j}, {i}) disagree: {ab:?} {ba:?}"),
                 }
