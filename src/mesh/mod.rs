@@ -70,11 +70,11 @@ impl Mesh {
         let mut out = vec![[f64::NAN; 2]; self.positions.len()];
         let mut seen = vec![false; self.positions.len()];
         for (t, tri) in self.triangles.iter().enumerate() {
-            for k in 0..3 {
-                let v = tri[k] as usize;
+            for (&v, &uv) in tri.iter().zip(&self.tri_uvs[t]) {
+                let v = v as usize;
                 if !seen[v] {
                     seen[v] = true;
-                    out[v] = self.uvs[self.tri_uvs[t][k] as usize];
+                    out[v] = self.uvs[uv as usize];
                 }
             }
         }

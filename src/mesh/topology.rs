@@ -119,13 +119,13 @@ impl Topology {
         let mut label = vec![u32::MAX; nt];
         let mut tri_component = vec![0; nt];
         let mut count = 0u32;
-        for t in 0..nt {
+        for (t, comp) in tri_component.iter_mut().enumerate() {
             let r = find(&mut parent, t as u32) as usize;
             if label[r] == u32::MAX {
                 label[r] = count;
                 count += 1;
             }
-            tri_component[t] = label[r];
+            *comp = label[r];
         }
 
         Ok(Topology {

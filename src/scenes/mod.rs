@@ -9,7 +9,11 @@ pub enum SceneError {
     #[error("unknown scene `{0}` (try `untangle scene --list`)")]
     Unknown(String),
     #[error("scene `{name}` needs a size of at least {min}, got {size}")]
-    TooSmall { name: &'static str, min: usize, size: usize },
+    TooSmall {
+        name: &'static str,
+        min: usize,
+        size: usize,
+    },
 }
 
 /// Names of the built-in scenes.

@@ -1,0 +1,80 @@
+//! Small hand-built tangles checked against their known paths.
+
+use untangle::gia::{analyze, PathKind};
+use untangle::mesh::Mesh;
+
+/// A grid of `n x n` vertices over `[0, size]^2` with height `z(x, y)`, appended to `mesh`.
+fn grid(mesh: &mut Mesh, n: usize, size: f64, offset: [f64; 2], z: impl Fn(f64, f64) -> f64) {
+    let base = mesh.positions.len() as u32;
+    let ubase = mesh.uvs.len() as u32;
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64);
+            let (x, y) = (offset[0] + u * size, offset[1] + v * size);
+            mesh.positions.push([x, y, z(x, y)]);
+            mesh.uvs.push([u, v]);
+        }
+    }
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = (j * n + i) as u32;
+            let (b, c, d) = (a + 1, a + n as u32, a + n as u32 + 1);
+            for t in [[a, b, d], [a, d, c]] {
+                mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
+                mesh.tri_uvs
+                    .push([ubase + t[0], ubase + t[1], ubase + t[2]]);
+            }
+        }
+    }
+}
+
+#[test]
+fn bump_through_a_flat_sheet_is_a_closed_pair() {
+    let mut m = Mesh::default();
+    grid(&mut m, 21, 4.0, [0.0, 0.0], |_, _| 0.0);
+    grid(&mut m, 21, 4.0, [0.05, 0.03], |x, y| {
+        let r2 = (x - 2.0).powi(2) + (y - 2.0).powi(2);
+        0.3 - 0.6 * (-r2).exp()
+    });
+    let a = analyze(&m).unwrap();
+    let kinds: Vec<_> = a.paths.iter().map(|p| p.kind).collect();
+    assert_eq!(
+        kinds,
+        vec![PathKind::Closed, PathKind::Closed],
+        "{:#?}",
+        a.paths.len()
+    );
+    assert_eq!(a.paths[0].partner, 1);
+    assert_eq!(a.paths[1].partner, 0);
+    for p in &a.paths {
+        assert!(!p.inside_vertices.is_empty());
+        assert!(p.inside_vertices.len() < 100, "{}", p.inside_vertices.len());
+    }
+}
+
+#[test]
+fn flat_floor_neighbours_never_intersect() {
+    let mut m = Mesh::default();
+    grid(&mut m, 30, 1.0, [0.0, 0.0], |_, _| 0.0);
+    let a = analyze(&m).unwrap();
+    assert!(a.intersecting_pairs.is_empty());
+    assert!(a.paths.is_empty());
+}
+
+#[test]
+fn two_layers_on_the_same_grid_cross_consistently() {
+    // A flat layer and a layer on the same grid whose heights are exactly zero along a grid
+    // line: edges meet edges exactly; the perturbation must still give closed-up paths.
+    let mut m = Mesh::default();
+    grid(&mut m, 11, 1.0, [0.0, 0.0], |_, _| 0.0);
+    grid(&mut m, 11, 1.0, [0.0, 0.0], |x, _| (x - 0.5) * 0.25);
+    let a = analyze(&m).expect("paths assemble");
+    assert!(!a.paths.is_empty());
+    for p in &a.paths {
+        assert!(
+            matches!(p.kind, PathKind::BB | PathKind::II | PathKind::BI),
+            "{:?}",
+            p.kind
+        );
+    }
+}
