@@ -78,3 +78,60 @@ fn two_layers_on_the_same_grid_cross_consistently() {
         );
     }
 }
+
+/// A disc around an apex vertex wound 450 degrees into a cone whose second lap crosses the first
+/// along a ray from the apex to the rim.
+fn overwound_cone(rings: usize, spokes: usize) -> Mesh {
+    let mut m = Mesh::default();
+    let total = 450.0f64;
+    let c = 0.004;
+    let slope = |th: f64| {
+        if th <= 90.0 {
+            0.5 - c * (th - 45.0)
+        } else if th <= 360.0 {
+            0.5 - 45.0 * c
+        } else {
+            0.5 + c * (th - 405.0)
+        }
+    };
+    m.positions.push([0.0, 0.0, 0.0]);
+    m.uvs.push([0.5, 0.5]);
+    for k in 1..=rings {
+        let r = k as f64 / rings as f64;
+        for i in 0..=spokes {
+            let th = i as f64 * total / spokes as f64;
+            let rad = th.to_radians();
+            m.positions
+                .push([r * rad.cos(), r * rad.sin(), r * slope(th)]);
+            let ur = (th * 0.75).to_radians();
+            m.uvs
+                .push([0.5 + 0.5 * r * ur.cos(), 0.5 + 0.5 * r * ur.sin()]);
+        }
+    }
+    let idx = |k: usize, i: usize| (1 + (k - 1) * (spokes + 1) + i) as u32;
+    for i in 0..spokes {
+        m.triangles.push([0, idx(1, i), idx(1, i + 1)]);
+    }
+    for k in 1..rings {
+        for i in 0..spokes {
+            let (a, b, cc, d) = (idx(k, i), idx(k, i + 1), idx(k + 1, i), idx(k + 1, i + 1));
+            m.triangles.push([a, cc, d]);
+            m.triangles.push([a, d, b]);
+        }
+    }
+    m.tri_uvs = m.triangles.clone();
+    m
+}
+
+#[test]
+fn overwound_cone_is_one_bli_path_at_its_apex() {
+    let m = overwound_cone(8, 37);
+    let a = analyze(&m).unwrap();
+    let kinds: Vec<_> = a.paths.iter().map(|p| p.kind).collect();
+    assert_eq!(kinds, vec![PathKind::BLI]);
+    let p = &a.paths[0];
+    assert_eq!(p.partner, 0);
+    assert_eq!(p.loop_vertices, vec![0]);
+    assert_eq!(p.boundary_ends, 1);
+    assert!(!p.inside_vertices.is_empty(), "BLI disc region is empty");
+}

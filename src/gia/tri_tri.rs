@@ -22,6 +22,7 @@ use super::predicates::{orient3d_sos, side_sos, PlaneFilter, Vertex};
 use super::{Feature, Segment};
 use crate::mesh::{Mesh, Topology};
 use rayon::prelude::*;
+use robust::{orient2d, Coord};
 
 /// What the narrow phase needs of one mesh state.
 pub(crate) struct NarrowContext<'a> {
@@ -108,75 +109,25 @@ impl NarrowContext<'_> {
     pub(crate) fn intersect(&self, a: u32, b: u32) -> Option<Segment> {
         let ta = self.mesh.triangles[a as usize];
         let tb = self.mesh.triangles[b as usize];
-        let shared: Vec<(usize, usize)> = (0..3)
-            .flat_map(|i| (0..3).map(move |j| (i, j)))
-            .filter(|&(i, j)| ta[i] == tb[j])
-            .collect();
-        let ends = match shared.as_slice() {
-            [] => {
-                let sa = [
-                    self.side(b, ta[0]),
-                    self.side(b, ta[1]),
-                    self.side(b, ta[2]),
-                ];
-                if sa[0] == sa[1] && sa[1] == sa[2] {
-                    return None;
+        let mut shared = [(0usize, 0usize); 3];
+        let mut nshared = 0;
+        for i in 0..3 {
+            for j in 0..3 {
+                if ta[i] == tb[j] {
+                    shared[nshared] = (i, j);
+                    nshared += 1;
                 }
-                let sb = [
-                    self.side(a, tb[0]),
-                    self.side(a, tb[1]),
-                    self.side(a, tb[2]),
-                ];
-                if sb[0] == sb[1] && sb[1] == sb[2] {
-                    return None;
-                }
-                let mut found = [None; 4];
-                let mut n = 0;
-                for k in 0..3 {
-                    for (t, s, f) in [(a, sa, b), (b, sb, a)] {
-                        if let Some(x) = self.edge_crossing(t, k, s, f) {
-                            if n < 4 {
-                                found[n] = Some(x);
-                            }
-                            n += 1;
-                        }
-                    }
-                }
-                debug_assert!(
-                    n == 0 || n == 2,
-                    "inconsistent crossing count {n} for {a},{b}"
-                );
-                if n != 2 {
-                    return None;
-                }
-                [found[0]?, found[1]?]
             }
-            [(i, j)] => {
-                let v = ta[*i];
-                // Edge opposite corner i of a is edge (i + 1) % 3; its corners are i+1, i+2.
-                let (ka, kb) = ((i + 1) % 3, (j + 1) % 3);
-                let sa = [
-                    self.side_or_zero(b, ta, *i, 0),
-                    self.side_or_zero(b, ta, *i, 1),
-                    self.side_or_zero(b, ta, *i, 2),
-                ];
-                let sb = [
-                    self.side_or_zero(a, tb, *j, 0),
-                    self.side_or_zero(a, tb, *j, 1),
-                    self.side_or_zero(a, tb, *j, 2),
-                ];
-                let hit = self
-                    .edge_crossing(a, ka, sa, b)
-                    .or_else(|| self.edge_crossing(b, kb, sb, a))?;
-                [Feature::Vertex(v), hit]
+        }
+        let ends = match nshared {
+            0 => self.disjoint_pair(a, b, ta, tb)?,
+            1 => {
+                let (i, j) = shared[0];
+                self.vertex_pair(a, b, ta, tb, i, j)?
             }
             _ => return None,
         };
-        let (tris, ends) = if a < b {
-            ([a, b], ends)
-        } else {
-            ([b, a], ends)
-        };
+        let tris = if a < b { [a, b] } else { [b, a] };
         Some(Segment {
             tris,
             ends,
@@ -184,14 +135,153 @@ impl NarrowContext<'_> {
         })
     }
 
-    /// Side of corner `k` of `tri` relative to `t`, except the shared corner `skip` (0 there).
-    #[inline]
-    fn side_or_zero(&self, t: u32, tri: [u32; 3], skip: usize, k: usize) -> i8 {
-        if k == skip {
-            0
-        } else {
-            self.side(t, tri[k])
+    /// Two triangles without a shared vertex.
+    fn disjoint_pair(&self, a: u32, b: u32, ta: [u32; 3], tb: [u32; 3]) -> Option<[Feature; 2]> {
+        let pa = &self.planes[b as usize];
+        let fa = ta.map(|v| pa.side_fast(self.mesh.positions[v as usize]));
+        if fa[0] != 0 && fa[0] == fa[1] && fa[1] == fa[2] {
+            return None;
         }
+        let pb = &self.planes[a as usize];
+        let fb = tb.map(|v| pb.side_fast(self.mesh.positions[v as usize]));
+        if fb[0] != 0 && fb[0] == fb[1] && fb[1] == fb[2] {
+            return None;
+        }
+        if (fa.contains(&0) || fb.contains(&0)) && self.separated_in_projection(&ta, &tb) {
+            // Closed triangles that do not touch cannot cross, whatever the perturbation.
+            return None;
+        }
+        let sa = [0, 1, 2].map(|k| {
+            if fa[k] != 0 {
+                fa[k]
+            } else {
+                self.side(b, ta[k])
+            }
+        });
+        if sa[0] == sa[1] && sa[1] == sa[2] {
+            return None;
+        }
+        let sb = [0, 1, 2].map(|k| {
+            if fb[k] != 0 {
+                fb[k]
+            } else {
+                self.side(a, tb[k])
+            }
+        });
+        if sb[0] == sb[1] && sb[1] == sb[2] {
+            return None;
+        }
+        let mut found = [None; 2];
+        let mut n = 0;
+        for k in 0..3 {
+            for (t, s, f) in [(a, sa, b), (b, sb, a)] {
+                if let Some(x) = self.edge_crossing(t, k, s, f) {
+                    if n < 2 {
+                        found[n] = Some(x);
+                    }
+                    n += 1;
+                }
+            }
+        }
+        debug_assert!(
+            n == 0 || n == 2,
+            "inconsistent crossing count {n} for {a},{b}"
+        );
+        if n != 2 {
+            return None;
+        }
+        Some([found[0]?, found[1]?])
+    }
+
+    /// Two triangles sharing exactly the vertex at corner `i` of `a` and corner `j` of `b`.
+    fn vertex_pair(
+        &self,
+        a: u32,
+        b: u32,
+        ta: [u32; 3],
+        tb: [u32; 3],
+        i: usize,
+        j: usize,
+    ) -> Option<[Feature; 2]> {
+        let v = ta[i];
+        // The edge opposite corner i is edge (i + 1) % 3, joining corners i + 1 and i + 2.
+        let (ka, kb) = ((i + 1) % 3, (j + 1) % 3);
+        let hit = self
+            .opposite_edge_crossing(a, ta, i, ka, b, tb)
+            .or_else(|| self.opposite_edge_crossing(b, tb, j, kb, a, ta))?;
+        Some([Feature::Vertex(v), hit])
+    }
+
+    /// Whether edge `k` of triangle `t` (opposite its shared corner `skip`) crosses face `f`.
+    fn opposite_edge_crossing(
+        &self,
+        t: u32,
+        tt: [u32; 3],
+        skip: usize,
+        k: usize,
+        f: u32,
+        tf: [u32; 3],
+    ) -> Option<Feature> {
+        let (p, q) = (tt[k], tt[(k + 1) % 3]);
+        let plane = &self.planes[f as usize];
+        let (fp, fq) = (
+            plane.side_fast(self.mesh.positions[p as usize]),
+            plane.side_fast(self.mesh.positions[q as usize]),
+        );
+        if fp != 0 && fp == fq {
+            return None;
+        }
+        if (fp == 0 || fq == 0) && self.segment_separated_in_projection(p, q, &tf) {
+            return None;
+        }
+        let mut sides = [0i8; 3];
+        sides[k] = if fp != 0 { fp } else { self.side(f, p) };
+        sides[(k + 1) % 3] = if fq != 0 { fq } else { self.side(f, q) };
+        debug_assert!(skip != k && skip != (k + 1) % 3);
+        self.edge_crossing(t, k, sides, f)
+    }
+
+    /// The coordinate plane that sees triangle `t` least edge-on (for exact projection tests;
+    /// any choice is correct, this one is the most likely to separate).
+    fn projection_axes(&self, t: &[u32; 3]) -> (usize, usize) {
+        let p = t.map(|v| self.mesh.positions[v as usize]);
+        let u = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+        let w = [p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]];
+        let n = [
+            (u[1] * w[2] - u[2] * w[1]).abs(),
+            (u[2] * w[0] - u[0] * w[2]).abs(),
+            (u[0] * w[1] - u[1] * w[0]).abs(),
+        ];
+        if n[2] >= n[0] && n[2] >= n[1] {
+            (0, 1)
+        } else if n[1] >= n[0] {
+            (2, 0)
+        } else {
+            (1, 2)
+        }
+    }
+
+    /// Exactly: are the projections of the closed triangles disjoint? (Then they do not touch
+    /// in space, so no perturbation makes them cross.)
+    fn separated_in_projection(&self, ta: &[u32; 3], tb: &[u32; 3]) -> bool {
+        let axes = self.projection_axes(tb);
+        let pa = ta.map(|v| self.project(v, axes));
+        let pb = tb.map(|v| self.project(v, axes));
+        separated_2d(&pa, &pb)
+    }
+
+    /// Exactly: is the projection of closed segment `p q` disjoint from that of triangle `t`?
+    fn segment_separated_in_projection(&self, p: u32, q: u32, t: &[u32; 3]) -> bool {
+        let axes = self.projection_axes(t);
+        let s = [self.project(p, axes), self.project(q, axes)];
+        let tt = t.map(|v| self.project(v, axes));
+        separated_2d(&s, &tt)
+    }
+
+    #[inline]
+    fn project(&self, v: u32, (i, j): (usize, usize)) -> Coord<f64> {
+        let p = self.mesh.positions[v as usize];
+        Coord { x: p[i], y: p[j] }
     }
 
     /// World position of an end point (floating point, for output only).
@@ -219,4 +309,37 @@ impl NarrowContext<'_> {
             }
         }
     }
+}
+
+/// Separating-axis test for two closed convex polygons given by their vertices (a segment is a
+/// two-vertex polygon), exact: true when some edge line has one polygon on its closed side and the
+/// other strictly beyond. Degenerate projections never count as separated by their own edges.
+fn separated_2d(a: &[Coord<f64>], b: &[Coord<f64>]) -> bool {
+    fn by_edges_of(a: &[Coord<f64>], b: &[Coord<f64>]) -> bool {
+        let n = a.len();
+        for k in 0..n {
+            let (p, q) = (a[k], a[(k + 1) % n]);
+            // Side of the rest of `a` (all must agree, zero allowed) and of all of `b` (strict).
+            let mut own = 0.0f64;
+            for (m, &r) in a.iter().enumerate() {
+                if m != k && m != (k + 1) % n {
+                    own = orient2d(p, q, r);
+                }
+            }
+            let mut sides = b.iter().map(|&r| orient2d(p, q, r));
+            if n == 2 {
+                // A segment: separated if all of b is strictly on one side of its line.
+                let first = sides.next().unwrap_or(0.0);
+                if first != 0.0 && sides.all(|x| x * first > 0.0) {
+                    return true;
+                }
+                continue;
+            }
+            if own != 0.0 && sides.all(|x| x * own < 0.0) {
+                return true;
+            }
+        }
+        false
+    }
+    by_edges_of(a, b) || by_edges_of(b, a)
 }
