@@ -111,9 +111,9 @@ impl NarrowContext<'_> {
         let tb = self.mesh.triangles[b as usize];
         let mut shared = [(0usize, 0usize); 3];
         let mut nshared = 0;
-        for i in 0..3 {
-            for j in 0..3 {
-                if ta[i] == tb[j] {
+        for (i, va) in ta.iter().enumerate() {
+            for (j, vb) in tb.iter().enumerate() {
+                if va == vb {
                     shared[nshared] = (i, j);
                     nshared += 1;
                 }
