@@ -12,6 +12,7 @@
 //!   lookup) -> `classify` (kinds, splitting, partners) -> `regions` (inside regions by flood fill).
 //! - [`io`]: OBJ/PLY reading and writing and the JSON report.
 //! - [`scenes`]: built-in tangled meshes of every path kind, for tests, benchmarks and the demo.
+pub mod cli;
 pub mod gia;
 pub mod io;
 pub mod mesh;

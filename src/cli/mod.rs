@@ -1,0 +1,58 @@
+//! The command line: one file a subcommand, each with its clap arguments and a `run` function.
+//! `src/main.rs` only parses and dispatches here.
+//!
+//! Exit codes: 0 when the command did its job (`analyze` exits 0 on a tangled mesh too),
+//! [`EXIT_BAD_INPUT`] (2) on bad input (an unreadable or invalid mesh, an unknown scene),
+//! [`EXIT_FAILURE`] (1) when something else failed (e.g. stdout closed). Errors are one line on
+//! stderr starting with `error: `.
+
+pub mod analyze;
+pub mod scene;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Exit code for bad input.
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code for any other failure.
+pub const EXIT_FAILURE: u8 = 1;
+
+/// Keeps simulated cloth untangled: global intersection analysis of cloth meshes.
+#[derive(Debug, Parser)]
+#[command(name = "untangle", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Find and classify every intersection path of a mesh (OBJ or PLY).
+    Analyze(analyze::AnalyzeArgs),
+    /// Write a built-in scene as OBJ (or list the scenes).
+    Scene(scene::SceneArgs),
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> ExitCode {
+    match cli.command {
+        Command::Analyze(a) => analyze::run(&a),
+        Command::Scene(a) => scene::run(&a),
+    }
+}
+
+/// Prints `error: <message>` as one line on stderr and returns `code`.
+pub fn fail(message: impl std::fmt::Display, code: u8) -> ExitCode {
+    let one_line = message.to_string().replace(['\n', '\r'], " ");
+    eprintln!("error: {one_line}");
+    ExitCode::from(code)
+}
+
+/// Writes `text` to stdout; a closed pipe or full disk is an error, never a panic.
+pub(crate) fn write_stdout(text: &str) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())?;
+    out.flush()
+}
