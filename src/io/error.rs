@@ -12,7 +12,7 @@ pub enum Location {
     Lines(Vec<usize>),
     /// 0-based element indices of a binary PLY (`element` is `vertex` or `face`).
     Elements {
-        element: &'static str,
+        element: String,
         indices: Vec<usize>,
     },
 }
@@ -122,7 +122,7 @@ impl SourceMap {
             Location::Lines(v)
         } else {
             Location::Elements {
-                element,
+                element: element.to_string(),
                 indices: v,
             }
         }

@@ -270,7 +270,7 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
                 Location::Lines(vec![body.line])
             } else {
                 Location::Elements {
-                    element: if el.name == "face" { "face" } else { "vertex" },
+                    element: el.name.clone(),
                     indices: vec![i as usize],
                 }
             }
@@ -349,15 +349,22 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
                     } else {
                         i as usize
                     };
+                    let at = || {
+                        if format == Format::Ascii {
+                            Location::Lines(vec![line])
+                        } else {
+                            here(&body, i)
+                        }
+                    };
                     if idx.len() < 3 {
                         return Err(err(
-                            here(&body, i),
+                            at(),
                             format!("face has {} corners; a face needs at least 3", idx.len()),
                         ));
                     }
                     if tc.is_some() && tcs.len() != 2 * idx.len() {
                         return Err(err(
-                            here(&body, i),
+                            at(),
                             format!(
                                 "face has {} corners but {} texcoord values (need two per corner)",
                                 idx.len(),
@@ -370,9 +377,9 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
                 }
             }
             _ => {
-                for _ in 0..el.count {
+                for i in 0..el.count {
                     body.read_element(el, &mut values, &mut list)
-                        .map_err(|m| err(here(&body, 0), m))?;
+                        .map_err(|m| err(here(&body, i), m))?;
                 }
             }
         }
@@ -398,7 +405,7 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
                 Location::Lines(vec![loc as usize])
             } else {
                 Location::Elements {
-                    element: "face",
+                    element: "face".to_string(),
                     indices: vec![f],
                 }
             }
