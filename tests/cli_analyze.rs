@@ -197,7 +197,6 @@ fn text_summary_gives_counts_and_timings() {
 /// Two cards slotted into each other: one segment, a BI path on each card, partners of each
 /// other, no inside region (the paper's BI/BI case is resolved by pushing at the boundary).
 #[test]
-#[ignore = "needs the GIA core (issue 2): gia::analyze is still a stub on this branch"]
 fn slotted_cards_give_two_bi_paths() {
     let (_, v) = analyze_json(&fixture("cards.obj"));
     check_shape(&v);
