@@ -149,7 +149,11 @@ fn write_then_read_is_bit_exact_on_awkward_numbers() {
     m.positions = vec![
         [0.1, -0.0, 1.0 / 3.0],
         [1e300, 5e-324, f64::MIN_POSITIVE],
-        [-123456789.123456789, f64::MAX, 2.2250738585072009e-308],
+        [
+            -123456789.12345679,
+            f64::MAX,
+            f64::from_bits(0x000f_ffff_ffff_ffff),
+        ],
         [std::f64::consts::PI, -1e-7, 0.3],
     ];
     m.uvs[0] = [f64::EPSILON, -0.0];
