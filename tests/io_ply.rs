@@ -277,3 +277,33 @@ proptest! {
         let _ = read_ply(&data, "fuzz.ply");
     }
 }
+
+#[test]
+fn a_non_finite_texcoord_is_named_by_its_face() {
+    let head = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nproperty list uchar float texcoord\nend_header\n";
+    let mut d = head.as_bytes().to_vec();
+    for p in [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.]] {
+        for c in p {
+            d.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    d.push(3);
+    for i in [0i32, 1, 2] {
+        d.extend_from_slice(&i.to_le_bytes());
+    }
+    d.push(6);
+    for t in [0f32, 0., 1., 0., f32::INFINITY, 1.] {
+        d.extend_from_slice(&t.to_le_bytes());
+    }
+    let e = read_ply(&d, "t.ply").unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("t.ply face 0: non-finite coordinate in uv 2: inf"),
+        "{e}"
+    );
+    // Without the infinity it loads, with per-corner uvs.
+    let n = d.len();
+    d[n - 8..n - 4].copy_from_slice(&0.5f32.to_le_bytes());
+    let m = read_ply(&d, "t.ply").unwrap();
+    assert_eq!(m.uvs, vec![[0.0, 0.0], [1.0, 0.0], [0.5, 1.0]]);
+}

@@ -99,13 +99,27 @@ impl ReadError {
 
 /// Where each vertex, uv and triangle of a parsed mesh came from, so that mesh-level errors
 /// (which use 0-based indices) can be reported at their place in the file.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub(crate) struct SourceMap {
     /// `true`: the numbers below are 1-based lines; `false`: 0-based element indices.
     pub lines: bool,
     pub vertex: Vec<u32>,
     pub uv: Vec<u32>,
+    /// What a binary file's `uv` numbers index: `vertex`, or `face` for per-corner texcoords.
+    pub uv_element: &'static str,
     pub triangle: Vec<u32>,
+}
+
+impl Default for SourceMap {
+    fn default() -> Self {
+        SourceMap {
+            lines: true,
+            vertex: Vec::new(),
+            uv: Vec::new(),
+            uv_element: "vertex",
+            triangle: Vec::new(),
+        }
+    }
 }
 
 impl SourceMap {
@@ -140,7 +154,7 @@ impl SourceMap {
             | MeshError::ZeroArea { triangle, .. } => self.at("face", &self.triangle, &[*triangle]),
             MeshError::NonFinite { what, index, .. } => {
                 if *what == "uv" {
-                    self.at("vertex", &self.uv, &[*index])
+                    self.at(self.uv_element, &self.uv, &[*index])
                 } else {
                     self.at("vertex", &self.vertex, &[*index])
                 }

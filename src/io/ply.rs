@@ -449,6 +449,7 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
     }
     if corner_uvs {
         map.uv = uv_lines;
+        map.uv_element = "face";
     } else {
         mesh.uvs = vertex_uvs;
         if format != Format::Ascii {
