@@ -102,6 +102,12 @@ fn syntax_errors_name_their_line() {
     assert!(e.to_string().contains("line 7: normal index `x`"), "{e}");
     let e = bad(&format!("{tri}f 1/1 2/2 99999999999999999999/3\n"));
     assert!(e.to_string().contains("line 7: vertex index"), "{e}");
+    let e = bad(&format!("{tri}f 1/1 2 3/3\n"));
+    assert_eq!(e.mesh_error(), Some(&MeshError::MissingUvs { triangle: 0 }));
+    assert!(
+        e.to_string().starts_with("t.obj line 7: missing uvs"),
+        "{e}"
+    );
     let e = bad("v 1 2\n");
     assert!(
         e.to_string()

@@ -49,10 +49,18 @@ pub fn fail(message: impl std::fmt::Display, code: u8) -> ExitCode {
     ExitCode::from(code)
 }
 
-/// Writes `text` to stdout; a closed pipe or full disk is an error, never a panic.
+/// Writes `text` to stdout; a full disk is an error, never a panic. A reader that stops early
+/// (`untangle analyze big.obj | head`) is not an error.
 pub(crate) fn write_stdout(text: &str) -> std::io::Result<()> {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())?;
-    out.flush()
+    quiet_if_closed(out.write_all(text.as_bytes()).and_then(|()| out.flush()))
+}
+
+/// Treats a closed stdout (broken pipe) as success.
+pub(crate) fn quiet_if_closed(r: std::io::Result<()>) -> std::io::Result<()> {
+    match r {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => r,
+    }
 }
