@@ -37,6 +37,7 @@ pub fn intersect_triangles(mesh: &Mesh, topo: &Topology, a: u32, b: u32) -> Opti
         mesh,
         topo,
         planes: &table,
+        flat: &[],
     }
     .intersect(a, b)
 }
@@ -47,19 +48,28 @@ pub struct Analyzer {
     broad: BroadPhase,
     candidates: Vec<[u32; 2]>,
     planes: Vec<PlaneFilter>,
+    flat: Vec<bool>,
 }
 
 impl Analyzer {
+    /// Forgets everything kept for the current mesh generation; call it when the topology changes.
+    pub fn reset(&mut self) {
+        self.broad.reset();
+    }
+
     /// Runs every stage on `mesh` (validated, with topology `topo`).
     pub fn run(&mut self, mesh: &Mesh, topo: &Topology) -> Result<Analysis, GiaError> {
         let t0 = Instant::now();
-        self.broad.candidates(mesh, topo, &mut self.candidates);
+        super::flat_fans::flat_fans(mesh, topo, &mut self.flat);
+        self.broad
+            .candidates(mesh, topo, &self.flat, &mut self.candidates);
         let t1 = Instant::now();
         tri_tri::triangle_planes(mesh, &mut self.planes);
         let ctx = NarrowContext {
             mesh,
             topo,
             planes: &self.planes,
+            flat: &self.flat,
         };
         let mut segments = Vec::new();
         tri_tri::intersect_pairs(&ctx, &self.candidates, &mut segments);

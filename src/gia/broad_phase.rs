@@ -1,68 +1,273 @@
-//! Broad phase: candidate triangle pairs whose boxes overlap, from parry's BVH.
+//! Broad phase: candidate triangle pairs whose boxes overlap, from parry's BVH over clusters.
+//!
+//! Triangles are grouped into clusters of [`CLUSTER`] triangles that are close on the cloth (by a
+//! Morton order of their uv centroids within each cloth piece, fixed per mesh generation). parry's
+//! `Bvh` holds one leaf a cluster; its self-traversal gives overlapping cluster pairs, and within
+//! those the triangle boxes are compared directly. Clustering keeps the tree and its traversal
+//! small: a cloth triangle's box always overlaps its ~12 neighbours', and those pairs would
+//! otherwise dominate the traversal.
 //!
 //! Boxes are single precision (parry3d is `f32`), rounded outward so that every pair whose exact
-//! double-precision boxes touch is reported: the broad phase may only add candidates, never lose
-//! one. Pairs sharing an edge are dropped here (see `tri_tri` for why they cannot cross).
-//! The tree is kept between calls: a mesh with the same triangle count is refitted, not rebuilt.
+//! double-precision boxes touch is reported: the broad phase may add candidates, never lose one.
+//! Pairs that cannot cross are dropped here: pairs sharing an edge (see `tri_tri`), and pairs
+//! sharing only a vertex whose fan is flat (see `flat_fans`).
+//! The tree is kept between frames of one mesh generation and refitted, not rebuilt.
 
 use crate::mesh::{Mesh, Topology};
 use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
+use rayon::prelude::*;
+
+/// Triangles a BVH leaf.
+pub(crate) const CLUSTER: usize = 8;
 
 #[derive(Default)]
 pub(crate) struct BroadPhase {
+    /// Triangle ids in cluster order; cluster `c` is `order[c * CLUSTER..]`.
+    order: Vec<u32>,
+    /// Boxes of the triangles in cluster order: `[lo x, lo y, lo z, hi x, hi y, hi z]`.
+    boxes: Vec<[f32; 6]>,
+    /// The same boxes per cluster, coordinate-major, padded with empty boxes: the layout the
+    /// eight-wide box test vectorizes over.
+    soa: Vec<ClusterBoxes>,
+    cluster_aabbs: Vec<Aabb>,
     bvh: Option<Bvh>,
     workspace: BvhWorkspace,
-    aabbs: Vec<Aabb>,
+    /// The triangle count the clusters were made for.
+    made_for: usize,
 }
 
 /// The f32 box of a triangle, rounded outward.
-fn triangle_aabb(p: [[f64; 3]; 3]) -> Aabb {
-    let mut lo = [0f32; 3];
-    let mut hi = [0f32; 3];
+#[inline]
+fn triangle_box(p: [[f64; 3]; 3]) -> [f32; 6] {
+    let mut b = [0f32; 6];
     for k in 0..3 {
         let mn = p[0][k].min(p[1][k]).min(p[2][k]);
         let mx = p[0][k].max(p[1][k]).max(p[2][k]);
-        lo[k] = (mn as f32).next_down();
-        hi[k] = (mx as f32).next_up();
+        b[k] = (mn as f32).next_down();
+        b[k + 3] = (mx as f32).next_up();
     }
-    Aabb::new(
-        Vector::new(lo[0], lo[1], lo[2]),
-        Vector::new(hi[0], hi[1], hi[2]),
-    )
+    b
+}
+
+/// The boxes of one cluster's triangles, `lo[axis][k]`, `hi[axis][k]`.
+#[derive(Clone, Copy)]
+struct ClusterBoxes {
+    lo: [[f32; CLUSTER]; 3],
+    hi: [[f32; CLUSTER]; 3],
+}
+
+impl ClusterBoxes {
+    fn new(boxes: &[[f32; 6]]) -> Self {
+        let mut c = ClusterBoxes {
+            lo: [[f32::INFINITY; CLUSTER]; 3],
+            hi: [[f32::NEG_INFINITY; CLUSTER]; 3],
+        };
+        for (k, b) in boxes.iter().enumerate() {
+            for a in 0..3 {
+                c.lo[a][k] = b[a];
+                c.hi[a][k] = b[a + 3];
+            }
+        }
+        c
+    }
+
+    /// Bit `k` set when box `b` overlaps this cluster's box `k` (branch-free, vectorizable).
+    #[inline]
+    fn overlaps(&self, b: &[f32; 6]) -> u32 {
+        let mut hit = [true; CLUSTER];
+        for a in 0..3 {
+            for (k, h) in hit.iter_mut().enumerate() {
+                *h &= (b[a] <= self.hi[a][k]) & (self.lo[a][k] <= b[a + 3]);
+            }
+        }
+        hit.iter()
+            .enumerate()
+            .fold(0u32, |m, (k, &h)| m | ((h as u32) << k))
+    }
+}
+
+#[inline]
+fn boxes_overlap(a: &[f32; 6], b: &[f32; 6]) -> bool {
+    a[0] <= b[3] && b[0] <= a[3] && a[1] <= b[4] && b[1] <= a[4] && a[2] <= b[5] && b[2] <= a[5]
+}
+
+/// Interleaves the low 16 bits of `x` and `y`.
+fn morton(x: u32, y: u32) -> u32 {
+    fn spread(mut v: u32) -> u32 {
+        v &= 0xffff;
+        v = (v | (v << 8)) & 0x00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333;
+        v = (v | (v << 1)) & 0x5555_5555;
+        v
+    }
+    spread(x) | (spread(y) << 1)
 }
 
 impl BroadPhase {
-    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that share no edge.
-    pub(crate) fn candidates(&mut self, mesh: &Mesh, _topo: &Topology, out: &mut Vec<[u32; 2]>) {
-        use rayon::prelude::*;
+    /// Forgets the clusters and the tree (for a new mesh generation).
+    pub(crate) fn reset(&mut self) {
+        *self = BroadPhase::default();
+    }
+
+    fn make_clusters(&mut self, mesh: &Mesh, topo: &Topology) {
+        let n = mesh.triangle_count();
+        let mut lo = vec![[f64::INFINITY; 2]; topo.component_count.max(1)];
+        let mut hi = vec![[f64::NEG_INFINITY; 2]; topo.component_count.max(1)];
+        let centroid = |t: usize| {
+            let u = mesh.triangle_uvs(t);
+            [
+                (u[0][0] + u[1][0] + u[2][0]) / 3.0,
+                (u[0][1] + u[1][1] + u[2][1]) / 3.0,
+            ]
+        };
+        for t in 0..n {
+            let c = topo.tri_component[t] as usize;
+            let p = centroid(t);
+            for k in 0..2 {
+                lo[c][k] = lo[c][k].min(p[k]);
+                hi[c][k] = hi[c][k].max(p[k]);
+            }
+        }
+        let mut keyed: Vec<(u64, u32)> = (0..n)
+            .map(|t| {
+                let c = topo.tri_component[t] as usize;
+                let p = centroid(t);
+                let q = |k: usize| {
+                    let span = hi[c][k] - lo[c][k];
+                    let f = if span > 0.0 {
+                        (p[k] - lo[c][k]) / span
+                    } else {
+                        0.0
+                    };
+                    (f.clamp(0.0, 1.0) * 65535.0) as u32
+                };
+                (((c as u64) << 32) | morton(q(0), q(1)) as u64, t as u32)
+            })
+            .collect();
+        keyed.sort_unstable();
+        self.order = keyed.into_iter().map(|(_, t)| t).collect();
+        self.bvh = None;
+        self.made_for = n;
+    }
+
+    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross.
+    pub(crate) fn candidates(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        flat: &[bool],
+        out: &mut Vec<[u32; 2]>,
+    ) {
         out.clear();
         let n = mesh.triangle_count();
-        self.aabbs.clear();
-        self.aabbs.par_extend(
-            (0..n)
-                .into_par_iter()
-                .map(|t| triangle_aabb(mesh.triangle_points(t))),
+        if self.made_for != n || self.order.len() != n {
+            self.make_clusters(mesh, topo);
+        }
+        let order = &self.order;
+        self.boxes.clear();
+        self.boxes.par_extend(
+            order
+                .par_iter()
+                .map(|&t| triangle_box(mesh.triangle_points(t as usize))),
         );
+        let nc = n.div_ceil(CLUSTER);
+        let boxes = &self.boxes;
+        self.soa.clear();
+        self.soa.par_extend(
+            (0..nc)
+                .into_par_iter()
+                .map(|c| ClusterBoxes::new(&boxes[c * CLUSTER..((c + 1) * CLUSTER).min(n)])),
+        );
+        self.cluster_aabbs.clear();
+        self.cluster_aabbs
+            .par_extend((0..nc).into_par_iter().map(|c| {
+                let s = &boxes[c * CLUSTER..((c + 1) * CLUSTER).min(n)];
+                let mut b = s[0];
+                for x in &s[1..] {
+                    for k in 0..3 {
+                        b[k] = b[k].min(x[k]);
+                        b[k + 3] = b[k + 3].max(x[k + 3]);
+                    }
+                }
+                Aabb::new(Vector::new(b[0], b[1], b[2]), Vector::new(b[3], b[4], b[5]))
+            }));
         match &mut self.bvh {
-            Some(bvh) if bvh.leaf_count() as usize == n => {
-                for (i, aabb) in self.aabbs.iter().enumerate() {
+            Some(bvh) if bvh.leaf_count() as usize == nc => {
+                for (i, aabb) in self.cluster_aabbs.iter().enumerate() {
                     bvh.insert_or_update_partially(*aabb, i as u32, 0.0);
                 }
                 bvh.refit(&mut self.workspace);
             }
             _ => {
-                self.bvh = Some(Bvh::from_leaves(BvhBuildStrategy::Binned, &self.aabbs));
+                self.bvh = Some(Bvh::from_leaves(
+                    BvhBuildStrategy::Binned,
+                    &self.cluster_aabbs,
+                ));
             }
         }
         let Some(bvh) = &self.bvh else { return };
-        let pairs = bvh.traverse_bvtt_single_tree_parallel::<false>();
+        let mut pairs = bvh.traverse_bvtt_single_tree_parallel::<false>();
+        pairs.extend((0..nc as u32).map(|c| (c, c)));
         let tris = &mesh.triangles;
-        out.par_extend(pairs.into_par_iter().filter_map(|(a, b)| {
-            let (ta, tb) = (&tris[a as usize], &tris[b as usize]);
-            let shared = ta.iter().filter(|v| tb.contains(v)).count();
-            (shared < 2).then_some(if a < b { [a, b] } else { [b, a] })
-        }));
+        // Whether a pair sharing vertices may still cross: not when it shares an edge, nor when
+        // it shares a single vertex whose fan is flat.
+        let keep = |ta: &[u32; 3], tb: &[u32; 3]| -> bool {
+            let mut shared = 0;
+            let mut v = 0;
+            for x in ta {
+                if tb.contains(x) {
+                    shared += 1;
+                    v = *x;
+                }
+            }
+            match shared {
+                0 => true,
+                1 => !flat.get(v as usize).copied().unwrap_or(false),
+                _ => false,
+            }
+        };
+        let cboxes = &self.cluster_aabbs;
+        let as6 = |a: &Aabb| [a.mins.x, a.mins.y, a.mins.z, a.maxs.x, a.maxs.y, a.maxs.z];
+        let soa = &self.soa;
+        let chunks: Vec<Vec<[u32; 2]>> = pairs
+            .par_chunks(256)
+            .map(|chunk| {
+                let mut found = Vec::new();
+                for &(ca, cb) in chunk {
+                    let (ca, cb) = (ca as usize, cb as usize);
+                    let ra = ca * CLUSTER..((ca + 1) * CLUSTER).min(n);
+                    let boxb = as6(&cboxes[cb]);
+                    for i in ra {
+                        if ca != cb && !boxes_overlap(&boxes[i], &boxb) {
+                            continue;
+                        }
+                        let mut mask = soa[cb].overlaps(&boxes[i]);
+                        let a = order[i];
+                        let ta = &tris[a as usize];
+                        if ca == cb {
+                            // Within a cluster, each pair once.
+                            let k = i - ca * CLUSTER;
+                            mask &= !((2u32 << k) - 1);
+                        }
+                        while mask != 0 {
+                            let k = mask.trailing_zeros() as usize;
+                            mask &= mask - 1;
+                            let b = order[cb * CLUSTER + k];
+                            if keep(ta, &tris[b as usize]) {
+                                found.push(if a < b { [a, b] } else { [b, a] });
+                            }
+                        }
+                    }
+                }
+                found
+            })
+            .collect();
+        out.reserve(chunks.iter().map(Vec::len).sum());
+        for c in chunks {
+            out.extend_from_slice(&c);
+        }
     }
 }

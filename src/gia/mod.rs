@@ -4,6 +4,7 @@
 //! One file a stage, in the order a frame flows through them:
 //! - [`predicates`]: exact orientation tests with symbolic perturbation (simulation of simplicity).
 //! - [`broad_phase`]: candidate triangle pairs from parry's BVH over triangle boxes.
+//! - [`flat_fans`]: vertices whose fan provably cannot self-intersect (most of the cloth).
 //! - [`tri_tri`]: exact triangle/triangle intersection segments with labelled end points.
 //! - [`chains`]: path assembly: segments joined by their end point labels (one hash lookup each).
 //! - [`classify`]: the parameter-domain paths of each chain, their kinds, splits and partners.
@@ -12,6 +13,7 @@
 pub(crate) mod broad_phase;
 pub(crate) mod chains;
 pub(crate) mod classify;
+pub(crate) mod flat_fans;
 pub mod predicates;
 pub(crate) mod regions;
 pub(crate) mod tri_tri;

@@ -29,6 +29,8 @@ pub(crate) struct NarrowContext<'a> {
     pub mesh: &'a Mesh,
     pub topo: &'a Topology,
     pub planes: &'a [PlaneFilter],
+    /// Vertices whose fan cannot self-intersect (see `flat_fans`).
+    pub flat: &'a [bool],
 }
 
 /// Planes of all triangles, for the fast certified side tests.
@@ -123,6 +125,9 @@ impl NarrowContext<'_> {
             0 => self.disjoint_pair(a, b, ta, tb)?,
             1 => {
                 let (i, j) = shared[0];
+                if self.flat.get(ta[i] as usize).copied().unwrap_or(false) {
+                    return None;
+                }
                 self.vertex_pair(a, b, ta, tb, i, j)?
             }
             _ => return None,
@@ -147,7 +152,7 @@ impl NarrowContext<'_> {
         if fb[0] != 0 && fb[0] == fb[1] && fb[1] == fb[2] {
             return None;
         }
-        if (fa.contains(&0) || fb.contains(&0)) && self.separated_in_projection(&ta, &tb) {
+        if self.separated_in_projection(&ta, &tb) {
             // Closed triangles that do not touch cannot cross, whatever the perturbation.
             return None;
         }
@@ -231,7 +236,9 @@ impl NarrowContext<'_> {
         if fp != 0 && fp == fq {
             return None;
         }
-        if (fp == 0 || fq == 0) && self.segment_separated_in_projection(p, q, &tf) {
+        // The edge can only cross if it touches the (closed) face: boxes first, then an exact
+        // projection test; both are cheaper than the orientation tests they save.
+        if !self.boxes_touch(&[p, q], &tf) || self.segment_separated_in_projection(p, q, &tf) {
             return None;
         }
         let mut sides = [0i8; 3];
@@ -276,6 +283,25 @@ impl NarrowContext<'_> {
         let s = [self.project(p, axes), self.project(q, axes)];
         let tt = t.map(|v| self.project(v, axes));
         separated_2d(&s, &tt)
+    }
+
+    /// Exactly: do the boxes of two vertex sets touch?
+    #[inline]
+    fn boxes_touch(&self, a: &[u32], b: &[u32]) -> bool {
+        let pos = &self.mesh.positions;
+        (0..3).all(|k| {
+            let (mut alo, mut ahi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &v in a {
+                alo = alo.min(pos[v as usize][k]);
+                ahi = ahi.max(pos[v as usize][k]);
+            }
+            let (mut blo, mut bhi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &v in b {
+                blo = blo.min(pos[v as usize][k]);
+                bhi = bhi.max(pos[v as usize][k]);
+            }
+            alo <= bhi && blo <= ahi
+        })
     }
 
     #[inline]
