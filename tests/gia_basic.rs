@@ -135,3 +135,39 @@ fn overwound_cone_is_one_bli_path_at_its_apex() {
     assert_eq!(p.boundary_ends, 1);
     assert!(!p.inside_vertices.is_empty(), "BLI disc region is empty");
 }
+
+#[test]
+fn incremental_runs_equal_full_runs_on_a_moving_tangle() {
+    use untangle::gia::{Analysis, Analyzer};
+    use untangle::mesh::Topology;
+    let strip = |a: &Analysis| {
+        let mut a = a.clone();
+        a.timings = Default::default();
+        a
+    };
+    let mut m = Mesh::default();
+    grid(&mut m, 21, 4.0, [0.0, 0.0], |_, _| 0.0);
+    let first_moving = m.positions.len();
+    grid(&mut m, 21, 4.0, [0.05, 0.03], |_, _| 0.0);
+    let topo = Topology::build(&m).unwrap();
+    let mut inc = Analyzer::default();
+    let mut seen_kinds = 0;
+    for frame in 0..12 {
+        // The bump wanders over the sheet and deepens; the flat sheet stays put.
+        let (cx, cy) = (1.2 + 0.15 * frame as f64, 2.0 + 0.1 * (frame as f64).sin());
+        let depth = 0.1 * frame as f64;
+        for v in first_moving..m.positions.len() {
+            let [x, y, _] = m.positions[v];
+            let r2 = (x - cx).powi(2) + (y - cy).powi(2);
+            m.positions[v][2] = 0.3 - depth * (-2.0 * r2).exp();
+        }
+        let a = inc.run(&m, &topo).unwrap();
+        let full = Analyzer::default().run_full(&m, &topo).unwrap();
+        assert_eq!(strip(&a), strip(&full), "frame {frame}");
+        seen_kinds += a.paths.len();
+        if frame > 0 {
+            assert!(inc.moved_triangles() < m.triangle_count());
+        }
+    }
+    assert!(seen_kinds > 0, "the bump must cut through at some frame");
+}

@@ -42,27 +42,101 @@ pub fn intersect_triangles(mesh: &Mesh, topo: &Topology, a: u32, b: u32) -> Opti
     .intersect(a, b)
 }
 
-/// Reusable analysis state: the BVH (refitted between frames of one mesh generation) and buffers.
+/// Reusable analysis state for one mesh generation: the BVH (refitted between frames, not
+/// rebuilt), the previous frame's positions and segments, and buffers.
+///
+/// [`Analyzer::run`] is incremental: a triangle pair whose six vertices did not move (bitwise)
+/// keeps last frame's segment, so only pairs with a moved triangle are tested again; the result is
+/// exactly what [`Analyzer::run_full`] gives (segments are kept sorted by triangle pair, so path
+/// order does not depend on which pairs were retested). Call [`Analyzer::reset`] when the topology
+/// changes (a new mesh generation).
 #[derive(Default)]
 pub struct Analyzer {
     broad: BroadPhase,
     candidates: Vec<[u32; 2]>,
     planes: Vec<PlaneFilter>,
     flat: Vec<bool>,
+    prev_positions: Vec<[f64; 3]>,
+    moved_vertex: Vec<bool>,
+    moved_tri: Vec<bool>,
+    touched: Vec<bool>,
+    segments: Vec<Segment>,
+    fresh: Vec<Segment>,
+    has_previous: bool,
 }
 
 impl Analyzer {
     /// Forgets everything kept for the current mesh generation; call it when the topology changes.
     pub fn reset(&mut self) {
         self.broad.reset();
+        self.has_previous = false;
+        self.segments.clear();
     }
 
-    /// Runs every stage on `mesh` (validated, with topology `topo`).
+    /// Analyses `mesh` (validated, with topology `topo`), reusing what did not move since the last
+    /// call.
     pub fn run(&mut self, mesh: &Mesh, topo: &Topology) -> Result<Analysis, GiaError> {
+        self.analyse(mesh, topo, true)
+    }
+
+    /// Analyses `mesh` from scratch (the tree is still reused).
+    pub fn run_full(&mut self, mesh: &Mesh, topo: &Topology) -> Result<Analysis, GiaError> {
+        self.analyse(mesh, topo, false)
+    }
+
+    /// Number of triangles that moved in the last incremental run (all of them after a full one).
+    pub fn moved_triangles(&self) -> usize {
+        self.moved_tri.iter().filter(|&&m| m).count()
+    }
+
+    fn analyse(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        incremental: bool,
+    ) -> Result<Analysis, GiaError> {
+        use rayon::prelude::*;
         let t0 = Instant::now();
-        super::flat_fans::flat_fans(mesh, topo, &mut self.flat);
+        let n = mesh.triangle_count();
+        let incremental = incremental
+            && self.has_previous
+            && self.prev_positions.len() == mesh.vertex_count()
+            && self.moved_tri.len() == n;
+        if incremental {
+            let prev = &self.prev_positions;
+            self.moved_vertex.clear();
+            self.moved_vertex.par_extend(
+                mesh.positions
+                    .par_iter()
+                    .zip(prev.par_iter())
+                    .map(|(a, b)| a.map(f64::to_bits) != b.map(f64::to_bits)),
+            );
+            let mv = &self.moved_vertex;
+            self.moved_tri.clear();
+            self.moved_tri.par_extend(
+                mesh.triangles
+                    .par_iter()
+                    .map(|t| t.iter().any(|&v| mv[v as usize])),
+            );
+            // Flat flags depend on a vertex's star: recompute for vertices of moved triangles.
+            self.touched.clear();
+            self.touched.resize(mesh.vertex_count(), false);
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                if self.moved_tri[t] {
+                    for &v in tri {
+                        self.touched[v as usize] = true;
+                    }
+                }
+            }
+            super::flat_fans::update_flat_fans(mesh, topo, &self.touched, &mut self.flat);
+        } else {
+            self.moved_tri.clear();
+            self.moved_tri.resize(n, true);
+            super::flat_fans::flat_fans(mesh, topo, &mut self.flat);
+        }
+        let moved = incremental.then_some(self.moved_tri.as_slice());
         self.broad
-            .candidates(mesh, topo, &self.flat, &mut self.candidates);
+            .candidates(mesh, topo, &self.flat, moved, &mut self.candidates);
         let t1 = Instant::now();
         tri_tri::triangle_planes(mesh, &mut self.planes);
         let ctx = NarrowContext {
@@ -71,23 +145,35 @@ impl Analyzer {
             planes: &self.planes,
             flat: &self.flat,
         };
-        let mut segments = Vec::new();
-        tri_tri::intersect_pairs(&ctx, &self.candidates, &mut segments);
+        tri_tri::intersect_pairs(&ctx, &self.candidates, &mut self.fresh);
+        if incremental {
+            let mt = &self.moved_tri;
+            self.segments
+                .retain(|s| !mt[s.tris[0] as usize] && !mt[s.tris[1] as usize]);
+            self.segments.append(&mut self.fresh);
+        } else {
+            std::mem::swap(&mut self.segments, &mut self.fresh);
+            self.fresh.clear();
+        }
+        self.segments.par_sort_unstable_by_key(|s| s.tris);
+        let segments = &self.segments;
         let t2 = Instant::now();
-        let chains = chains::assemble(topo, &segments)?;
-        let mut paths = classify::classify(mesh, topo, &segments, &chains);
+        let chains = chains::assemble(topo, segments)?;
+        let mut paths = classify::classify(mesh, topo, segments, &chains);
         let t3 = Instant::now();
         regions::inside_regions(mesh, topo, &mut paths);
         let t4 = Instant::now();
         let mut intersecting_pairs: Vec<[u32; 2]> = segments.iter().map(|s| s.tris).collect();
-        intersecting_pairs.sort_unstable();
         intersecting_pairs.dedup();
+        self.prev_positions.clear();
+        self.prev_positions.extend_from_slice(&mesh.positions);
+        self.has_previous = true;
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         Ok(Analysis {
             vertices: mesh.vertex_count(),
-            triangles: mesh.triangle_count(),
+            triangles: n,
             components: topo.component_count,
-            segments,
+            segments: segments.clone(),
             intersecting_pairs,
             paths,
             timings: Timings {

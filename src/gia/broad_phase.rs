@@ -32,6 +32,8 @@ pub(crate) struct BroadPhase {
     /// eight-wide box test vectorizes over.
     soa: Vec<ClusterBoxes>,
     cluster_aabbs: Vec<Aabb>,
+    /// Clusters holding a triangle that moved this frame.
+    cluster_moved: Vec<bool>,
     bvh: Option<Bvh>,
     workspace: BvhWorkspace,
     /// The triangle count the clusters were made for.
@@ -153,51 +155,62 @@ impl BroadPhase {
         self.made_for = n;
     }
 
-    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross.
+    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross. With
+    /// `moved` (one flag a triangle), only pairs with at least one moved triangle are reported,
+    /// and only the boxes of clusters holding a moved triangle are recomputed.
     pub(crate) fn candidates(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
         flat: &[bool],
+        moved: Option<&[bool]>,
         out: &mut Vec<[u32; 2]>,
     ) {
         out.clear();
         let n = mesh.triangle_count();
-        if self.made_for != n || self.order.len() != n {
+        let mut moved = moved;
+        if self.made_for != n || self.order.len() != n || self.bvh.is_none() {
             self.make_clusters(mesh, topo);
+            moved = None;
         }
-        let order = &self.order;
-        self.boxes.clear();
-        self.boxes.par_extend(
-            order
-                .par_iter()
-                .map(|&t| triangle_box(mesh.triangle_points(t as usize))),
-        );
         let nc = n.div_ceil(CLUSTER);
-        let boxes = &self.boxes;
-        self.soa.clear();
-        self.soa.par_extend(
-            (0..nc)
-                .into_par_iter()
-                .map(|c| ClusterBoxes::new(&boxes[c * CLUSTER..((c + 1) * CLUSTER).min(n)])),
-        );
-        self.cluster_aabbs.clear();
+        let order = &self.order;
+        let range = |c: usize| c * CLUSTER..((c + 1) * CLUSTER).min(n);
+        let is_moved = |i: usize| moved.is_none_or(|m| m[order[i] as usize]);
+        self.cluster_moved.clear();
+        self.cluster_moved
+            .par_extend((0..nc).into_par_iter().map(|c| range(c).any(is_moved)));
+        let cluster_moved = &self.cluster_moved;
+        self.boxes.resize(n, [0.0; 6]);
+        self.soa.resize(nc, ClusterBoxes::new(&[]));
         self.cluster_aabbs
-            .par_extend((0..nc).into_par_iter().map(|c| {
-                let s = &boxes[c * CLUSTER..((c + 1) * CLUSTER).min(n)];
-                let mut b = s[0];
-                for x in &s[1..] {
+            .resize(nc, Aabb::new(Vector::ZERO, Vector::ZERO));
+        self.boxes
+            .par_chunks_mut(CLUSTER)
+            .zip(self.soa.par_iter_mut())
+            .zip(self.cluster_aabbs.par_iter_mut())
+            .enumerate()
+            .filter(|(c, _)| cluster_moved[*c])
+            .for_each(|(c, ((bx, soa), aabb))| {
+                for (k, b) in bx.iter_mut().enumerate() {
+                    *b = triangle_box(mesh.triangle_points(order[c * CLUSTER + k] as usize));
+                }
+                *soa = ClusterBoxes::new(bx);
+                let mut u = bx[0];
+                for x in &bx[1..] {
                     for k in 0..3 {
-                        b[k] = b[k].min(x[k]);
-                        b[k + 3] = b[k + 3].max(x[k + 3]);
+                        u[k] = u[k].min(x[k]);
+                        u[k + 3] = u[k + 3].max(x[k + 3]);
                     }
                 }
-                Aabb::new(Vector::new(b[0], b[1], b[2]), Vector::new(b[3], b[4], b[5]))
-            }));
+                *aabb = Aabb::new(Vector::new(u[0], u[1], u[2]), Vector::new(u[3], u[4], u[5]));
+            });
         match &mut self.bvh {
             Some(bvh) if bvh.leaf_count() as usize == nc => {
-                for (i, aabb) in self.cluster_aabbs.iter().enumerate() {
-                    bvh.insert_or_update_partially(*aabb, i as u32, 0.0);
+                for (c, aabb) in self.cluster_aabbs.iter().enumerate() {
+                    if cluster_moved[c] {
+                        bvh.insert_or_update_partially(*aabb, c as u32, 0.0);
+                    }
                 }
                 bvh.refit(&mut self.workspace);
             }
@@ -209,8 +222,12 @@ impl BroadPhase {
             }
         }
         let Some(bvh) = &self.bvh else { return };
+        let boxes = &self.boxes;
         let mut pairs = bvh.traverse_bvtt_single_tree_parallel::<false>();
         pairs.extend((0..nc as u32).map(|c| (c, c)));
+        if moved.is_some() {
+            pairs.retain(|&(a, b)| cluster_moved[a as usize] || cluster_moved[b as usize]);
+        }
         let tris = &mesh.triangles;
         // Whether a pair sharing vertices may still cross: not when it shares an edge, nor when
         // it shares a single vertex whose fan is flat.
@@ -252,9 +269,13 @@ impl BroadPhase {
                             let k = i - ca * CLUSTER;
                             mask &= !((2u32 << k) - 1);
                         }
+                        let i_moved = is_moved(i);
                         while mask != 0 {
                             let k = mask.trailing_zeros() as usize;
                             mask &= mask - 1;
+                            if !i_moved && !is_moved(cb * CLUSTER + k) {
+                                continue;
+                            }
                             let b = order[cb * CLUSTER + k];
                             if keep(ta, &tris[b as usize]) {
                                 found.push(if a < b { [a, b] } else { [b, a] });

@@ -23,6 +23,23 @@ pub(crate) fn flat_fans(mesh: &Mesh, topo: &Topology, out: &mut Vec<bool>) {
     );
 }
 
+/// Recomputes the flags of the vertices marked in `touched` (the others keep theirs).
+pub(crate) fn update_flat_fans(
+    mesh: &Mesh,
+    topo: &Topology,
+    touched: &[bool],
+    flat: &mut Vec<bool>,
+) {
+    if flat.len() != mesh.vertex_count() {
+        return flat_fans(mesh, topo, flat);
+    }
+    flat.par_iter_mut()
+        .with_min_len(1024)
+        .enumerate()
+        .filter(|(v, _)| touched[*v])
+        .for_each(|(v, f)| *f = is_flat(mesh, topo, v as u32));
+}
+
 fn is_flat(mesh: &Mesh, topo: &Topology, v: u32) -> bool {
     let tris = topo.vertex_tris(v);
     if tris.len() < 3

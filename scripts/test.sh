@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# The README's test command: every test of the project, on a fresh machine.
+# Installs what it needs (Python packages for the independent oracles), builds once in release,
+# runs the Rust suites with nextest, then the cross-checks against MeshLab, and ends with one
+# summary line "tests: N passed, N failed".
+set -uo pipefail
+cd "$(dirname "$0")/.."
+
+log() { printf '\n== %s\n' "$*"; }
+passed=0
+failed=0
+
+log "python packages"
+python3 -m pip install -q --disable-pip-version-check -r scripts/requirements-test.txt 2>&1 | grep -v "Running pip as the 'root'" || true
+
+log "build"
+cargo build --release --workspace --bins || { echo "tests: 0 passed, 1 failed"; exit 1; }
+
+log "rust tests (nextest)"
+if ! command -v cargo-nextest >/dev/null 2>&1; then
+    cargo install --locked cargo-nextest >/dev/null 2>&1 || true
+fi
+out=$(mktemp)
+cargo nextest run --release --workspace --no-fail-fast 2>&1 | tee "$out"
+summary=$(grep -E "Summary \[" "$out" | tail -n 1)
+p=$(echo "$summary" | grep -oE '[0-9]+ passed' | grep -oE '[0-9]+' || echo 0)
+f=$(echo "$summary" | grep -oE '[0-9]+ failed' | grep -oE '[0-9]+' || echo 0)
+[ -n "$summary" ] || f=1
+passed=$((passed + ${p:-0}))
+failed=$((failed + ${f:-0}))
+
+run_check() {
+    local name=$1
+    shift
+    log "$name"
+    if "$@"; then
+        passed=$((passed + 1))
+    else
+        echo "FAILED: $name"
+        failed=$((failed + 1))
+    fi
+}
+
+if [ -f scripts/meshlab_check.py ]; then
+    run_check "MeshLab agrees on intersecting faces" python3 scripts/meshlab_check.py --bin target/release/untangle
+fi
+
+echo
+echo "tests: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]
