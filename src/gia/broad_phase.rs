@@ -26,6 +26,8 @@ pub(crate) const CLUSTER: usize = 8;
 pub(crate) struct BroadPhase {
     /// Triangle ids in cluster order; cluster `c` is `order[c * CLUSTER..]`.
     order: Vec<u32>,
+    /// Vertex ids of the triangles in cluster order (contiguous for the pair scan).
+    tris: Vec<[u32; 3]>,
     /// Boxes of the triangles in cluster order: `[lo x, lo y, lo z, hi x, hi y, hi z]`.
     boxes: Vec<[f32; 6]>,
     /// The same boxes per cluster, coordinate-major, padded with empty boxes: the layout the
@@ -151,6 +153,11 @@ impl BroadPhase {
             .collect();
         keyed.sort_unstable();
         self.order = keyed.into_iter().map(|(_, t)| t).collect();
+        self.tris = self
+            .order
+            .iter()
+            .map(|&t| mesh.triangles[t as usize])
+            .collect();
         self.bvh = None;
         self.made_for = n;
     }
@@ -223,12 +230,13 @@ impl BroadPhase {
         }
         let Some(bvh) = &self.bvh else { return };
         let boxes = &self.boxes;
+
         let mut pairs = bvh.traverse_bvtt_single_tree_parallel::<false>();
         pairs.extend((0..nc as u32).map(|c| (c, c)));
         if moved.is_some() {
             pairs.retain(|&(a, b)| cluster_moved[a as usize] || cluster_moved[b as usize]);
         }
-        let tris = &mesh.triangles;
+        let tris = &self.tris;
         // Whether a pair sharing vertices may still cross: not when it shares an edge, nor when
         // it shares a single vertex whose fan is flat.
         let keep = |ta: &[u32; 3], tb: &[u32; 3]| -> bool {
@@ -263,7 +271,7 @@ impl BroadPhase {
                         }
                         let mut mask = soa[cb].overlaps(&boxes[i]);
                         let a = order[i];
-                        let ta = &tris[a as usize];
+                        let ta = &tris[i];
                         if ca == cb {
                             // Within a cluster, each pair once.
                             let k = i - ca * CLUSTER;
@@ -276,8 +284,9 @@ impl BroadPhase {
                             if !i_moved && !is_moved(cb * CLUSTER + k) {
                                 continue;
                             }
-                            let b = order[cb * CLUSTER + k];
-                            if keep(ta, &tris[b as usize]) {
+                            let j = cb * CLUSTER + k;
+                            if keep(ta, &tris[j]) {
+                                let b = order[j];
                                 found.push(if a < b { [a, b] } else { [b, a] });
                             }
                         }

@@ -142,6 +142,10 @@ impl NarrowContext<'_> {
 
     /// Two triangles without a shared vertex.
     fn disjoint_pair(&self, a: u32, b: u32, ta: [u32; 3], tb: [u32; 3]) -> Option<[Feature; 2]> {
+        let pos = &self.mesh.positions;
+        if separated_along_centroids(&ta.map(|v| pos[v as usize]), &tb.map(|v| pos[v as usize])) {
+            return None;
+        }
         let pa = &self.planes[b as usize];
         let fa = ta.map(|v| pa.side_fast(self.mesh.positions[v as usize]));
         if fa[0] != 0 && fa[0] == fa[1] && fa[1] == fa[2] {
@@ -236,9 +240,17 @@ impl NarrowContext<'_> {
         if fp != 0 && fp == fq {
             return None;
         }
-        // The edge can only cross if it touches the (closed) face: boxes first, then an exact
-        // projection test; both are cheaper than the orientation tests they save.
-        if !self.boxes_touch(&[p, q], &tf) || self.segment_separated_in_projection(p, q, &tf) {
+        // The edge can only cross if it touches the (closed) face: boxes first, then a certified
+        // separating direction, then an exact projection test; all are cheaper than the
+        // orientation tests they save.
+        let pos = &self.mesh.positions;
+        if !self.boxes_touch(&[p, q], &tf)
+            || separated_along_centroids(
+                &[pos[p as usize], pos[q as usize]],
+                &tf.map(|v| pos[v as usize]),
+            )
+            || self.segment_separated_in_projection(p, q, &tf)
+        {
             return None;
         }
         let mut sides = [0i8; 3];
@@ -368,4 +380,44 @@ fn separated_2d(a: &[Coord<f64>], b: &[Coord<f64>]) -> bool {
         false
     }
     by_edges_of(a, b) || by_edges_of(b, a)
+}
+
+/// Certified in floating point: do the closed convex hulls of `a` and `b` project to disjoint
+/// intervals on the direction between their centroids? Any direction gives a valid test; the
+/// dot products carry the standard error bound (`|fl(d.p) - d.p| <= 3u sum |d_i p_i|`, doubled
+/// here), so `true` is exact. Tiny magnitudes (where underflow would void the bound) give `false`.
+#[inline]
+fn separated_along_centroids(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
+    const ERR: f64 = 6.0 * f64::EPSILON; // 2 * 3u, u = EPSILON / 2, with margin
+    let centroid = |s: &[[f64; 3]]| {
+        let k = 1.0 / s.len() as f64;
+        let mut c = [0.0; 3];
+        for p in s {
+            for i in 0..3 {
+                c[i] += p[i] * k;
+            }
+        }
+        c
+    };
+    let (ca, cb) = (centroid(a), centroid(b));
+    let d = [cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]];
+    let proj = |p: &[f64; 3]| {
+        let v = d[0] * p[0] + d[1] * p[1] + d[2] * p[2];
+        let m = (d[0] * p[0]).abs() + (d[1] * p[1]).abs() + (d[2] * p[2]).abs();
+        (v, m * ERR)
+    };
+    let mut hi_a = f64::NEG_INFINITY;
+    let mut lo_b = f64::INFINITY;
+    let mut scale = 0.0f64;
+    for p in a {
+        let (v, e) = proj(p);
+        hi_a = hi_a.max(v + e);
+        scale = scale.max(e);
+    }
+    for p in b {
+        let (v, e) = proj(p);
+        lo_b = lo_b.min(v - e);
+        scale = scale.max(e);
+    }
+    scale > 1e-280 && hi_a < lo_b
 }
