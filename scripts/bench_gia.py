@@ -1,0 +1,79 @@
+#!/usr/bin/env python3
+"""GIA speed beside MeshLab and MeshLib, measured in one run on the same meshes.
+
+    python3 scripts/bench_gia.py            # all four sheet sizes (2450 .. 318k triangles)
+    python3 scripts/bench_gia.py --quick    # the two small ones
+
+Runs `cargo bench --bench gia_table -- --json` for untangle's figures (medians), writes each
+`tangled_sheet` as OBJ with `untangle scene`, and times on that OBJ:
+  * MeshLab (pymeshlab) `compute_selection_by_self_intersections_per_face`,
+  * MeshLib `findSelfCollidingTriangles`, and `findSelfCollidingEdgeTrisPrecise` +
+    `orderSelfIntersectionContours` (exact segments and ordered contours: the closest peer of
+    untangle's segments + path assembly),
+each the median of REPS runs. The paper's Table 1 (P4 3 GHz, find segments + assemble paths) is
+shown for the two sizes it has. Prints a Markdown table.
+"""
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+REPS = 5
+PAPER_MS = {2450: 32 + 1, 31250: 360 + 15}  # Table 1, the "few paths" rows: segments + assembly
+
+
+def median_time(fn, reps=REPS):
+    ts = []
+    for _ in range(reps):
+        t = time.perf_counter()
+        fn()
+        ts.append((time.perf_counter() - t) * 1e3)
+    return statistics.median(ts)
+
+
+def main():
+    quick = "--quick" in sys.argv
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    exe = os.path.join(root, "target", "release", "untangle")
+    subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "untangle"], cwd=root, check=True)
+    args = ["cargo", "bench", "--quiet", "--bench", "gia_table", "--", "--json"] + (["--quick"] if quick else [])
+    rows = [json.loads(l) for l in subprocess.run(args, cwd=root, check=True, capture_output=True, text=True).stdout.splitlines() if l.startswith("{")]
+
+    import pymeshlab
+    import meshlib.mrmeshpy as mr
+
+    print("| triangles | paths | untangle cold ms | untangle warm ms | incremental ms | MeshLab ms | MeshLib tris ms | MeshLib precise+contours ms | contours | vs MeshLab | vs MeshLib | vs paper |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in rows:
+            obj = os.path.join(tmp, f"sheet{r['size']}.obj")
+            subprocess.run([exe, "scene", "tangled_sheet", "--size", str(r["size"]), "-o", obj], check=True)
+            ms = pymeshlab.MeshSet()
+            ms.load_new_mesh(obj)
+            meshlab = median_time(lambda: ms.compute_selection_by_self_intersections_per_face())
+            m = mr.loadMesh(obj)
+            tris = median_time(lambda: mr.findSelfCollidingTriangles(m))
+            b = m.computeBoundingBox()
+            conv = mr.getToIntConverter(mr.Box3d(mr.Vector3d(b.min.x, b.min.y, b.min.z), mr.Vector3d(b.max.x, b.max.y, b.max.z)))
+            contours = []
+
+            def precise():
+                et = mr.findSelfCollidingEdgeTrisPrecise(mr.MeshPart(m), conv)
+                contours.append(mr.orderSelfIntersectionContours(m.topology, et).size())
+
+            prec = median_time(precise)
+            ours = r["cold_ms"]
+            paper = PAPER_MS.get(r["triangles"])
+            print(
+                f"| {r['triangles']} | {r['paths']} | {r['cold_ms']:.2f} | {r['warm_ms']:.2f} | {r['incremental_ms']:.2f} "
+                f"| {meshlab:.1f} | {tris:.1f} | {prec:.1f} | {contours[-1]} "
+                f"| {meshlab / ours:.1f}x | {prec / ours:.1f}x | {'%.0fx' % (paper / ours) if paper else '-'} |"
+            )
+    print(f"\n(threads: {rows[0]['threads'] if rows else '?'}; medians; ratios use untangle's cold figure, the whole analysis as `untangle analyze` runs it)")
+
+
+if __name__ == "__main__":
+    main()
