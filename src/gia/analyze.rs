@@ -22,21 +22,10 @@ pub fn analyze_with_topology(mesh: &Mesh, topo: &Topology) -> Result<Analysis, G
 /// The exact intersection segment of triangles `a` and `b` of a validated mesh (`None` when they
 /// do not cross, or share an edge). Symmetric in `a` and `b`.
 pub fn intersect_triangles(mesh: &Mesh, topo: &Topology, a: u32, b: u32) -> Option<Segment> {
-    let planes: Vec<PlaneFilter> = [a, b]
-        .iter()
-        .map(|&t| {
-            let [p, q, r] = mesh.triangle_points(t as usize);
-            PlaneFilter::new(p, q, r)
-        })
-        .collect();
-    // The context indexes planes by triangle id: give it a sparse view through a full table.
-    let mut table = vec![planes[0]; mesh.triangle_count()];
-    table[a as usize] = planes[0];
-    table[b as usize] = planes[1];
     NarrowContext {
         mesh,
         topo,
-        planes: &table,
+        planes: &[],
         flat: &[],
     }
     .intersect(a, b)

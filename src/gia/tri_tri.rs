@@ -62,10 +62,23 @@ impl NarrowContext<'_> {
         }
     }
 
+    /// The plane filter of triangle `t`: precomputed, or made on the spot when the context has
+    /// none (single-pair tests).
+    #[inline]
+    fn plane(&self, t: u32) -> PlaneFilter {
+        match self.planes.get(t as usize) {
+            Some(p) => *p,
+            None => {
+                let [a, b, c] = self.mesh.triangle_points(t as usize);
+                PlaneFilter::new(a, b, c)
+            }
+        }
+    }
+
     /// Side of vertex `v` relative to triangle `t` (+1 front, -1 back), exact and perturbed.
     #[inline]
     fn side(&self, t: u32, v: u32) -> i8 {
-        let fast = self.planes[t as usize].side_fast(self.mesh.positions[v as usize]);
+        let fast = self.plane(t).side_fast(self.mesh.positions[v as usize]);
         if fast != 0 {
             return fast;
         }
@@ -146,12 +159,12 @@ impl NarrowContext<'_> {
         if separated_along_centroids(&ta.map(|v| pos[v as usize]), &tb.map(|v| pos[v as usize])) {
             return None;
         }
-        let pa = &self.planes[b as usize];
+        let pa = self.plane(b);
         let fa = ta.map(|v| pa.side_fast(self.mesh.positions[v as usize]));
         if fa[0] != 0 && fa[0] == fa[1] && fa[1] == fa[2] {
             return None;
         }
-        let pb = &self.planes[a as usize];
+        let pb = self.plane(a);
         let fb = tb.map(|v| pb.side_fast(self.mesh.positions[v as usize]));
         if fb[0] != 0 && fb[0] == fb[1] && fb[1] == fb[2] {
             return None;
@@ -232,7 +245,7 @@ impl NarrowContext<'_> {
         tf: [u32; 3],
     ) -> Option<Feature> {
         let (p, q) = (tt[k], tt[(k + 1) % 3]);
-        let plane = &self.planes[f as usize];
+        let plane = self.plane(f);
         let (fp, fq) = (
             plane.side_fast(self.mesh.positions[p as usize]),
             plane.side_fast(self.mesh.positions[q as usize]),
@@ -332,7 +345,7 @@ impl NarrowContext<'_> {
                     self.mesh.positions[p as usize],
                     self.mesh.positions[q as usize],
                 );
-                let plane = &self.planes[face as usize];
+                let plane = self.plane(face);
                 let (dp, dq) = (plane.value(p), plane.value(q));
                 let mut t = dp / (dp - dq);
                 if !t.is_finite() {

@@ -33,7 +33,11 @@ const OFFSET: f64 = 0.5;
 pub(crate) fn build(size: usize) -> Scene {
     let rings = size - 1;
     let spokes = 3 * size - 2;
-    let spokes = if spokes.is_multiple_of(2) { spokes + 1 } else { spokes };
+    let spokes = if spokes.is_multiple_of(2) {
+        spokes + 1
+    } else {
+        spokes
+    };
     let mut b = Builder::default();
     b.polar_disc(rings, spokes, OFFSET, |r, th| {
         let psi = th + WIND * th.sin();
