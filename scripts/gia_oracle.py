@@ -193,6 +193,19 @@ class Oracle:
             labels.append({t: la[t], f_new: la[f_old]})
         return labels
 
+    def _exchanges(self, chain):
+        """Whether a closed chain's copies exchange after one turn."""
+        segs = chain["segs"]
+        if len(segs) < 2:
+            return False
+        a, b = segs[-1], segs[0]
+        ft = self._link(a, b)
+        t = ft[2]
+        la = chain["labels"][-1]
+        f_old = a[0] if a[1] == t else a[1]
+        f_new = b[0] if b[1] == t else b[1]
+        return chain["labels"][0][f_new] != la[f_old]
+
     def _end_copy(self, chain, end, at_start):
         """For a boundary end: the copy on the boundary (the one holding the edge)."""
         _, ft, pair = end
@@ -208,7 +221,13 @@ class Oracle:
         bli_at = defaultdict(list)
         for ci, ch in enumerate(self.chains):
             if ch["closed"]:
-                self._pair(ci, "CLOSED", "CLOSED", None, 0, 0)
+                if self._exchanges(ch):
+                    # Following one copy once around the world loop lands on the other copy:
+                    # one closed parameter-domain path, its own partner.
+                    self.paths.append(Path("CLOSED", parts=[(ci, 0), (ci, 1)]))
+                    self.paths[-1].partner = len(self.paths) - 1
+                else:
+                    self._pair(ci, "CLOSED", "CLOSED", None, 0, 0)
                 continue
             (e0, e1) = ch["ends"]
             k0, k1 = e0[0], e1[0]
@@ -234,15 +253,10 @@ class Oracle:
                 bend = e1 if k0 == "V" else e0
                 bc = self._end_copy(ch, bend, k1 == "V")
                 bli_at[v].append((ci, bc))
+        # CROSS (the engine's documented rule): exactly two BLI chains at one loop vertex are the
+        # two halves of one CROSS path, whatever other chains end there.
         for v, items in bli_at.items():
-            ends_at_v = sum(
-                1
-                for ch in self.chains
-                if not ch["closed"]
-                for e in ch["ends"]
-                if e[0] == "V" and e[1] == v
-            )
-            if len(items) == 2 and ends_at_v == 2:
+            if len(items) == 2:
                 (c0, b0), (c1, b1) = items
                 bb = Path("BB", "CROSS", loop_vertices=[v], boundary_ends=2, parts=[(c0, b0), (c1, b1)])
                 ii = Path("II", "CROSS", loop_vertices=[v], parts=[(c0, 1 - b0), (c1, 1 - b1)])

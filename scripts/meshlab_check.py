@@ -14,9 +14,11 @@ inside. So the faces MeshLab must select are:
 
 and that set must equal MeshLab's selection exactly. On scenes marked degenerate (exact contacts,
 decided by MeshLab in floating point and by us with symbolic perturbation) MeshLab's selection
-must only be a subset. Prints a table; exits 1 on any disagreement.
+must only be a subset. With `--random N`, also N random tangles (built-in scenes with every
+vertex moved at random, seeded). Prints a table; exits 1 on any disagreement.
 
 Usage: meshlab_check.py [--untangle BIN] [--scene NAME ...] [--size N] [--obj FILE ...]
+                        [--random N] [--seed S]
 """
 
 from __future__ import annotations
@@ -70,6 +72,8 @@ def main():
     ap.add_argument("--scene", action="append")
     ap.add_argument("--size", type=int)
     ap.add_argument("--obj", action="append", default=[])
+    ap.add_argument("--random", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args()
     binary = untangle_cli.find_binary(args.untangle)
     jobs = []
@@ -85,6 +89,8 @@ def main():
             jobs.append((name, path, degenerate))
     for path in args.obj:
         jobs.append((os.path.basename(path), path, False))
+    for path in untangle_cli.random_tangles(binary, tmp, args.random, args.seed):
+        jobs.append((os.path.basename(path)[:-4], path, False))
 
     print(f"{'scene':<24} {'tris':>7} {'pairs':>6} {'vshare':>6} {'meshlab':>8} {'expected':>8}  result")
     failed = 0

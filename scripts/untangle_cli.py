@@ -58,3 +58,42 @@ def write_scene(binary: str, name: str, path: str, size: int | None = None) -> N
 
 def analyze(binary: str, path: str) -> dict:
     return json.loads(run([binary, "analyze", path, "--json"]))
+
+
+# Small non-degenerate scenes that random tangles are made from: (name, size).
+RANDOM_BASES = [
+    ("folded_flap_through", 16),
+    ("flap_edge_dip", 16),
+    ("tangled_sheet", 36),
+    ("crease_eight", 8),
+    ("fold_through_itself", 10),
+    ("slotted_cards", 6),
+    ("cone", 6),
+]
+
+
+def random_tangles(binary: str, directory: str, count: int, seed: int = 1) -> list[str]:
+    """`count` OBJ files: built-in scenes with every vertex moved at random (seeded), so that
+    they are tangled in ways nobody designed. Returns their paths."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(count):
+        name, size = RANDOM_BASES[k % len(RANDOM_BASES)]
+        src = os.path.join(directory, f"base_{name}.obj")
+        if not os.path.exists(src):
+            write_scene(binary, name, src, size)
+        lines = open(src).read().splitlines()
+        verts = [i for i, line in enumerate(lines) if line.startswith("v ")]
+        pos = np.array([[float(x) for x in lines[i].split()[1:4]] for i in verts])
+        span = float(np.ptp(pos, axis=0).max())
+        amp = span * rng.choice([0.01, 0.03, 0.06])
+        pos = pos + rng.uniform(-amp, amp, size=pos.shape)
+        for i, p in zip(verts, pos):
+            lines[i] = "v {!r} {!r} {!r}".format(*map(float, p))
+        path = os.path.join(directory, f"random_{k:03}_{name}.obj")
+        with open(path, "w") as f:
+            f.write("\n".join(lines) + "\n")
+        out.append(path)
+    return out

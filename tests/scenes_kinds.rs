@@ -47,13 +47,25 @@ fn check_consistent(name: &str, mesh: &Mesh, topo: &Topology, a: &Analysis) {
         assert_eq!(p.id, i, "{name}: path ids are indices");
         let q = &a.paths[p.partner];
         assert_eq!(q.partner, i, "{name}: partners are mutual (path {i})");
+        // Paths through loop vertices are their own partners; so is a CLOSED path whose chain's
+        // copies exchange after one turn (one closed path covering both).
         let self_partnered = p.partner == i;
-        assert_eq!(
-            self_partnered,
-            matches!(p.kind, PathKind::LL | PathKind::BLI | PathKind::BLB),
-            "{name}: path {i} ({:?}) self-partnered: {self_partnered}",
+        assert!(
+            !self_partnered
+                || matches!(
+                    p.kind,
+                    PathKind::LL | PathKind::BLI | PathKind::BLB | PathKind::Closed
+                ),
+            "{name}: path {i} ({:?}) cannot be its own partner",
             p.kind
         );
+        if matches!(p.kind, PathKind::LL | PathKind::BLI | PathKind::BLB) {
+            assert!(
+                self_partnered,
+                "{name}: path {i} ({:?}) is its own partner",
+                p.kind
+            );
+        }
         let (closed, ends) = match p.kind {
             PathKind::Closed | PathKind::LL => (true, 0),
             PathKind::BB | PathKind::BLB => (false, 2),
