@@ -99,6 +99,9 @@ class Oracle:
                 self.edge_faces[(min(a, b), max(a, b))].append(t)
         self.crossings = crossings
         self.problems = []
+        # Set when some inside region is not decided by the rules alone (a tie, or a path
+        # that ties): then inside regions are not compared.
+        self.uncertain = False
         self._segments()
         self._chains()
         self._paths()
@@ -283,7 +286,9 @@ class Oracle:
         self.paths += [a, b]
 
     def _cut(self, path):
-        cut = set()
+        """The edges this path crosses an odd number of times (an edge crossed twice, in and out,
+        separates nothing)."""
+        cut, crossings = set(), set()
         for ci, copy in path.parts:
             ch = self.chains[ci]
             for pair, lab in zip(ch["segs"], ch["labels"]):
@@ -293,7 +298,11 @@ class Oracle:
                     e, t = ft[1], ft[2]
                     f = pair[0] if pair[1] == t else pair[1]
                     if lab[f] == copy:
-                        cut.add(e)
+                        crossings.add((e, t))
+        # Each crossing (edge e through triangle t) is shared by the two segments it joins:
+        # count it once.
+        for e, _ in crossings:
+            cut ^= {e}
         return cut
 
     def _end_uvs(self, path):
@@ -331,38 +340,46 @@ class Oracle:
             d = np.linalg.norm(self.UV - self.UV[v], axis=1)
             keep = set(np.nonzero(d < r)[0].tolist())
             self.bli_radius = r
+        # Sides by parity: walking along mesh edges (not through the path's loop vertices),
+        # every cut edge crossed changes the side. Starting from the ends of the cut edges, this
+        # labels the whole piece of cloth the path lies on; a contradiction means the path does
+        # not partition it.
         adj = defaultdict(list)
         for e in self.edge_faces:
-            if e in cut or e[0] in removed or e[1] in removed:
+            if e[0] in removed or e[1] in removed:
                 continue
             if keep is not None and (e[0] not in keep or e[1] not in keep):
                 continue
-            adj[e[0]].append(e[1])
-            adj[e[1]].append(e[0])
-        comp = {}
-        sides = []
-        for e in cut:
-            for s in e:
-                if s in removed or s in comp or (keep is not None and s not in keep):
-                    continue
-                cid = len(sides)
-                members = []
-                dq = deque([s])
-                comp[s] = cid
-                while dq:
-                    x = dq.popleft()
-                    members.append(x)
-                    for y in adj[x]:
-                        if y not in comp:
-                            comp[y] = cid
-                            dq.append(y)
-                sides.append(members)
-        if len(sides) != 2:
-            self.problems.append(f"{path.kind} path cuts its mesh into {len(sides)} sides")
-            return None
-        a, b = sides
+            flip = 1 if e in cut else 0
+            adj[e[0]].append((e[1], flip))
+            adj[e[1]].append((e[0], flip))
+        side = {}
+        consistent = True
+        for e in sorted(cut):
+            s0 = e[0]
+            if s0 in removed or s0 in side or (keep is not None and s0 not in keep):
+                continue
+            side[s0] = 0
+            dq = deque([s0])
+            while dq:
+                x = dq.popleft()
+                for y, flip in adj[x]:
+                    want = side[x] ^ flip
+                    if y not in side:
+                        side[y] = want
+                        dq.append(y)
+                    elif side[y] != want:
+                        consistent = False
+        if not side or not consistent:
+            # Nothing cut, or the sides meet: the path does not partition; no region.
+            return frozenset()
+        a = [v for v, k in side.items() if k == 0]
+        b = [v for v, k in side.items() if k == 1]
         if len(a) == len(b):
+            # The engine breaks ties by vertex numbers; not an independent fact to compare.
             self.problems.append(f"{path.kind} path: both sides have {len(a)} vertices (tie)")
+            self.uncertain |= path.kind != "BLI"
+            return None
         return frozenset(a if len(a) < len(b) else b)
 
     # -- summaries ------------------------------------------------------------------------

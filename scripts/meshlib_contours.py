@@ -16,9 +16,9 @@ For each built-in scene (or the given OBJ files): writes the scene with `untangl
    inside regions compared for CLOSED, LL, BB and II paths (BLI's disc and BI's none are left out).
 
 With `--random N`, also N random tangles (built-in scenes with every vertex moved at random,
-seeded): there the pairs, contours and the multiset of kinds are compared, not the inside
-regions (random tangles make paths that enclose no vertex, where the oracle's plain flood fill
-cannot tell the sides apart).
+seeded), compared in the same way. Where an inside region is not decided by the rules alone
+(two sides of equal size, which the engine breaks by vertex numbers), the inside regions of that
+mesh are not compared, and the line says so.
 
 On scenes marked degenerate both implementations break ties by their own rules, so there the
 numbers are printed, not compared. Exits 1 on any disagreement.
@@ -87,10 +87,14 @@ def main():
             continue
         chains = untangle_world_chains(report)
         ours, theirs = untangle_signature(report), oracle.signature()
+        note = ""
         if degenerate == "random":
-            ours = [(k, s, ()) for k, s, _ in ours]
-            theirs = sorted((k, s, ()) for k, s, _ in theirs)
             degenerate = False
+        if oracle.uncertain:
+            ours = sorted((k, s, ()) for k, s, _ in ours)
+            theirs = sorted((k, s, ()) for k, s, _ in theirs)
+            why = [x for x in oracle.problems if not x.startswith("BLI")]
+            note = " (inside regions not compared: " + why[-1] + ")"
         problems = []
         if contours != 2 * chains:
             problems.append(f"MeshLib has {contours} contours, we have {chains} world chains")
@@ -110,7 +114,7 @@ def main():
         if degenerate:
             verdict = "degenerate: not compared" + (f" ({problems[0]})" if problems else "")
         else:
-            verdict = "ok" if not problems else "DISAGREE"
+            verdict = ("ok" if not problems else "DISAGREE") + note
         print(f"{name:<24} {contours:>8} {chains:>6} {oracle.world_chain_count():>6}  {kinds(ours):<34} {verdict}")
         if problems and not degenerate:
             failed += 1
