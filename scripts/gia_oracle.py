@@ -12,8 +12,10 @@ alone this module rebuilds what `untangle analyze` reports, by the rules of the 
   side stays on its copy, the edge side moves across the edge to its other face;
 - a chain is closed, or ends at a loop vertex, or at a boundary edge (the copy holding the edge is
   on the boundary there); the two ends decide the kinds;
-- inside regions: the copies of CLOSED, LL and BB paths cut the mesh along the edges they cross;
-  the smaller side is inside. II paths take their partner BB's region; BI have none.
+- inside regions: a CLOSED, LL or BB path cuts the edges it crosses an odd number of times;
+  walking the mesh's edges (not through its loop vertices), each cut edge changes the side; the
+  smaller side is inside. II paths take their partner BB's region; BI have none. BLI: the
+  paper's disc around the loop vertex, just large enough to hold the nearer end point.
 
 Nothing here shares code with the Rust engine; it is a second implementation to compare against.
 """

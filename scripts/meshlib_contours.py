@@ -11,9 +11,13 @@ For each built-in scene (or the given OBJ files): writes the scene with `untangl
 2. Pairs: the triangle pairs of MeshLib's crossings (each crossing edge's faces against the
    crossed triangle) must be exactly our `intersecting_pairs`.
 3. Kinds and inside regions: `gia_oracle.py` rebuilds the analysis from MeshLib's exact
-   edge/triangle crossings alone (chains, the kind rules of the paper, flood-filled inside
-   regions). The sorted (kind, split_from, inside vertices) of every path must equal ours, with
-   inside regions compared for CLOSED, LL, BB and II paths (BLI's disc and BI's none are left out).
+   edge/triangle crossings alone (chains, the kind rules of the paper, inside regions). The
+   sorted (kind, split_from, inside vertices) of every path must equal ours, with inside regions
+   compared for CLOSED, LL, BB and II paths (BLI's disc and BI's none are left out). The oracle
+   decides sides by parity: walking along mesh edges (never through the path's loop vertices),
+   each edge the path crosses an odd number of times changes the side; the smaller side is
+   inside. So an inside vertex counts even where the inside region reaches it only through
+   triangle interiors (a pocket of the path around a vertex).
 
 With `--random N`, also N random tangles (built-in scenes with every vertex moved at random,
 seeded), compared in the same way. Where an inside region is not decided by the rules alone
