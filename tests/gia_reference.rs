@@ -12,9 +12,9 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use untangle::gia::{analyze, intersect_triangles, Analysis, Feature, PathKind, Segment};
-mod common;
+mod tangles;
 
-use common::{random_mesh, Rng};
+use tangles::{random_mesh, Rng};
 use untangle::mesh::{Mesh, Topology};
 use untangle::scenes;
 

@@ -8,9 +8,9 @@
 //! vertices from one cut edge does not reach. Checked on random tangles; ties (equal sides) and
 //! paths that do not partition are skipped.
 
-mod common;
+mod tangles;
 
-use common::random_mesh;
+use tangles::random_mesh;
 use std::collections::{BTreeSet, VecDeque};
 use untangle::gia::{analyze, Feature, Path, PathKind};
 use untangle::mesh::Topology;

@@ -1,58 +1,126 @@
-//! Shared by the integration tests: a seeded generator and random tangled meshes.
+//! Shared test helpers: fixture paths and the table of bad inputs with the error each must give.
 #![allow(dead_code)]
 
-use untangle::mesh::{validate, Mesh};
-use untangle::scenes;
+use std::path::PathBuf;
 
-/// SplitMix64: a small deterministic generator, so failures reproduce from the seed.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [-1, 1).
-    pub fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n as u64) as usize
-    }
+/// Path of a file under `tests/fixtures/`.
+pub fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("fixtures")
+        .join(name)
 }
 
-/// Snaps a coordinate to the dyadic grid of step 2^-20 (exact: |x| < 2^10).
-pub fn snap(x: f64) -> f64 {
-    (x * (1u64 << 20) as f64).round() / (1u64 << 20) as f64
+/// A bad input file and what its error must say.
+pub struct BadInput {
+    /// File under `tests/fixtures/`.
+    pub file: &'static str,
+    /// The place the message must name, as it is printed (e.g. `line 9`), if any.
+    pub at: Option<&'static str>,
+    /// Text the message must contain: the problem.
+    pub problem: &'static str,
 }
 
-/// A random tangled mesh: a small folded scene with every vertex moved at random by up to
-/// `amp` in each coordinate (snapped to the dyadic grid), regenerated until it is valid.
-pub fn random_mesh(seed: u64) -> Mesh {
-    let mut rng = Rng(seed);
-    let bases = [
-        ("folded_flap_through", 16),
-        ("flap_edge_dip", 16),
-        ("crease_eight", 8),
-        ("fold_through_itself", 10),
-        ("slotted_cards", 5),
-        ("cone", 6),
-    ];
-    let (name, size) = bases[rng.below(bases.len())];
-    let base = scenes::build(name, Some(size)).unwrap();
-    let amp = [0.02, 0.05, 0.1][rng.below(3)];
-    loop {
-        let mut m = base.clone();
-        for p in &mut m.positions {
-            for x in p.iter_mut() {
-                *x = snap(*x + amp * rng.unit());
-            }
+/// Every bad-input case of issue 2, and more.
+pub const BAD_INPUTS: &[BadInput] = &[
+    BadInput {
+        file: "missing_uvs.obj",
+        at: Some("line 9"),
+        problem: "missing uvs",
+    },
+    BadInput {
+        file: "index_out_of_range.obj",
+        at: Some("line 8"),
+        problem: "face refers to vertex 4 but only 3 vertices are defined",
+    },
+    BadInput {
+        file: "uv_out_of_range.obj",
+        at: Some("line 6"),
+        problem: "face refers to texture coordinate 3 but only 2 are defined",
+    },
+    BadInput {
+        file: "zero_index.obj",
+        at: Some("line 7"),
+        problem: "index 0 is invalid",
+    },
+    BadInput {
+        file: "non_manifold.obj",
+        at: Some("lines 12, 13 and 14"),
+        problem: "non-manifold edge between vertices 0 and 1",
+    },
+    BadInput {
+        file: "zero_area.obj",
+        at: Some("line 10"),
+        problem: "zero area",
+    },
+    BadInput {
+        file: "nan.obj",
+        at: Some("line 3"),
+        problem: "non-finite coordinate",
+    },
+    BadInput {
+        file: "inf.obj",
+        at: Some("line 2"),
+        problem: "non-finite coordinate",
+    },
+    BadInput {
+        file: "empty.obj",
+        at: None,
+        problem: "empty mesh",
+    },
+    BadInput {
+        file: "bad_number.obj",
+        at: Some("line 2"),
+        problem: "`0,5` is not a number",
+    },
+    BadInput {
+        file: "missing_uvs.ply",
+        at: Some("line 3"),
+        problem: "missing uvs",
+    },
+    BadInput {
+        file: "index_out_of_range.ply",
+        at: Some("line 15"),
+        problem: "face refers to vertex 3 but only 3 vertices are defined",
+    },
+    BadInput {
+        file: "huge_count.ply",
+        at: Some("line 3"),
+        problem: "header declares 4000000000000 `vertex` elements",
+    },
+];
+
+impl BadInput {
+    /// Checks a one-line message: names the file, the place and the problem.
+    pub fn check(&self, message: &str) {
+        assert!(
+            !message.contains('\n'),
+            "{}: not one line: {message:?}",
+            self.file
+        );
+        assert!(
+            message.contains(self.file),
+            "{}: file not named: {message}",
+            self.file
+        );
+        if let Some(at) = self.at {
+            assert!(
+                message.contains(&format!("{} {at}: ", self.file)),
+                "{}: place `{at}` not named: {message}",
+                self.file
+            );
+        } else {
+            assert!(
+                message.contains(&format!("{}: ", self.file)),
+                "{}: {message}",
+                self.file
+            );
         }
-        if validate(&m).is_ok() {
-            return m;
-        }
+        assert!(
+            message.contains(self.problem),
+            "{}: problem `{}` not named: {message}",
+            self.file,
+            self.problem
+        );
     }
 }
