@@ -10,8 +10,8 @@
 
 mod tangles;
 
-use tangles::random_mesh;
 use std::collections::{BTreeSet, VecDeque};
+use tangles::random_mesh;
 use untangle::gia::{analyze, Feature, Path, PathKind};
 use untangle::mesh::Topology;
 
