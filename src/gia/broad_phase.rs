@@ -18,6 +18,7 @@ use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 use rayon::prelude::*;
+use wide::f32x8;
 
 /// Triangles a BVH leaf.
 pub(crate) const CLUSTER: usize = 8;
@@ -55,40 +56,41 @@ fn triangle_box(p: [[f64; 3]; 3]) -> [f32; 6] {
     b
 }
 
-/// The boxes of one cluster's triangles, `lo[axis][k]`, `hi[axis][k]`.
+/// The boxes of one cluster's triangles, one eight-lane vector a bound (`lo x, lo y, lo z, hi x,
+/// hi y, hi z`), padded with empty boxes: the eight box tests of a triangle against a cluster
+/// are six vector comparisons.
 #[derive(Clone, Copy)]
 struct ClusterBoxes {
-    lo: [[f32; CLUSTER]; 3],
-    hi: [[f32; CLUSTER]; 3],
+    b: [f32x8; 6],
 }
 
 impl ClusterBoxes {
     fn new(boxes: &[[f32; 6]]) -> Self {
-        let mut c = ClusterBoxes {
-            lo: [[f32::INFINITY; CLUSTER]; 3],
-            hi: [[f32::NEG_INFINITY; CLUSTER]; 3],
-        };
+        let mut lanes = [[f32::INFINITY; CLUSTER]; 6];
+        for a in 3..6 {
+            lanes[a] = [f32::NEG_INFINITY; CLUSTER];
+        }
         for (k, b) in boxes.iter().enumerate() {
-            for a in 0..3 {
-                c.lo[a][k] = b[a];
-                c.hi[a][k] = b[a + 3];
+            for a in 0..6 {
+                lanes[a][k] = b[a];
             }
         }
-        c
+        ClusterBoxes {
+            b: lanes.map(f32x8::from),
+        }
     }
 
-    /// Bit `k` set when box `b` overlaps this cluster's box `k` (branch-free, vectorizable).
+    /// Bit `k` set when box `q` overlaps this cluster's box `k`.
     #[inline]
-    fn overlaps(&self, b: &[f32; 6]) -> u32 {
-        let mut hit = [true; CLUSTER];
-        for a in 0..3 {
-            for (k, h) in hit.iter_mut().enumerate() {
-                *h &= (b[a] <= self.hi[a][k]) & (self.lo[a][k] <= b[a + 3]);
-            }
-        }
-        hit.iter()
-            .enumerate()
-            .fold(0u32, |m, (k, &h)| m | ((h as u32) << k))
+    fn overlaps(&self, q: &[f32; 6]) -> u32 {
+        let s = |i: usize| f32x8::splat(q[i]);
+        let m = s(0).simd_le(self.b[3])
+            & self.b[0].simd_le(s(3))
+            & s(1).simd_le(self.b[4])
+            & self.b[1].simd_le(s(4))
+            & s(2).simd_le(self.b[5])
+            & self.b[2].simd_le(s(5));
+        m.to_bitmask()
     }
 }
 

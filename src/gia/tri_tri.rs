@@ -397,27 +397,25 @@ fn separated_2d(a: &[Coord<f64>], b: &[Coord<f64>]) -> bool {
 
 /// Certified in floating point: do the closed convex hulls of `a` and `b` project to disjoint
 /// intervals on the direction between their centroids? Any direction gives a valid test; the
-/// dot products carry the standard error bound (`|fl(d.p) - d.p| <= 3u sum |d_i p_i|`, doubled
-/// here), so `true` is exact. Tiny magnitudes (where underflow would void the bound) give `false`.
+/// dot products carry the standard error bound (`|fl(d.p) - d.p| <= 3u sum |d_i p_i|`, taken
+/// four times over here to cover the roundings of the bound itself), so `true` is exact. Tiny
+/// magnitudes (where underflow would void the bound) give `false`.
 #[inline]
-fn separated_along_centroids(a: &[[f64; 3]], b: &[[f64; 3]]) -> bool {
-    const ERR: f64 = 6.0 * f64::EPSILON; // 2 * 3u, u = EPSILON / 2, with margin
-    let centroid = |s: &[[f64; 3]]| {
-        let k = 1.0 / s.len() as f64;
-        let mut c = [0.0; 3];
-        for p in s {
-            for i in 0..3 {
-                c[i] += p[i] * k;
-            }
-        }
-        c
-    };
-    let (ca, cb) = (centroid(a), centroid(b));
-    let d = [cb[0] - ca[0], cb[1] - ca[1], cb[2] - ca[2]];
+fn separated_along_centroids<const A: usize, const B: usize>(
+    a: &[[f64; 3]; A],
+    b: &[[f64; 3]; B],
+) -> bool {
+    const ERR: f64 = 6.0 * f64::EPSILON; // 12 u
+    let (ka, kb) = (1.0 / A as f64, 1.0 / B as f64);
+    let mut d = [0.0f64; 3];
+    for i in 0..3 {
+        let sa: f64 = a.iter().map(|p| p[i]).sum();
+        let sb: f64 = b.iter().map(|p| p[i]).sum();
+        d[i] = sb * kb - sa * ka;
+    }
     let proj = |p: &[f64; 3]| {
-        let v = d[0] * p[0] + d[1] * p[1] + d[2] * p[2];
-        let m = (d[0] * p[0]).abs() + (d[1] * p[1]).abs() + (d[2] * p[2]).abs();
-        (v, m * ERR)
+        let (x, y, z) = (d[0] * p[0], d[1] * p[1], d[2] * p[2]);
+        (x + y + z, (x.abs() + y.abs() + z.abs()) * ERR)
     };
     let mut hi_a = f64::NEG_INFINITY;
     let mut lo_b = f64::INFINITY;
