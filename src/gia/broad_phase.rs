@@ -67,8 +67,8 @@ struct ClusterBoxes {
 impl ClusterBoxes {
     fn new(boxes: &[[f32; 6]]) -> Self {
         let mut lanes = [[f32::INFINITY; CLUSTER]; 6];
-        for a in 3..6 {
-            lanes[a] = [f32::NEG_INFINITY; CLUSTER];
+        for hi in &mut lanes[3..] {
+            *hi = [f32::NEG_INFINITY; CLUSTER];
         }
         for (k, b) in boxes.iter().enumerate() {
             for a in 0..6 {
