@@ -42,10 +42,10 @@ run_check() {
 }
 
 if [ -f scripts/meshlab_check.py ]; then
-    run_check "MeshLab agrees on intersecting faces" python3 scripts/meshlab_check.py --untangle target/release/untangle
+    run_check "MeshLab agrees on intersecting faces" python3 scripts/meshlab_check.py --untangle target/release/untangle --random 40
 fi
 if [ -f scripts/meshlib_contours.py ]; then
-    run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle
+    run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle --random 40
 fi
 
 echo

@@ -2,11 +2,15 @@
 //!
 //! - **CLOSED, LL, BB** partition their cloth piece. The mesh edges the path crosses an odd
 //!   number of times are cut, the loop vertices on the path are removed, and a parallel flood fill
-//!   runs from both ends of one cut edge, one vertex a step each; the side that runs out first is
+//!   runs from both sides of the path, one vertex a step each; the side that runs out first is
 //!   the smaller one and is *inside*. If the two fills meet, the path does not partition the piece
 //!   (it can happen on a closed garment, e.g. a loop around a sleeve) and there is no region.
-//!   **Tie** (both sides the same number of vertices): the side holding the higher-numbered end of
-//!   the seed edge is inside, so the choice is deterministic.
+//!   The fills start from every vertex next to the path, each on its side (a two-colouring over
+//!   the triangles the path runs through, where crossing a cut edge changes the side), so vertices
+//!   the path pockets (reachable from the rest of their side only through triangle interiors) are
+//!   found too, and paths that cross themselves in the parameter domain are handled.
+//!   **Tie** (both sides the same number of vertices): the side without the lowest-numbered
+//!   vertex is inside, so the choice is deterministic.
 //!   The cost is proportional to the smaller side, not to the mesh.
 //! - **BLI**: the paper's disc around the loop vertex in parameter space, just large enough to hold
 //!   the nearer of the path's two end points; the fill is restricted to vertices inside the disc.
@@ -33,8 +37,8 @@ pub(crate) fn inside_regions(mesh: &Mesh, topo: &Topology, paths: &mut [Path]) {
     let regions: Vec<Vec<u32>> = paths
         .par_iter()
         .map(|p| match p.kind {
-            PathKind::Closed | PathKind::LL | PathKind::BB => partition(topo, p, None),
-            PathKind::BLI | PathKind::BLB => bli_region(topo, p, &vuv),
+            PathKind::Closed | PathKind::LL | PathKind::BB => partition(mesh, topo, p, None),
+            PathKind::BLI | PathKind::BLB => bli_region(mesh, topo, p, &vuv),
             _ => Vec::new(),
         })
         .collect();
@@ -51,23 +55,17 @@ pub(crate) fn inside_regions(mesh: &Mesh, topo: &Topology, paths: &mut [Path]) {
     }
 }
 
-/// Edges the path crosses an odd number of times, in path order (first crossing first).
-fn cut_edges(p: &Path) -> Vec<u32> {
-    let mut count: FxHashMap<u32, u32> = FxHashMap::default();
-    let mut order = Vec::new();
+/// The mesh edges the path crosses an odd number of times (on its side of the cloth).
+fn cut_edges(p: &Path) -> FxHashSet<u32> {
+    let mut cut = FxHashSet::default();
     for pt in &p.points {
         if let Feature::EdgeFace { edge, face } = pt.feature {
-            if pt.tri != face {
-                let c = count.entry(edge).or_insert(0);
-                if *c == 0 {
-                    order.push(edge);
-                }
-                *c += 1;
+            if pt.tri != face && !cut.remove(&edge) {
+                cut.insert(edge);
             }
         }
     }
-    order.retain(|e| count[e] % 2 == 1);
-    order
+    cut
 }
 
 fn loop_vertices_on(p: &Path) -> FxHashSet<u32> {
@@ -80,41 +78,147 @@ fn loop_vertices_on(p: &Path) -> FxHashSet<u32> {
         .collect()
 }
 
-/// The smaller side of the path, restricted to vertices accepted by `within` if given.
-fn partition(topo: &Topology, p: &Path, within: Option<&dyn Fn(u32) -> bool>) -> Vec<u32> {
-    let cuts = cut_edges(p);
-    let cut_set: FxHashSet<u32> = cuts.iter().copied().collect();
-    let blocked = loop_vertices_on(p);
-    let ok = |v: u32| !blocked.contains(&v) && within.is_none_or(|f| f(v));
-    for &e in &cuts {
-        let [a, b] = topo.edges[e as usize];
-        if !ok(a) || !ok(b) {
-            continue;
-        }
-        return match parallel_fill(topo, a, b, &cut_set, &ok) {
-            Some(mut r) => {
-                r.sort_unstable();
-                r
+/// The vertices next to the path, two-coloured by side: over the triangles the path runs through
+/// (and the fans of its loop vertices), crossing a cut edge changes the side. Topology alone, so
+/// a path that crosses itself in the parameter domain is handled as well as a simple one.
+/// `None` when the colouring contradicts itself (the path does not partition) or the strip falls
+/// apart (then the caller seeds from one edge).
+fn sides_along_path(
+    mesh: &Mesh,
+    topo: &Topology,
+    p: &Path,
+    cut: &FxHashSet<u32>,
+    blocked: &FxHashSet<u32>,
+) -> Result<[Vec<u32>; 2], bool> {
+    let mut tris: Vec<u32> = p.segment_tris.clone();
+    // An open path's inside end (a BLI's) stops in the middle of a face: around it the sides
+    // join, so that face is left out of the colouring (the BLI disc closes the gap instead).
+    if !p.closed {
+        let inside_end = |pt: Option<&super::PathPoint>| match pt {
+            Some(q) if matches!(q.feature, Feature::EdgeFace { face, .. } if face == q.tri) => {
+                Some(q.tri)
             }
-            None => Vec::new(),
+            _ => None,
         };
+        if let Some(t) = inside_end(p.points.last()) {
+            while tris.last() == Some(&t) {
+                tris.pop();
+            }
+        }
+        if let Some(t) = inside_end(p.points.first()) {
+            let skip = tris.iter().take_while(|&&x| x == t).count();
+            tris.drain(..skip);
+        }
     }
-    Vec::new()
+    for &v in blocked {
+        tris.extend_from_slice(topo.vertex_tris(v));
+    }
+    tris.sort_unstable();
+    tris.dedup();
+    let mut adj: FxHashMap<u32, Vec<(u32, u8)>> = FxHashMap::default();
+    for &t in &tris {
+        let tri = mesh.triangles[t as usize];
+        for k in 0..3 {
+            let (u, w) = (tri[k], tri[(k + 1) % 3]);
+            if blocked.contains(&u) || blocked.contains(&w) {
+                continue;
+            }
+            let flip = u8::from(cut.contains(&topo.tri_edges[t as usize][k]));
+            adj.entry(u).or_default().push((w, flip));
+            adj.entry(w).or_default().push((u, flip));
+        }
+    }
+    let Some(&start) = adj.keys().min() else {
+        return Err(false);
+    };
+    let mut colour: FxHashMap<u32, u8> = FxHashMap::default();
+    colour.insert(start, 0);
+    let mut queue = VecDeque::from([start]);
+    while let Some(v) = queue.pop_front() {
+        let c = colour[&v];
+        for &(w, flip) in &adj[&v] {
+            let want = c ^ flip;
+            match colour.get(&w) {
+                None => {
+                    colour.insert(w, want);
+                    queue.push_back(w);
+                }
+                Some(&x) if x != want => return Err(true),
+                _ => {}
+            }
+        }
+    }
+    if colour.len() != adj.len() {
+        return Err(false);
+    }
+    let mut sides: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+    for (v, c) in colour {
+        sides[c as usize].push(v);
+    }
+    for s in &mut sides {
+        s.sort_unstable();
+    }
+    Ok(sides)
 }
 
-/// Parallel flood fill from `a` and `b`; the smaller side, or `None` if they meet.
+/// The smaller side of the path, restricted to vertices accepted by `within` if given.
+fn partition(
+    mesh: &Mesh,
+    topo: &Topology,
+    p: &Path,
+    within: Option<&dyn Fn(u32) -> bool>,
+) -> Vec<u32> {
+    let cut = cut_edges(p);
+    let blocked = loop_vertices_on(p);
+    let ok = |v: u32| !blocked.contains(&v) && within.is_none_or(|f| f(v));
+    let seeds = match sides_along_path(mesh, topo, p, &cut, &blocked) {
+        Ok(s) => s.map(|side| side.into_iter().filter(|&v| ok(v)).collect::<Vec<u32>>()),
+        Err(true) => return Vec::new(), // contradictory sides: no partition
+        Err(false) => {
+            // The strip along the path falls apart: seed from the ends of one cut edge.
+            let mut cuts: Vec<u32> = cut.iter().copied().collect();
+            cuts.sort_unstable();
+            let Some([a, b]) = cuts
+                .iter()
+                .map(|&e| topo.edges[e as usize])
+                .find(|&[a, b]| ok(a) && ok(b))
+            else {
+                return Vec::new();
+            };
+            [vec![a], vec![b]]
+        }
+    };
+    if seeds[0].is_empty() || seeds[1].is_empty() {
+        return Vec::new();
+    }
+    match parallel_fill(topo, seeds, &cut, &ok) {
+        Some(mut r) => {
+            r.sort_unstable();
+            r
+        }
+        None => Vec::new(),
+    }
+}
+
+/// Parallel flood fill from the two seed sets, one vertex a side a step; the smaller side, or
+/// `None` if the sides meet. A tie goes inside to the side without the lowest-numbered vertex.
 fn parallel_fill(
     topo: &Topology,
-    a: u32,
-    b: u32,
+    seeds: [Vec<u32>; 2],
     cut: &FxHashSet<u32>,
     ok: &dyn Fn(u32) -> bool,
 ) -> Option<Vec<u32>> {
     let mut mark: FxHashMap<u32, u8> = FxHashMap::default();
-    let mut queues = [VecDeque::from([a]), VecDeque::from([b])];
-    let mut members: [Vec<u32>; 2] = [vec![a], vec![b]];
-    mark.insert(a, 0);
-    mark.insert(b, 1);
+    for (s, set) in seeds.iter().enumerate() {
+        for &v in set {
+            mark.insert(v, s as u8);
+        }
+    }
+    let mut queues = [
+        VecDeque::from(seeds[0].clone()),
+        VecDeque::from(seeds[1].clone()),
+    ];
+    let mut members = seeds;
     let mut done = [false, false];
     loop {
         for s in 0..2 {
@@ -147,14 +251,17 @@ fn parallel_fill(
                 done[s] = true;
             }
         }
-        // A side that has run out while the other still grows (or is larger) is the smaller.
+        // A side that has run out while the other is larger is the smaller one.
         let (n0, n1) = (members[0].len(), members[1].len());
         match (done[0], done[1]) {
             (true, true) => {
                 let inside = match n0.cmp(&n1) {
                     std::cmp::Ordering::Less => 0,
                     std::cmp::Ordering::Greater => 1,
-                    std::cmp::Ordering::Equal => usize::from(a < b),
+                    std::cmp::Ordering::Equal => {
+                        let min = |m: &Vec<u32>| m.iter().copied().min().unwrap_or(u32::MAX);
+                        usize::from(min(&members[0]) < min(&members[1]))
+                    }
                 };
                 return Some(std::mem::take(&mut members[inside]));
             }
@@ -166,7 +273,7 @@ fn parallel_fill(
 }
 
 /// The BLI region: a flood fill restricted to a disc around the loop vertex.
-fn bli_region(topo: &Topology, p: &Path, vuv: &[[f64; 2]]) -> Vec<u32> {
+fn bli_region(mesh: &Mesh, topo: &Topology, p: &Path, vuv: &[[f64; 2]]) -> Vec<u32> {
     let Some(&v) = p.loop_vertices.first() else {
         return Vec::new();
     };
@@ -182,7 +289,7 @@ fn bli_region(topo: &Topology, p: &Path, vuv: &[[f64; 2]]) -> Vec<u32> {
     for f in [1.0, 0.81, 0.5625, 0.25] {
         let lim = r2 * f;
         let within = |w: u32| vuv.get(w as usize).is_some_and(|&q| d2(q) < lim);
-        let r = partition(topo, p, Some(&within));
+        let r = partition(mesh, topo, p, Some(&within));
         if !r.is_empty() {
             return r;
         }
