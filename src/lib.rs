@@ -15,4 +15,5 @@
 pub mod gia;
 pub mod io;
 pub mod mesh;
+pub mod response;
 pub mod scenes;

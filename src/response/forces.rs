@@ -1,0 +1,122 @@
+//! Penalty forces, the paper's eq. 4: `F_i = min(k |p_i - x_i|, F_max) (p_i - x_i) / |p_i - x_i|`
+//! on each inside point `x_i` toward its target `p_i`, and `-F_i` on the partner side at the
+//! target (spread to the target triangle's corners by their barycentric weights), so the forces
+//! of the mesh sum to zero and linear momentum is conserved.
+//!
+//! An inside region with no vertex (a small loop inside a few triangles) gets sample points
+//! instead: per triangle holding one of the path's segments, a deterministic pseudo-random
+//! point of the triangle that lies inside the path (exact point-in-polygon in uv); its force is
+//! spread to the triangle's corners by barycentric weights.
+
+use super::{geom, sampling::SplitMix64, RbfFit, ResponseSettings, Target, UvLocator};
+use crate::gia::Path;
+use crate::mesh::{Mesh, Topology};
+
+/// Eq. 4: the force on a point at `x` toward its target `p` (zero when they coincide).
+pub fn penalty_force(x: [f64; 3], p: [f64; 3], stiffness: f64, max_force: f64) -> [f64; 3] {
+    let d = geom::sub3(p, x);
+    let len = geom::norm3(d);
+    if !(len > 0.0 && len.is_finite()) {
+        return [0.0; 3];
+    }
+    let m = (stiffness * len).min(max_force) / len;
+    [d[0] * m, d[1] * m, d[2] * m]
+}
+
+#[inline]
+fn add(acc: &mut [[f64; 3]], v: u32, f: [f64; 3], w: f64) {
+    if let Some(a) = acc.get_mut(v as usize) {
+        for k in 0..3 {
+            a[k] += w * f[k];
+        }
+    }
+}
+
+/// Adds `f` on triangle `tri`'s corners with weights `bary`.
+#[inline]
+pub(crate) fn add_on_tri(acc: &mut [[f64; 3]], mesh: &Mesh, tri: u32, bary: [f64; 3], f: [f64; 3]) {
+    let t = mesh.triangles[tri as usize];
+    for k in 0..3 {
+        add(acc, t[k], f, bary[k]);
+    }
+}
+
+/// Eq. 4 for each target: `F` on the inside vertex, `-F` at the target.
+pub(crate) fn apply_target_forces(
+    acc: &mut [[f64; 3]],
+    mesh: &Mesh,
+    targets: &[Target],
+    settings: &ResponseSettings,
+) {
+    for t in targets {
+        let x = mesh.positions[t.vertex as usize];
+        let f = penalty_force(x, t.world, settings.stiffness, settings.max_force);
+        add(acc, t.vertex, f, 1.0);
+        add_on_tri(acc, mesh, t.at.tri, t.at.bary, [-f[0], -f[1], -f[2]]);
+    }
+}
+
+/// Forces of a vertex-free inside region of `path`: one sample point per triangle holding a
+/// segment of the path. `tri_seen` is scratch (cleared before return).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn apply_sample_forces(
+    acc: &mut [[f64; 3]],
+    mesh: &Mesh,
+    topo: &Topology,
+    locator: &UvLocator,
+    fit: &RbfFit,
+    path: &Path,
+    component: u32,
+    settings: &ResponseSettings,
+    tri_seen: &mut Vec<u32>,
+) -> usize {
+    tri_seen.clear();
+    tri_seen.extend(path.segment_tris.iter().copied());
+    tri_seen.sort_unstable();
+    tri_seen.dedup();
+    let poly = path.points.iter().map(|p| p.uv);
+    let mut samples = 0;
+    for &t in tri_seen.iter() {
+        if t as usize >= mesh.triangle_count() {
+            continue;
+        }
+        let uv = mesh.triangle_uvs(t as usize);
+        let mut rng = SplitMix64::new(settings.seed ^ ((path.id as u64) << 32) ^ t as u64);
+        for _ in 0..settings.sample_tries {
+            let w = rng.barycentric();
+            let s = [
+                w[0] * uv[0][0] + w[1] * uv[1][0] + w[2] * uv[2][0],
+                w[0] * uv[0][1] + w[1] * uv[1][1] + w[2] * uv[2][1],
+            ];
+            if !geom::polygon_contains(poly.clone(), s) {
+                continue;
+            }
+            let Some(at) = locator.locate(mesh, topo, fit.eval(s), component) else {
+                break;
+            };
+            let x = geom::blend3(&mesh.triangle_points(t as usize), w);
+            let p = UvLocator::world(mesh, &at);
+            let f = penalty_force(x, p, settings.stiffness, settings.max_force);
+            add_on_tri(acc, mesh, t, w, f);
+            add_on_tri(acc, mesh, at.tri, at.bary, [-f[0], -f[1], -f[2]]);
+            samples += 1;
+            break;
+        }
+    }
+    tri_seen.clear();
+    samples
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eq4_is_linear_then_capped() {
+        let f = penalty_force([0.0; 3], [0.0, 0.0, 0.05], 100.0, 10.0);
+        assert!((f[2] - 5.0).abs() < 1e-12 && f[0] == 0.0);
+        let f = penalty_force([0.0; 3], [3.0, 4.0, 0.0], 100.0, 10.0);
+        assert!((f[0] - 6.0).abs() < 1e-12 && (f[1] - 8.0).abs() < 1e-12);
+        assert_eq!(penalty_force([1.0; 3], [1.0; 3], 100.0, 10.0), [0.0; 3]);
+    }
+}

@@ -1,0 +1,611 @@
+//! The whole response of one frame: correspondences, targets, forces, boundary push,
+//! displacements and masks, with every buffer kept in a [`Responder`] between frames.
+
+use super::{
+    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, RbfError, RbfFit,
+    ResponseSettings, Target, UvLocator, BOUNDARY_PUSH,
+};
+use crate::gia::{Analysis, Path, PathKind};
+use crate::mesh::{Mesh, Topology};
+use serde::Serialize;
+use std::time::Instant;
+
+/// Wall-clock time of each response stage, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct ResponseTimings {
+    /// RBF fits and target location.
+    pub correspondence: f64,
+    /// Eq. 4 forces (targets and sample points) and displacements.
+    pub forces: f64,
+    /// BI/BI boundary push.
+    pub boundary: f64,
+    /// CCD-disable mask.
+    pub masks: f64,
+    pub total: f64,
+}
+
+/// A path the response had to skip, and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathIssue {
+    pub path: usize,
+    pub error: ResponseError,
+}
+
+/// Why the response could not (fully) run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ResponseError {
+    /// The analysis was made on a different mesh.
+    #[error("the analysis is of a mesh with {analysis_vertices} vertices and {analysis_triangles} triangles, but the mesh has {mesh_vertices} and {mesh_triangles}: analyse this mesh state first")]
+    MeshMismatch {
+        analysis_vertices: usize,
+        analysis_triangles: usize,
+        mesh_vertices: usize,
+        mesh_triangles: usize,
+    },
+    /// A path refers to something that does not exist (an inconsistent analysis).
+    #[error("path {path}: {what} out of range (the analysis does not belong to this mesh)")]
+    BadIndex { path: usize, what: &'static str },
+    /// The path's correspondence could not be fitted.
+    #[error(transparent)]
+    Rbf(#[from] RbfError),
+}
+
+/// The response of one frame. All per-vertex vectors have one entry per mesh vertex.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Response {
+    /// Correction force per vertex (force units, see [`ResponseSettings`]); sums to zero.
+    pub forces: Vec<[f32; 3]>,
+    /// Direct-separation displacement per vertex (world units); zero outside inside regions.
+    pub displacements: Vec<[f32; 3]>,
+    /// CCD-disable flags per vertex ([`super::INSIDE`], [`super::NEAR_PATH`],
+    /// [`BOUNDARY_PUSH`]); nonzero means "switch CCD off here".
+    pub flags: Vec<u32>,
+    /// Number of inside vertices that got a target.
+    pub targets: usize,
+    /// Number of sample points used for vertex-free inside regions.
+    pub samples: usize,
+    /// Number of BI/BI paths pushed toward the boundary.
+    pub pushed_paths: usize,
+    /// Paths that were skipped, with the reason.
+    pub issues: Vec<PathIssue>,
+    pub timings: ResponseTimings,
+}
+
+/// Reusable response state: the uv BVH and boundary field of the current mesh (rebuilt when the
+/// mesh's vertex, triangle or uv count changes, or after [`Responder::set_mesh`]) and every
+/// scratch buffer, so steady-state frames allocate only the small per-path RBF systems.
+#[derive(Default)]
+pub struct Responder {
+    mesh_key: Option<(usize, usize, usize)>,
+    vertex_uvs: Vec<[f64; 2]>,
+    locator: UvLocator,
+    field: Option<BoundaryField>,
+    acc: Vec<[f64; 3]>,
+    dsum: Vec<[f64; 3]>,
+    dcount: Vec<u32>,
+    centers: Vec<[f64; 2]>,
+    values: Vec<[f64; 2]>,
+    targets: Vec<Target>,
+    tri_seen: Vec<u32>,
+    va: Vec<u32>,
+    vb: Vec<u32>,
+    band: masks::BandScratch,
+    response: Response,
+}
+
+/// One-shot response (builds a fresh [`Responder`]); a simulation loop keeps a `Responder`.
+pub fn respond(
+    mesh: &Mesh,
+    topo: &Topology,
+    analysis: &Analysis,
+    settings: &ResponseSettings,
+) -> Result<Response, ResponseError> {
+    let mut r = Responder::default();
+    r.run(mesh, topo, analysis, settings)?;
+    Ok(r.take())
+}
+
+impl Responder {
+    /// (Re)builds the per-mesh structures (uv BVH, per-vertex uvs; the boundary field lazily).
+    /// Call it when a mesh's uvs change without its counts changing.
+    pub fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology) {
+        let _ = topo;
+        self.vertex_uvs = mesh.vertex_uvs();
+        self.locator = UvLocator::build(mesh);
+        self.field = None;
+        self.mesh_key = Some(key(mesh));
+    }
+
+    /// The targets of the last frame (one per inside vertex that got one).
+    pub fn targets(&self) -> &[Target] {
+        &self.targets
+    }
+
+    /// The last frame's response.
+    pub fn response(&self) -> &Response {
+        &self.response
+    }
+
+    /// Moves the last response out (the next frame allocates its buffers again).
+    pub fn take(&mut self) -> Response {
+        std::mem::take(&mut self.response)
+    }
+
+    /// Computes the response to `analysis` (an analysis of `mesh`, with topology `topo`).
+    pub fn run(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        analysis: &Analysis,
+        settings: &ResponseSettings,
+    ) -> Result<&Response, ResponseError> {
+        let t0 = Instant::now();
+        let (nv, nt) = (mesh.vertex_count(), mesh.triangle_count());
+        if analysis.vertices != nv || analysis.triangles != nt || topo.tri_component.len() != nt {
+            return Err(ResponseError::MeshMismatch {
+                analysis_vertices: analysis.vertices,
+                analysis_triangles: analysis.triangles,
+                mesh_vertices: nv,
+                mesh_triangles: nt,
+            });
+        }
+        if self.mesh_key != Some(key(mesh)) {
+            self.set_mesh(mesh, topo);
+        }
+        let out = &mut self.response;
+        out.issues.clear();
+        out.targets = 0;
+        out.samples = 0;
+        out.pushed_paths = 0;
+        reset(&mut out.forces, nv, [0.0; 3]);
+        reset(&mut out.displacements, nv, [0.0; 3]);
+        reset(&mut out.flags, nv, 0);
+        reset(&mut self.acc, nv, [0.0; 3]);
+        reset(&mut self.dsum, nv, [0.0; 3]);
+        reset(&mut self.dcount, nv, 0);
+        self.targets.clear();
+
+        // Correspondence and targets (and the sample-point forces of vertex-free regions).
+        let mut t_sample = 0.0;
+        for path in &analysis.paths {
+            if matches!(path.kind, PathKind::II | PathKind::BI) {
+                continue;
+            }
+            if let Err(error) = check_path(analysis, path, nv, nt) {
+                out.issues.push(PathIssue {
+                    path: path.id,
+                    error,
+                });
+                continue;
+            }
+            let partner = &analysis.paths[path.partner];
+            let component = side_component(topo, partner);
+            let count = settings.center_count(path.segment_tris.len().max(1));
+            let fit =
+                rbf::sample_centers(path, partner, count, &mut self.centers, &mut self.values)
+                    .and_then(|()| RbfFit::fit(path.id, &self.centers, &self.values, settings));
+            let fit = match fit {
+                Ok(f) => f,
+                Err(e) => {
+                    out.issues.push(PathIssue {
+                        path: path.id,
+                        error: e.into(),
+                    });
+                    continue;
+                }
+            };
+            if path.inside_vertices.is_empty() {
+                let ts = Instant::now();
+                out.samples += forces::apply_sample_forces(
+                    &mut self.acc,
+                    mesh,
+                    topo,
+                    &self.locator,
+                    &fit,
+                    path,
+                    component,
+                    settings,
+                    &mut self.tri_seen,
+                );
+                t_sample += ms(ts, Instant::now());
+            } else {
+                targets::compute_targets(
+                    mesh,
+                    topo,
+                    &self.locator,
+                    &fit,
+                    &self.vertex_uvs,
+                    &path.inside_vertices,
+                    path.id as u32,
+                    component,
+                    &mut self.targets,
+                );
+            }
+        }
+        out.targets = self.targets.len();
+        let t1 = Instant::now();
+
+        // Eq. 4 forces and displacements.
+        forces::apply_target_forces(&mut self.acc, mesh, &self.targets, settings);
+        displace::accumulate(
+            mesh,
+            &self.targets,
+            settings.displacement_fraction,
+            &mut self.dsum,
+            &mut self.dcount,
+        );
+        displace::finish(&self.dsum, &self.dcount, &mut out.displacements);
+        let t2 = Instant::now();
+
+        // BI/BI boundary push.
+        for path in &analysis.paths {
+            if path.kind != PathKind::BI {
+                continue;
+            }
+            if let Err(error) = check_path(analysis, path, nv, nt) {
+                out.issues.push(PathIssue {
+                    path: path.id,
+                    error,
+                });
+                continue;
+            }
+            let partner = &analysis.paths[path.partner];
+            if partner.kind != PathKind::BI || partner.id == path.id {
+                continue;
+            }
+            let field = self
+                .field
+                .get_or_insert_with(|| BoundaryField::build(mesh, topo));
+            let f = boundary_push::average_over_path(mesh, topo, field, partner, settings);
+            boundary_push::segment_vertices(mesh, path, &mut self.va);
+            boundary_push::segment_vertices(mesh, partner, &mut self.vb);
+            if self.va.is_empty() || self.vb.is_empty() {
+                continue;
+            }
+            let back = -(self.va.len() as f64) / self.vb.len() as f64;
+            for &v in &self.va {
+                let a = &mut self.acc[v as usize];
+                for k in 0..3 {
+                    a[k] += f[k];
+                }
+                out.flags[v as usize] |= BOUNDARY_PUSH;
+            }
+            for &v in &self.vb {
+                let a = &mut self.acc[v as usize];
+                for k in 0..3 {
+                    a[k] += back * f[k];
+                }
+                out.flags[v as usize] |= BOUNDARY_PUSH;
+            }
+            out.pushed_paths += 1;
+        }
+        for (o, a) in out.forces.iter_mut().zip(&self.acc) {
+            *o = [a[0] as f32, a[1] as f32, a[2] as f32];
+        }
+        let t3 = Instant::now();
+
+        // CCD-disable mask.
+        masks::mark_inside(analysis, &mut out.flags);
+        masks::mark_band(
+            mesh,
+            topo,
+            analysis,
+            settings,
+            &mut out.flags,
+            &mut self.band,
+        );
+        let t4 = Instant::now();
+
+        out.timings = ResponseTimings {
+            correspondence: ms(t0, t1) - t_sample,
+            forces: ms(t1, t2) + t_sample,
+            boundary: ms(t2, t3),
+            masks: ms(t3, t4),
+            total: ms(t0, t4),
+        };
+        Ok(&self.response)
+    }
+}
+
+fn key(mesh: &Mesh) -> (usize, usize, usize) {
+    (mesh.vertex_count(), mesh.triangle_count(), mesh.uvs.len())
+}
+
+fn ms(a: Instant, b: Instant) -> f64 {
+    (b - a).as_secs_f64() * 1e3
+}
+
+fn reset<T: Copy>(v: &mut Vec<T>, n: usize, x: T) {
+    v.clear();
+    v.resize(n, x);
+}
+
+/// The cloth piece holding `path` (the side its points lie on).
+fn side_component(topo: &Topology, path: &Path) -> u32 {
+    let t = path
+        .segment_tris
+        .first()
+        .copied()
+        .or_else(|| path.points.first().map(|p| p.tri))
+        .unwrap_or(0);
+    topo.tri_component[t as usize]
+}
+
+/// Every index of `path` (and its partner) in range.
+fn check_path(analysis: &Analysis, path: &Path, nv: usize, nt: usize) -> Result<(), ResponseError> {
+    let bad = |what| ResponseError::BadIndex {
+        path: path.id,
+        what,
+    };
+    let Some(partner) = analysis.paths.get(path.partner) else {
+        return Err(bad("partner"));
+    };
+    for p in [path, partner] {
+        if p.segment_tris.iter().any(|&t| t as usize >= nt) {
+            return Err(bad("a segment triangle"));
+        }
+        if p.points.iter().any(|q| q.tri as usize >= nt) {
+            return Err(bad("a point's triangle"));
+        }
+        if p.segment_tris.is_empty() && p.points.is_empty() {
+            return Err(bad("an empty path"));
+        }
+    }
+    if path.inside_vertices.iter().any(|&v| v as usize >= nv) {
+        return Err(bad("an inside vertex"));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::response::test_meshes::closed_pair;
+    use crate::response::{INSIDE, NEAR_PATH};
+
+    fn total(f: &[[f32; 3]]) -> [f64; 3] {
+        let mut s = [0.0; 3];
+        for v in f {
+            for k in 0..3 {
+                s[k] += v[k] as f64;
+            }
+        }
+        s
+    }
+
+    #[test]
+    fn closed_pair_targets_move_inside_vertices_toward_the_partner_side() {
+        let (mesh, topo, a) = closed_pair(17);
+        let s = ResponseSettings::default();
+        let mut r = Responder::default();
+        let resp = r.run(&mesh, &topo, &a, &s).unwrap().clone();
+        assert!(resp.issues.is_empty(), "{:?}", resp.issues);
+        let n_inside = a.paths[0].inside_vertices.len() + a.paths[1].inside_vertices.len();
+        assert!(n_inside > 10);
+        assert_eq!(resp.targets, n_inside);
+        for t in r.targets() {
+            let x = mesh.positions[t.vertex as usize];
+            let side = topo.tri_component[topo.vertex_tris(t.vertex)[0] as usize];
+            let target_side = topo.tri_component[t.at.tri as usize];
+            assert_ne!(side, target_side, "a target must be on the partner sheet");
+            // The partner sheet at the same uv (the correspondence is the identity here).
+            let uv = mesh.vertex_uvs()[t.vertex as usize];
+            assert!((t.uv[0] - uv[0]).abs() < 1e-6 && (t.uv[1] - uv[1]).abs() < 1e-6);
+            let expect_z = if side == 0 {
+                1.0
+            } else if ((uv[0] - 0.5).powi(2) + (uv[1] - 0.5).powi(2)).sqrt() < 0.25 {
+                2.0
+            } else {
+                // Between bump and path: sheet A's slope, somewhere in [0, 2].
+                t.world[2]
+            };
+            assert!((t.world[2] - expect_z).abs() < 1e-6, "{t:?}");
+            assert!((t.world[0] - x[0]).abs() < 1e-6 && (t.world[1] - x[1]).abs() < 1e-6);
+            // Force toward the target, displacement more than half-way.
+            let f = resp.forces[t.vertex as usize];
+            let d = resp.displacements[t.vertex as usize];
+            let gap = t.world[2] - x[2];
+            if gap.abs() > 1e-9 {
+                assert!(
+                    (f[2] as f64) * gap > 0.0,
+                    "force points away from the target"
+                );
+                let frac = d[2] as f64 / gap;
+                assert!(frac > 0.5 && frac < 1.0, "{frac}");
+            }
+        }
+        // The raised centre of A is pushed down, B's centre pulled up.
+        let centre_a = 8 * 17 + 8;
+        let centre_b = 17 * 17 + centre_a;
+        assert!(resp.forces[centre_a][2] < 0.0);
+        assert!(resp.forces[centre_b][2] > 0.0);
+        // Flags: inside vertices INSIDE, the band NEAR_PATH, the corners nothing.
+        for p in &a.paths {
+            for &v in &p.inside_vertices {
+                assert!(resp.flags[v as usize] & INSIDE != 0);
+            }
+        }
+        for pair in &a.intersecting_pairs {
+            for &t in pair {
+                for v in mesh.triangles[t as usize] {
+                    assert!(resp.flags[v as usize] & NEAR_PATH != 0);
+                }
+            }
+        }
+        assert_eq!(resp.flags[0], 0);
+        assert_eq!(resp.flags[17 * 17], 0);
+        assert_eq!(resp.forces[0], [0.0; 3]);
+    }
+
+    #[test]
+    fn forces_conserve_momentum() {
+        let (mesh, topo, a) = closed_pair(17);
+        let s = ResponseSettings {
+            max_force: 1e9,
+            ..Default::default()
+        };
+        let resp = respond(&mesh, &topo, &a, &s).unwrap();
+        let sum = total(&resp.forces);
+        let scale: f64 = resp
+            .forces
+            .iter()
+            .map(|f| (f[0].abs() + f[1].abs() + f[2].abs()) as f64)
+            .sum();
+        assert!(scale > 1.0);
+        for k in 0..3 {
+            assert!(sum[k].abs() < 1e-6 * scale, "sum {sum:?}, scale {scale}");
+        }
+    }
+
+    #[test]
+    fn vertex_free_region_uses_samples_and_conserves_momentum() {
+        let (mesh, topo, mut a) = closed_pair(17);
+        // A tiny loop on each side inside a few triangles: no vertex inside.
+        for p in &mut a.paths {
+            let c = [0.53, 0.52];
+            for (i, q) in p.points.iter_mut().enumerate() {
+                let ang = i as f64 * std::f64::consts::TAU / 24.0;
+                q.uv = [c[0] + 0.02 * ang.cos(), c[1] + 0.02 * ang.sin()];
+            }
+            p.inside_vertices.clear();
+            let comp = p.id as u32;
+            let loc = UvLocator::build(&mesh);
+            for (i, q) in p.points.iter_mut().enumerate() {
+                q.tri = loc.locate(&mesh, &topo, q.uv, comp).unwrap().tri;
+                p.segment_tris[i] = q.tri;
+            }
+        }
+        let resp = respond(&mesh, &topo, &a, &ResponseSettings::default()).unwrap();
+        assert_eq!(resp.targets, 0);
+        assert!(resp.samples >= 2, "{}", resp.samples);
+        let sum = total(&resp.forces);
+        assert!(sum.iter().all(|x| x.abs() < 1e-4), "{sum:?}");
+        // A's sample sits on the bump (z = 2), B's target is at z = 1: A is pushed down.
+        let za: f64 = resp.forces[..17 * 17].iter().map(|f| f[2] as f64).sum();
+        assert!(za < 0.0);
+    }
+
+    #[test]
+    fn mismatched_or_inconsistent_analysis_is_an_error_not_a_panic() {
+        let (mesh, topo, mut a) = closed_pair(9);
+        a.vertices += 1;
+        assert!(matches!(
+            respond(&mesh, &topo, &a, &ResponseSettings::default()),
+            Err(ResponseError::MeshMismatch { .. })
+        ));
+        a.vertices -= 1;
+        a.paths[0].inside_vertices.push(1_000_000);
+        a.paths[1].partner = 99;
+        let resp = respond(&mesh, &topo, &a, &ResponseSettings::default()).unwrap();
+        assert_eq!(resp.issues.len(), 2);
+        assert!(resp
+            .issues
+            .iter()
+            .all(|i| matches!(i.error, ResponseError::BadIndex { .. })));
+    }
+
+    /// Sheet A horizontal (`z = 0`), sheet B vertical (`y = 1`, `x` in `[1, 3]`): A's boundary
+    /// edge `x = 2` pierces B, B's boundary edge `x = 1` pierces A, a BI/BI pair along
+    /// `y = 1, z = 0, x in [1, 2]`.
+    fn bi_bi() -> (Mesh, Topology, Analysis) {
+        use crate::gia::{Feature, PathPoint};
+        use crate::response::test_meshes::push_sheet;
+        let mut mesh = Mesh::default();
+        push_sheet(&mut mesh, 9, |_, _| 0.0);
+        let nb = mesh.vertex_count();
+        push_sheet(&mut mesh, 9, |_, _| 0.0);
+        for p in &mut mesh.positions[nb..] {
+            let (u, v) = (p[0] / 2.0, p[1] / 2.0);
+            *p = [1.0 + 2.0 * u, 1.0, 2.0 * v - 1.0];
+        }
+        let topo = Topology::build(&mesh).unwrap();
+        let loc = UvLocator::build(&mesh);
+        let path = |id: usize, comp: u32, uv_of: &dyn Fn(f64) -> [f64; 2]| {
+            let xs: Vec<f64> = (0..=6).map(|i| 1.0 + i as f64 / 6.0).collect();
+            let points: Vec<PathPoint> = xs
+                .iter()
+                .map(|&x| {
+                    let uv = uv_of(x);
+                    let at = loc.locate(&mesh, &topo, uv, comp).unwrap();
+                    PathPoint {
+                        feature: Feature::EdgeFace { edge: 0, face: 0 },
+                        world: [x, 1.0, 0.0],
+                        uv,
+                        tri: at.tri,
+                    }
+                })
+                .collect();
+            let segment_tris = points
+                .windows(2)
+                .map(|w| {
+                    let m = [
+                        (w[0].uv[0] + w[1].uv[0]) / 2.0,
+                        (w[0].uv[1] + w[1].uv[1]) / 2.0,
+                    ];
+                    loc.locate(&mesh, &topo, m, comp).unwrap().tri
+                })
+                .collect();
+            Path {
+                id,
+                kind: PathKind::BI,
+                partner: 1 - id,
+                split_from: None,
+                closed: false,
+                partner_point: (0..7).collect(),
+                segments: (0..6).collect(),
+                segment_tris,
+                points,
+                loop_vertices: vec![],
+                boundary_ends: 1,
+                inside_vertices: vec![],
+            }
+        };
+        let pa = path(0, 0, &|x| [x / 2.0, 0.5]);
+        let pb = path(1, 1, &|x| [(x - 1.0) / 2.0, 0.5]);
+        let mut pairs: Vec<[u32; 2]> = pa
+            .segment_tris
+            .iter()
+            .zip(&pb.segment_tris)
+            .map(|(&a, &b)| [a.min(b), a.max(b)])
+            .collect();
+        pairs.sort_unstable();
+        pairs.dedup();
+        let a = Analysis {
+            vertices: mesh.vertex_count(),
+            triangles: mesh.triangle_count(),
+            components: 2,
+            intersecting_pairs: pairs,
+            paths: vec![pa, pb],
+            ..Default::default()
+        };
+        (mesh, topo, a)
+    }
+
+    #[test]
+    fn bi_bi_pushes_each_sheet_off_the_other_and_conserves_momentum() {
+        let (mesh, topo, a) = bi_bi();
+        let resp = respond(&mesh, &topo, &a, &ResponseSettings::default()).unwrap();
+        assert!(resp.issues.is_empty(), "{:?}", resp.issues);
+        assert_eq!(resp.pushed_paths, 2);
+        let sum = total(&resp.forces);
+        assert!(sum.iter().all(|x| x.abs() < 1e-4), "{sum:?}");
+        let nb = 81;
+        let mut pushed = 0;
+        for (v, (f, &fl)) in resp.forces.iter().zip(&resp.flags).enumerate() {
+            if fl & BOUNDARY_PUSH == 0 {
+                assert_eq!(*f, [0.0; 3], "vertex {v} has a force but no flag");
+                continue;
+            }
+            pushed += 1;
+            assert_eq!(fl & INSIDE, 0);
+            // A moves toward -x (its edge x = 2 back across B's edge x = 1), B toward +x.
+            if v < nb {
+                assert!(f[0] < 0.0, "A vertex {v}: {f:?}");
+            } else {
+                assert!(f[0] > 0.0, "B vertex {v}: {f:?}");
+            }
+            assert!(f[1].abs() < 1e-6 && f[2].abs() < 1e-6, "{f:?}");
+        }
+        assert!(pushed >= 8);
+    }
+}

@@ -1,0 +1,219 @@
+//! Gains and tolerances of the collision response, in one struct with a [`Default`], loadable
+//! from TOML.
+//!
+//! # Units
+//! - *world units*: whatever the mesh positions are in (metres for most simulators).
+//! - *uv units*: the parameter domain's units (the `vt` coordinates of an OBJ).
+//! - *force units*: world units times the simulator's mass and time scale. The response only
+//!   promises that a force is `stiffness` times a world distance, capped at `max_force`; the
+//!   simulator multiplies by its own time step and inverse mass.
+
+use serde::{Deserialize, Serialize};
+
+/// Everything the response can be tuned with. Every field has a default (see [`Default`]), so a
+/// TOML file may set only the fields it changes:
+///
+/// ```
+/// let s = untangle::response::ResponseSettings::from_toml_str("stiffness = 50.0").unwrap();
+/// assert_eq!(s.stiffness, 50.0);
+/// assert_eq!(s.max_force, untangle::response::ResponseSettings::default().max_force);
+/// ```
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ResponseSettings {
+    /// `k` of the paper's eq. 4: force per world unit of distance between an inside point and its
+    /// target (force units / world unit).
+    pub stiffness: f64,
+    /// `F_max` of eq. 4: the largest force magnitude on one point (force units).
+    pub max_force: f64,
+    /// `k` of the boundary push (eq. 6): force per uv unit of distance to the cloth boundary
+    /// (force units / uv unit).
+    pub boundary_stiffness: f64,
+    /// `F_max` of the boundary push (force units).
+    pub boundary_max_force: f64,
+    /// The CCD band: vertices within this many edge rings of an intersecting triangle's vertices
+    /// get [`crate::response::NEAR_PATH`].
+    pub band_rings: u32,
+    /// The CCD band, metric part: vertices within this world distance (measured along mesh edges)
+    /// of an intersecting triangle's vertices also get `NEAR_PATH`. `0` switches it off.
+    pub band_width: f64,
+    /// Fewest RBF centers on a path (never below 3, whatever is set here).
+    pub min_centers: usize,
+    /// Most RBF centers on a path.
+    pub max_centers: usize,
+    /// Arc-length spacing of RBF centers, in multiples of the path's mean segment length (so the
+    /// count grows with the path's length measured in the mesh's resolution):
+    /// `count = clamp(ceil(segments / center_spacing), min_centers, max_centers)`.
+    pub center_spacing: f64,
+    /// Size of the jitter added to collinear RBF centers, as a fraction of the path's arc length
+    /// in uv (dimensionless).
+    pub jitter: f64,
+    /// Centers count as collinear when the smaller principal axis of their spread is below this
+    /// fraction of the larger one (dimensionless; a conditioning threshold of the linear system,
+    /// not a geometric decision).
+    pub collinear_ratio: f64,
+    /// How many times to jitter (each time twice as strongly) before giving up on a path.
+    pub jitter_attempts: u32,
+    /// Direct displacement: inside vertices move this fraction of the way to their targets
+    /// ("a bit more than half-way").
+    pub displacement_fraction: f64,
+    /// Seed of the deterministic sampling (sample points in inside regions without vertices,
+    /// jitter).
+    pub seed: u64,
+    /// Attempts to draw a sample point inside the path in one triangle of a vertex-free region.
+    pub sample_tries: u32,
+    /// `untangle resolve`: edge-length relaxation passes per iteration.
+    pub relax_iterations: u32,
+    /// `untangle resolve`: how freely vertices without flags (far from any intersection) move
+    /// during relaxation, relative to flagged ones (0 = pinned, 1 = as free).
+    pub far_mobility: f64,
+    /// `untangle resolve`, force mode: a vertex moves `force_step * F / stiffness` world units per
+    /// iteration (so an unsaturated force moves it that fraction of the way to its target).
+    pub force_step: f64,
+}
+
+impl Default for ResponseSettings {
+    fn default() -> Self {
+        ResponseSettings {
+            stiffness: 100.0,
+            max_force: 10.0,
+            boundary_stiffness: 100.0,
+            boundary_max_force: 10.0,
+            band_rings: 1,
+            band_width: 0.0,
+            min_centers: 5,
+            max_centers: 30,
+            center_spacing: 2.0,
+            jitter: 1e-3,
+            collinear_ratio: 1e-6,
+            jitter_attempts: 6,
+            displacement_fraction: 0.6,
+            seed: 0x5eed_c10f,
+            sample_tries: 32,
+            relax_iterations: 4,
+            far_mobility: 0.05,
+            force_step: 0.6,
+        }
+    }
+}
+
+/// Why settings could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum SettingsError {
+    /// The TOML text does not parse or names an unknown field.
+    #[error("bad response settings: {0} (see `ResponseSettings` for the fields and their units)")]
+    Toml(#[from] toml::de::Error),
+    /// A field is out of its range.
+    #[error("bad response settings: `{field}` {why}")]
+    Range {
+        field: &'static str,
+        why: &'static str,
+    },
+    /// The file could not be read.
+    #[error("cannot read settings file {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+impl ResponseSettings {
+    /// Parses settings from TOML text (missing fields take their defaults) and checks them.
+    pub fn from_toml_str(text: &str) -> Result<Self, SettingsError> {
+        let s: ResponseSettings = toml::from_str(text)?;
+        s.check()?;
+        Ok(s)
+    }
+
+    /// Reads settings from a TOML file.
+    pub fn load(path: &std::path::Path) -> Result<Self, SettingsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_str(&text)
+    }
+
+    /// Checks every field's range.
+    pub fn check(&self) -> Result<(), SettingsError> {
+        let nonneg = |field, x: f64| {
+            if x.is_finite() && x >= 0.0 {
+                Ok(())
+            } else {
+                Err(SettingsError::Range {
+                    field,
+                    why: "must be a finite number >= 0",
+                })
+            }
+        };
+        nonneg("stiffness", self.stiffness)?;
+        nonneg("max_force", self.max_force)?;
+        nonneg("boundary_stiffness", self.boundary_stiffness)?;
+        nonneg("boundary_max_force", self.boundary_max_force)?;
+        nonneg("band_width", self.band_width)?;
+        nonneg("jitter", self.jitter)?;
+        nonneg("collinear_ratio", self.collinear_ratio)?;
+        nonneg("displacement_fraction", self.displacement_fraction)?;
+        nonneg("far_mobility", self.far_mobility)?;
+        nonneg("force_step", self.force_step)?;
+        if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
+            return Err(SettingsError::Range {
+                field: "center_spacing",
+                why: "must be a finite number > 0",
+            });
+        }
+        if self.max_centers < self.min_centers.max(3) {
+            return Err(SettingsError::Range {
+                field: "max_centers",
+                why: "must be at least min_centers and at least 3",
+            });
+        }
+        if self.max_centers > 1000 {
+            return Err(SettingsError::Range {
+                field: "max_centers",
+                why: "must be at most 1000 (the RBF system is dense)",
+            });
+        }
+        Ok(())
+    }
+
+    /// The number of RBF centers for a path of `segments` segments.
+    pub(crate) fn center_count(&self, segments: usize) -> usize {
+        let lo = self.min_centers.max(3);
+        let hi = self.max_centers.max(lo);
+        let n = (segments as f64 / self.center_spacing).ceil();
+        (n.clamp(lo as f64, hi as f64)) as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let d = ResponseSettings::default();
+        let text = toml::to_string(&d).unwrap();
+        assert_eq!(ResponseSettings::from_toml_str(&text).unwrap(), d);
+    }
+
+    #[test]
+    fn unknown_field_and_bad_range_are_named() {
+        let e = ResponseSettings::from_toml_str("stifness = 3.0").unwrap_err();
+        assert!(e.to_string().contains("stifness"), "{e}");
+        let e = ResponseSettings::from_toml_str("max_force = -1.0").unwrap_err();
+        assert!(e.to_string().contains("max_force"), "{e}");
+        let e = ResponseSettings::from_toml_str("min_centers = 10\nmax_centers = 8").unwrap_err();
+        assert!(e.to_string().contains("max_centers"), "{e}");
+    }
+
+    #[test]
+    fn center_count_is_bounded_and_never_below_three() {
+        let mut s = ResponseSettings::default();
+        assert_eq!(s.center_count(1), 5);
+        assert_eq!(s.center_count(20), 10);
+        assert_eq!(s.center_count(10_000), 30);
+        s.min_centers = 0;
+        assert_eq!(s.center_count(0), 3);
+    }
+}
