@@ -15,5 +15,6 @@
 pub mod gia;
 pub mod io;
 pub mod mesh;
+pub mod resolve;
 pub mod response;
 pub mod scenes;

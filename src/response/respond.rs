@@ -609,3 +609,28 @@ mod tests {
         assert!(pushed >= 8);
     }
 }
+
+#[cfg(test)]
+mod with_core {
+    use super::*;
+    use crate::response::test_meshes::two_sheets;
+
+    #[test]
+    fn real_analysis_of_a_bump_through_a_sheet() {
+        let mesh = two_sheets(17, 2.0);
+        let topo = Topology::build(&mesh).unwrap();
+        let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
+        eprintln!(
+            "pairs {} paths {:?}",
+            a.intersecting_pairs.len(),
+            a.paths
+                .iter()
+                .map(|p| (p.kind, p.partner, p.points.len(), p.inside_vertices.len()))
+                .collect::<Vec<_>>()
+        );
+        let resp = respond(&mesh, &topo, &a, &ResponseSettings::default()).unwrap();
+        eprintln!("targets {} issues {:?}", resp.targets, resp.issues);
+        assert!(resp.issues.is_empty());
+        assert!(resp.targets > 0);
+    }
+}

@@ -67,6 +67,14 @@ pub struct ResponseSettings {
     /// `untangle resolve`: how freely vertices without flags (far from any intersection) move
     /// during relaxation, relative to flagged ones (0 = pinned, 1 = as free).
     pub far_mobility: f64,
+    /// `untangle resolve`: how freely the vertices the correction just moved take part in the
+    /// relaxation (0 = they stay where the correction put them; 1 = as free as the band). The
+    /// input's edge lengths describe the tangled shape, so relaxing the corrected vertices fully
+    /// would pull them back.
+    pub moved_mobility: f64,
+    /// `untangle resolve`: once intersection-free, this many more relaxation rounds, each kept
+    /// only if the mesh stays intersection-free (halving the step after a rejected one).
+    pub polish_rounds: u32,
     /// `untangle resolve`, force mode: a vertex moves `force_step * F / stiffness` world units per
     /// iteration (so an unsaturated force moves it that fraction of the way to its target).
     pub force_step: f64,
@@ -92,6 +100,8 @@ impl Default for ResponseSettings {
             sample_tries: 32,
             relax_iterations: 4,
             far_mobility: 0.05,
+            moved_mobility: 0.1,
+            polish_rounds: 12,
             force_step: 0.6,
         }
     }
@@ -155,6 +165,7 @@ impl ResponseSettings {
         nonneg("collinear_ratio", self.collinear_ratio)?;
         nonneg("displacement_fraction", self.displacement_fraction)?;
         nonneg("far_mobility", self.far_mobility)?;
+        nonneg("moved_mobility", self.moved_mobility)?;
         nonneg("force_step", self.force_step)?;
         if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
             return Err(SettingsError::Range {

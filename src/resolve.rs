@@ -1,0 +1,505 @@
+//! Offline untangling of a modelled garment (`untangle resolve`): analyse, apply the response,
+//! relax edge lengths toward the input's, repeat until the analysis finds no intersecting pair.
+//!
+//! Each iteration:
+//! 1. [`crate::gia::Analyzer`] finds the paths and inside regions.
+//! 2. The [`crate::response::Responder`] computes forces, displacements and flags.
+//! 3. The correction is applied: in [`Mode::Displace`] every inside vertex moves by its
+//!    displacement (a bit more than half-way to its target); in [`Mode::Forces`] every vertex
+//!    moves by `force_step * F / stiffness` (so an unsaturated force moves a vertex that
+//!    fraction of the way to its target). BI/BI boundary-push forces are applied the same way
+//!    in both modes.
+//! 4. `relax_iterations` Gauss-Seidel passes over the edges pull each edge toward its length
+//!    in the input mesh. Flagged vertices (and vertices moved this iteration) are fully mobile;
+//!    the rest move `far_mobility` as much, so cloth far from any intersection barely moves.
+//!
+//! The mesh with the fewest intersecting pairs seen is kept and returned (the last one wins
+//! ties, since it has been relaxed more).
+
+use crate::gia::{Analysis, Analyzer, GiaError, PathKind};
+use crate::mesh::{validate, Mesh, MeshError, Topology};
+use crate::response::{Responder, ResponseError, ResponseSettings, BOUNDARY_PUSH};
+use serde::Serialize;
+
+/// How corrections are applied.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Move vertices along the eq. 4 penalty forces.
+    #[default]
+    Forces,
+    /// Direct separation: move inside vertices a bit more than half-way to their targets.
+    Displace,
+}
+
+/// What to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolveOptions {
+    /// Most analyse/correct/relax iterations.
+    pub max_iters: usize,
+    pub mode: Mode,
+    pub settings: ResponseSettings,
+}
+
+impl Default for ResolveOptions {
+    fn default() -> Self {
+        ResolveOptions {
+            max_iters: 100,
+            mode: Mode::Forces,
+            settings: ResponseSettings::default(),
+        }
+    }
+}
+
+/// Path counts by kind, named as the paper names them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct KindCounts {
+    pub CLOSED: usize,
+    pub LL: usize,
+    pub BLI: usize,
+    pub BLB: usize,
+    pub BB: usize,
+    pub BI: usize,
+    pub II: usize,
+}
+
+impl KindCounts {
+    /// Counts the paths of `analysis` by kind.
+    pub fn of(analysis: &Analysis) -> Self {
+        let c = analysis.kind_counts();
+        let at = |k: PathKind| c[PathKind::ALL.iter().position(|&x| x == k).unwrap_or(0)];
+        KindCounts {
+            CLOSED: at(PathKind::Closed),
+            LL: at(PathKind::LL),
+            BLI: at(PathKind::BLI),
+            BLB: at(PathKind::BLB),
+            BB: at(PathKind::BB),
+            BI: at(PathKind::BI),
+            II: at(PathKind::II),
+        }
+    }
+}
+
+/// One iteration, as `--json` prints it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IterationReport {
+    /// 0-based; iteration `i` reports the analysis of the mesh after `i` corrections.
+    pub iteration: usize,
+    pub intersecting_pairs: usize,
+    pub paths: KindCounts,
+    /// Inside vertices that got a target.
+    pub targets: usize,
+    /// Paths the response had to skip (with reasons in `issues`).
+    pub skipped_paths: usize,
+    pub issues: Vec<String>,
+    /// Largest vertex move of this iteration's correction (world units).
+    pub max_move: f64,
+    /// Milliseconds spent analysing and responding.
+    pub analysis_ms: f64,
+    pub response_ms: f64,
+}
+
+/// The result of [`resolve`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolveOutcome {
+    /// The best mesh seen (fewest intersecting pairs); same topology and uvs as the input.
+    pub mesh: Mesh,
+    pub summary: ResolveSummary,
+}
+
+/// The final summary line of `--json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ResolveSummary {
+    /// Whether the returned mesh is free of intersections.
+    pub clean: bool,
+    /// Iterations run (analyses made).
+    pub iterations: usize,
+    /// The iteration whose mesh is returned.
+    pub best_iteration: usize,
+    pub initial_pairs: usize,
+    pub final_pairs: usize,
+    /// RMS of the relative edge-length change against the input.
+    pub rms_edge_change: f64,
+    /// RMS vertex displacement against the input, as a fraction of the bounding-box diagonal.
+    pub rms_displacement: f64,
+    /// Largest vertex displacement against the input, same units.
+    pub max_displacement: f64,
+    pub mode: Mode,
+}
+
+/// Why `resolve` could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ResolveError {
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Analysis(#[from] GiaError),
+    #[error(transparent)]
+    Response(#[from] ResponseError),
+    #[error("bad response settings: {0}")]
+    Settings(String),
+}
+
+/// Untangles `mesh`; `on_iteration` sees each iteration's report (progress bars, JSON lines).
+pub fn resolve(
+    mesh: &Mesh,
+    opts: &ResolveOptions,
+    mut on_iteration: impl FnMut(&IterationReport),
+) -> Result<ResolveOutcome, ResolveError> {
+    validate(mesh)?;
+    opts.settings
+        .check()
+        .map_err(|e| ResolveError::Settings(e.to_string()))?;
+    let topo = Topology::build(mesh)?;
+    let rest: Vec<f64> = topo
+        .edges
+        .iter()
+        .map(|&[a, b]| dist(mesh.positions[a as usize], mesh.positions[b as usize]))
+        .collect();
+    let mut cur = mesh.clone();
+    let mut best = mesh.positions.clone();
+    let mut best_pairs = usize::MAX;
+    let mut best_iteration = 0;
+    let mut initial_pairs = 0;
+    let mut analyzer = Analyzer::default();
+    let mut responder = Responder::default();
+    let mut mobility = vec![0.0f64; mesh.vertex_count()];
+    let mut iterations = 0;
+    let s = &opts.settings;
+    let max_iters = opts.max_iters.max(1);
+    let t0 = std::time::Instant::now();
+    let mut analysis = analyzer.run(&cur, &topo)?;
+    let mut analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut corrected: Vec<[f64; 3]> = Vec::new();
+    let mut trial = cur.clone();
+    for it in 0..max_iters {
+        iterations = it + 1;
+        let pairs = analysis.intersecting_pairs.len();
+        if it == 0 {
+            initial_pairs = pairs;
+        }
+        if pairs <= best_pairs {
+            best_pairs = pairs;
+            best.clone_from(&cur.positions);
+            best_iteration = it;
+        }
+        let mut report = IterationReport {
+            iteration: it,
+            intersecting_pairs: pairs,
+            paths: KindCounts::of(&analysis),
+            targets: 0,
+            skipped_paths: 0,
+            issues: vec![],
+            max_move: 0.0,
+            analysis_ms,
+            response_ms: 0.0,
+        };
+        if pairs == 0 || it + 1 == max_iters {
+            on_iteration(&report);
+            if pairs == 0 && it > 0 {
+                polish(
+                    &mut cur,
+                    &mut trial,
+                    &topo,
+                    &rest,
+                    &mobility,
+                    s,
+                    &mut analyzer,
+                )?;
+                best.clone_from(&cur.positions);
+            }
+            break;
+        }
+        let resp = responder.run(&cur, &topo, &analysis, s)?;
+        report.targets = resp.targets;
+        report.skipped_paths = resp.issues.len();
+        report.issues = resp.issues.iter().map(|i| i.error.to_string()).collect();
+        report.response_ms = resp.timings.total;
+        report.max_move = apply_correction(&mut cur.positions, resp, opts.mode, s, &mut mobility);
+        on_iteration(&report);
+
+        // Relax; if relaxing re-tangles a mesh the correction had made clean, relax less.
+        corrected.clone_from(&cur.positions);
+        relax(
+            &mut cur.positions,
+            &topo,
+            &rest,
+            &mobility,
+            s.relax_iterations,
+        );
+        let t0 = std::time::Instant::now();
+        let relaxed = analyzer.run(&cur, &topo)?;
+        if relaxed.is_clean() {
+            analysis = relaxed;
+        } else {
+            trial.positions.clone_from(&corrected);
+            let unrelaxed = analyzer.run(&trial, &topo)?;
+            if unrelaxed.is_clean() {
+                // Keep the most relaxed blend that stays clean.
+                let mut accepted = unrelaxed;
+                for t in [0.5, 0.25, 0.125] {
+                    for ((p, c), r) in trial
+                        .positions
+                        .iter_mut()
+                        .zip(&corrected)
+                        .zip(&cur.positions)
+                    {
+                        for k in 0..3 {
+                            p[k] = c[k] + t * (r[k] - c[k]);
+                        }
+                    }
+                    let a = analyzer.run(&trial, &topo)?;
+                    if a.is_clean() {
+                        accepted = a;
+                        break;
+                    }
+                    trial.positions.clone_from(&corrected);
+                }
+                std::mem::swap(&mut cur.positions, &mut trial.positions);
+                analysis = accepted;
+            } else if unrelaxed.intersecting_pairs.len() < relaxed.intersecting_pairs.len() {
+                cur.positions.clone_from(&corrected);
+                analysis = unrelaxed;
+            } else {
+                analysis = relaxed;
+            }
+        }
+        analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
+    }
+    let mut out = cur;
+    out.positions = best;
+    let summary = summarize(
+        mesh,
+        &out,
+        &topo,
+        &rest,
+        iterations,
+        best_iteration,
+        initial_pairs,
+        best_pairs,
+        opts.mode,
+    );
+    Ok(ResolveOutcome { mesh: out, summary })
+}
+
+/// Once clean: further relaxation rounds over the region the corrections touched, each kept
+/// only if the mesh stays intersection-free, to bring edge lengths back toward the input's.
+fn polish(
+    cur: &mut Mesh,
+    trial: &mut Mesh,
+    topo: &Topology,
+    rest: &[f64],
+    mobility: &[f64],
+    s: &ResponseSettings,
+    analyzer: &mut Analyzer,
+) -> Result<(), ResolveError> {
+    let mob: Vec<f64> = mobility
+        .iter()
+        .map(|&m| if m > s.far_mobility { 1.0 } else { m })
+        .collect();
+    let mut t = 1.0;
+    for _ in 0..s.polish_rounds {
+        trial.positions.clone_from(&cur.positions);
+        relax(&mut trial.positions, topo, rest, &mob, s.relax_iterations);
+        if t < 1.0 {
+            for (p, c) in trial.positions.iter_mut().zip(&cur.positions) {
+                for k in 0..3 {
+                    p[k] = c[k] + t * (p[k] - c[k]);
+                }
+            }
+        }
+        if analyzer.run(trial, topo)?.is_clean() {
+            std::mem::swap(&mut cur.positions, &mut trial.positions);
+        } else {
+            t *= 0.5;
+        }
+    }
+    Ok(())
+}
+
+/// Moves the vertices by the response; sets each vertex's relaxation mobility; returns the
+/// largest move.
+fn apply_correction(
+    x: &mut [[f64; 3]],
+    resp: &crate::response::Response,
+    mode: Mode,
+    s: &ResponseSettings,
+    mobility: &mut [f64],
+) -> f64 {
+    let force_gain = if s.stiffness > 0.0 {
+        s.force_step / s.stiffness
+    } else {
+        0.0
+    };
+    let push_gain = if s.boundary_stiffness > 0.0 {
+        s.force_step / s.boundary_stiffness
+    } else {
+        0.0
+    };
+    let mut max_move = 0.0f64;
+    for (v, p) in x.iter_mut().enumerate() {
+        let f = resp.forces[v].map(f64::from);
+        let flags = resp.flags[v];
+        let d = match mode {
+            Mode::Forces => f.map(|c| c * force_gain),
+            Mode::Displace if flags & BOUNDARY_PUSH != 0 => {
+                let d = resp.displacements[v].map(f64::from);
+                [0, 1, 2].map(|k| d[k] + f[k] * push_gain)
+            }
+            Mode::Displace => resp.displacements[v].map(f64::from),
+        };
+        for k in 0..3 {
+            p[k] += d[k];
+        }
+        let m = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        max_move = max_move.max(m);
+        mobility[v] = if m > 0.0 {
+            s.moved_mobility
+        } else if flags != 0 {
+            1.0
+        } else {
+            s.far_mobility
+        };
+    }
+    max_move
+}
+
+/// Gauss-Seidel passes over the edges toward their rest lengths, weighted by mobility.
+pub(crate) fn relax(
+    x: &mut [[f64; 3]],
+    topo: &Topology,
+    rest: &[f64],
+    mobility: &[f64],
+    passes: u32,
+) {
+    for _ in 0..passes {
+        for (e, &[a, b]) in topo.edges.iter().enumerate() {
+            let (a, b) = (a as usize, b as usize);
+            let (wa, wb) = (mobility[a], mobility[b]);
+            let w = wa + wb;
+            if w <= 0.0 {
+                continue;
+            }
+            let d = [x[b][0] - x[a][0], x[b][1] - x[a][1], x[b][2] - x[a][2]];
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if !(len > 0.0 && len.is_finite()) {
+                continue;
+            }
+            let c = (len - rest[e]) / len;
+            for k in 0..3 {
+                x[a][k] += wa / w * c * d[k];
+                x[b][k] -= wb / w * c * d[k];
+            }
+        }
+    }
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn summarize(
+    input: &Mesh,
+    out: &Mesh,
+    topo: &Topology,
+    rest: &[f64],
+    iterations: usize,
+    best_iteration: usize,
+    initial_pairs: usize,
+    final_pairs: usize,
+    mode: Mode,
+) -> ResolveSummary {
+    let mut e2 = 0.0;
+    for (e, &[a, b]) in topo.edges.iter().enumerate() {
+        let l = dist(out.positions[a as usize], out.positions[b as usize]);
+        if rest[e] > 0.0 {
+            e2 += ((l - rest[e]) / rest[e]).powi(2);
+        }
+    }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &input.positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let diag = dist(lo, hi).max(f64::MIN_POSITIVE);
+    let (mut d2, mut dmax) = (0.0, 0.0f64);
+    for (p, q) in input.positions.iter().zip(&out.positions) {
+        let d = dist(*p, *q);
+        d2 += d * d;
+        dmax = dmax.max(d);
+    }
+    let nv = input.vertex_count().max(1) as f64;
+    ResolveSummary {
+        clean: final_pairs == 0,
+        iterations,
+        best_iteration,
+        initial_pairs,
+        final_pairs,
+        rms_edge_change: (e2 / topo.edges.len().max(1) as f64).sqrt(),
+        rms_displacement: (d2 / nv).sqrt() / diag,
+        max_displacement: dmax / diag,
+        mode,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::response::test_meshes::two_sheets;
+
+    #[test]
+    fn relax_restores_rest_lengths_and_respects_mobility() {
+        let mut m = two_sheets(5, 0.0);
+        let topo = Topology::build(&m).unwrap();
+        let rest: Vec<f64> = topo
+            .edges
+            .iter()
+            .map(|&[a, b]| dist(m.positions[a as usize], m.positions[b as usize]))
+            .collect();
+        let orig = m.positions.clone();
+        m.positions[12][0] += 0.1;
+        m.positions[12][1] -= 0.05;
+        let mut mob = vec![0.0; m.vertex_count()];
+        mob[12] = 1.0;
+        relax(&mut m.positions, &topo, &rest, &mob, 50);
+        assert!(
+            dist(m.positions[12], orig[12]) < 1e-6,
+            "{:?}",
+            m.positions[12]
+        );
+        for v in (0..m.vertex_count()).filter(|&v| v != 12) {
+            assert_eq!(m.positions[v], orig[v]);
+        }
+    }
+
+    #[test]
+    fn bump_through_a_sheet_is_resolved_in_both_modes() {
+        for mode in [Mode::Displace, Mode::Forces] {
+            let mesh = two_sheets(17, 1.5);
+            let opts = ResolveOptions {
+                max_iters: 60,
+                mode,
+                ..Default::default()
+            };
+            let mut seen = vec![];
+            let out = resolve(&mesh, &opts, |r| seen.push(r.intersecting_pairs)).unwrap();
+            eprintln!("{mode:?}: {seen:?} {:?}", out.summary);
+            assert!(seen[0] > 0);
+            assert!(out.summary.clean, "{mode:?}: {:?}", out.summary);
+            let again = crate::gia::analyze(&out.mesh).unwrap();
+            assert!(again.is_clean());
+            assert_eq!(out.mesh.triangles, mesh.triangles);
+            assert_eq!(out.mesh.uvs, mesh.uvs);
+            // The corners of both sheets (far from the bump) do not move.
+            for v in [0, 16, 17 * 17 - 1, 17 * 17, 2 * 17 * 17 - 1] {
+                let d = dist(out.mesh.positions[v], mesh.positions[v]);
+                assert!(d < 1e-3, "vertex {v} moved {d}");
+            }
+        }
+    }
+}
