@@ -15,6 +15,7 @@
 pub mod gia;
 pub mod io;
 pub mod mesh;
+pub mod render;
 pub mod resolve;
 pub mod response;
 pub mod scenes;

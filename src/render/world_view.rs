@@ -1,0 +1,92 @@
+//! The world view: an orthographic projection from a fixed oblique direction (azimuth 35°,
+//! elevation 30°), triangles painted back to front with Lambert shading (inside regions
+//! tinted), then the intersection curves in their kinds' colours and the loop vertices.
+
+use super::{disc, fill_tri, kind_color, polyline, Fit, INSIDE_COLOR, LOOP_COLOR};
+use crate::gia::{Analysis, Feature};
+use crate::mesh::Mesh;
+use tiny_skia::Pixmap;
+
+const AZIMUTH: f64 = 35.0;
+const ELEVATION: f64 = 30.0;
+
+/// Screen coordinates (right, up) and depth (toward the viewer) of a world point.
+fn project(p: [f64; 3]) -> [f64; 3] {
+    let (sa, ca) = AZIMUTH.to_radians().sin_cos();
+    let (se, ce) = ELEVATION.to_radians().sin_cos();
+    let x = ca * p[0] - sa * p[1];
+    let y0 = sa * p[0] + ca * p[1];
+    [x, -se * y0 + ce * p[2], ce * y0 + se * p[2]]
+}
+
+/// Draws the world view into `panel = [x, y, w, h]`.
+pub fn draw(pm: &mut Pixmap, mesh: &Mesh, analysis: &Analysis, inside: &[bool], panel: [f32; 4]) {
+    let proj: Vec<[f64; 3]> = mesh.positions.iter().map(|&p| project(p)).collect();
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for p in &proj {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if !lo[0].is_finite() {
+        return;
+    }
+    let fit = Fit::new(lo, hi, panel, 24.0);
+    let at = |p: [f64; 3]| fit.map([p[0], p[1]]);
+    // Back to front: farthest (smallest depth) first.
+    let mut order: Vec<(f64, u32)> = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| {
+            let d = tri.iter().map(|&v| proj[v as usize][2]).sum::<f64>() / 3.0;
+            (d, t as u32)
+        })
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let light = {
+        let l = [0.3, -0.5, 0.8];
+        let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]) as f64;
+        let n = n.sqrt();
+        [l[0] / n, l[1] / n, l[2] / n]
+    };
+    for &(_, t) in &order {
+        let tri = mesh.triangles[t as usize];
+        let [a, b, c] = tri.map(|v| proj[v as usize]);
+        let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-300);
+        // Two-sided: cloth has no inside.
+        let lambert = ((n[0] * light[0] + n[1] * light[1] + n[2] * light[2]) / len).abs();
+        let shade = 0.35 + 0.65 * lambert;
+        let base = if tri.iter().any(|&v| inside[v as usize]) {
+            INSIDE_COLOR
+        } else {
+            [200, 210, 225]
+        };
+        let rgb = base.map(|x| (x as f64 * shade).round().clamp(0.0, 255.0) as u8);
+        let pts = [a, b, c].map(at);
+        fill_tri(pm, pts, rgb, 255);
+        polyline(pm, &pts, true, rgb.map(|x| (x as f64 * 0.8) as u8), 0.5);
+    }
+    let mut pts = Vec::new();
+    for p in &analysis.paths {
+        pts.clear();
+        pts.extend(p.points.iter().map(|q| at(project(q.world))));
+        polyline(pm, &pts, p.closed, kind_color(p.kind), 3.0);
+    }
+    for p in &analysis.paths {
+        for q in &p.points {
+            if let Feature::Vertex(_) = q.feature {
+                disc(pm, at(project(q.world)), 5.0, [255, 255, 255], LOOP_COLOR);
+            }
+        }
+    }
+}
