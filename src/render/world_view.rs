@@ -47,9 +47,8 @@ pub fn draw(pm: &mut Pixmap, mesh: &Mesh, analysis: &Analysis, inside: &[bool], 
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0));
     let light = {
-        let l = [0.3, -0.5, 0.8];
-        let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]) as f64;
-        let n = n.sqrt();
+        let l: [f64; 3] = [0.3, -0.5, 0.8];
+        let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
         [l[0] / n, l[1] / n, l[2] / n]
     };
     for &(_, t) in &order {
