@@ -22,7 +22,7 @@ use crate::response::{Responder, ResponseError, ResponseSettings, BOUNDARY_PUSH}
 use serde::Serialize;
 
 /// How corrections are applied.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
     /// Move vertices along the eq. 4 penalty forces.

@@ -1,0 +1,108 @@
+//! `untangle resolve IN.obj -o OUT.obj [--max-iters N] [--mode forces|displace] [--json]
+//! [--settings FILE]`: offline untangling (see [`crate::resolve`]).
+//!
+//! Exit status: 0 when the written mesh is intersection-free, 1 when the iterations ran out
+//! (the best mesh found is still written), 2 on bad input (unreadable or invalid mesh, bad
+//! settings, unwritable output).
+
+use crate::resolve::{resolve, Mode, ResolveOptions};
+use crate::response::ResponseSettings;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `untangle resolve`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ResolveArgs {
+    /// The tangled mesh (OBJ or PLY with uvs).
+    pub input: PathBuf,
+    /// Where to write the untangled mesh (OBJ; same topology and uvs as the input).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Most analyse/correct/relax iterations.
+    #[arg(long, default_value_t = 100)]
+    pub max_iters: usize,
+    /// How corrections are applied: penalty forces (eq. 4) or direct displacement.
+    #[arg(long, value_enum, default_value_t = Mode::Forces)]
+    pub mode: Mode,
+    /// Print one JSON object per iteration and a final summary line instead of a progress bar.
+    #[arg(long)]
+    pub json: bool,
+    /// Response settings (TOML, fields of `ResponseSettings`; missing fields keep defaults).
+    #[arg(long)]
+    pub settings: Option<PathBuf>,
+}
+
+/// Runs `untangle resolve`.
+pub fn run(args: &ResolveArgs) -> ExitCode {
+    match run_inner(args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(msg) => super::fail(msg, super::EXIT_BAD_INPUT),
+    }
+}
+
+fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
+    let settings = match &args.settings {
+        Some(p) => ResponseSettings::load(p).map_err(|e| e.to_string())?,
+        None => ResponseSettings::default(),
+    };
+    let (mesh, _topo) = crate::io::load_mesh(&args.input).map_err(|e| e.to_string())?;
+    let opts = ResolveOptions {
+        max_iters: args.max_iters.max(1),
+        mode: args.mode,
+        settings,
+    };
+    let bar = (!args.json && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(opts.max_iters as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} iterations  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b.set_prefix("resolving");
+        b
+    });
+    let outcome = resolve(&mesh, &opts, |r| {
+        if args.json {
+            if let Ok(line) = serde_json::to_string(r) {
+                let _ = super::write_stdout(&format!("{line}\n"));
+            }
+        }
+        if let Some(b) = &bar {
+            b.set_position(r.iteration as u64 + 1);
+            b.set_message(format!("{} intersecting pairs", r.intersecting_pairs));
+        }
+    })
+    .map_err(|e| e.to_string())?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let file = std::fs::File::create(&args.output)
+        .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    crate::io::write_obj(&outcome.mesh, &mut w)
+        .and_then(|()| w.flush())
+        .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
+    let s = &outcome.summary;
+    if args.json {
+        let line = serde_json::json!({ "summary": s });
+        super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
+    } else {
+        let line = format!(
+            "{}: {} after {} iteration(s) ({} -> {} intersecting pairs); RMS edge change {:.2}%, RMS displacement {:.2}% of the diagonal; wrote {}",
+            args.input.display(),
+            if s.clean { "intersection-free" } else { "still tangled" },
+            s.iterations,
+            s.initial_pairs,
+            s.final_pairs,
+            100.0 * s.rms_edge_change,
+            100.0 * s.rms_displacement,
+            args.output.display()
+        );
+        super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
+    }
+    Ok(s.clean)
+}
