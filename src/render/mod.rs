@@ -4,7 +4,8 @@
 //!
 //! - [`uv_view`]: the parameter domain, one cloth piece beside the next.
 //! - [`world_view`]: an orthographic view, triangles painted back to front.
-//! - [`legend`]: the colour swatches with the kinds' names and counts.
+//! - [`legend`]: the colour swatches with the kinds' names and counts, under the panels
+//!   (as many rows as the width needs).
 //! - `font`: the tiny built-in bitmap font the legend is written in.
 //!
 //! Drawing is tiny-skia's (anti-aliased paths, fills and strokes).
@@ -58,9 +59,6 @@ pub enum RenderError {
     Png(String),
 }
 
-/// Height of the legend strip under the panels, in pixels.
-pub const LEGEND_HEIGHT: u32 = 96;
-
 /// Colour of each path kind (RGB). Also used by the legend.
 pub fn kind_color(kind: PathKind) -> [u8; 3] {
     match kind {
@@ -95,7 +93,9 @@ pub fn render(
         });
     }
     let panels = if opts.view == View::Both { 2 } else { 1 };
-    let (w, h) = (opts.panel * panels, opts.panel + LEGEND_HEIGHT);
+    let w = opts.panel * panels;
+    let legend_h = legend::height(analysis, w);
+    let h = opts.panel + legend_h;
     let mut pm = Pixmap::new(w, h).ok_or(RenderError::Size(opts.panel))?;
     pm.fill(Color::from_rgba8(246, 246, 242, 255));
     let inside = inside_mask(mesh, analysis);
@@ -108,7 +108,7 @@ pub fn render(
     if opts.view != View::Uv {
         world_view::draw(&mut pm, mesh, analysis, &inside, [x, 0.0, p, p]);
     }
-    legend::draw(&mut pm, analysis, [0.0, p, w as f32, LEGEND_HEIGHT as f32]);
+    legend::draw(&mut pm, analysis, [0.0, p, w as f32, legend_h as f32]);
     Ok(pm)
 }
 

@@ -22,7 +22,10 @@ fn both_views_show_the_paths_in_their_kind_colours() {
         panel: 300,
     };
     let pm = render(&mesh, &a, &opts).unwrap();
-    assert_eq!((pm.width(), pm.height()), (600, 300 + LEGEND_HEIGHT));
+    assert_eq!(
+        (pm.width(), pm.height()),
+        (600, 300 + legend::height(&a, 600))
+    );
     let red = kind_color(PathKind::Closed);
     // The CLOSED colour in the uv panel, in the world panel (legend excluded by rows below).
     let panel_only = {
@@ -66,7 +69,11 @@ fn single_views_and_bad_sizes() {
     let (mesh, _topo, a) = closed_pair(9);
     for view in [View::Uv, View::World] {
         let pm = render(&mesh, &a, &RenderOptions { view, panel: 200 }).unwrap();
-        assert_eq!((pm.width(), pm.height()), (200, 200 + LEGEND_HEIGHT));
+        assert_eq!(
+            (pm.width(), pm.height()),
+            (200, 200 + legend::height(&a, 200))
+        );
+        assert!(legend::height(&a, 200) > legend::height(&a, 2000));
         let red = kind_color(PathKind::Closed);
         assert!(count_color(&pm, 0, 200, red) > 30);
     }
