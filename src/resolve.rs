@@ -157,6 +157,8 @@ pub fn resolve(
         .iter()
         .map(|&[a, b]| dist(mesh.positions[a as usize], mesh.positions[b as usize]))
         .collect();
+    let mean_edge = rest.iter().sum::<f64>() / rest.len().max(1) as f64;
+    let min_move = opts.settings.min_step * mean_edge;
     let mut cur = mesh.clone();
     let mut best = mesh.positions.clone();
     let mut best_pairs = usize::MAX;
@@ -216,7 +218,14 @@ pub fn resolve(
         report.skipped_paths = resp.issues.len();
         report.issues = resp.issues.iter().map(|i| i.error.to_string()).collect();
         report.response_ms = resp.timings.total;
-        report.max_move = apply_correction(&mut cur.positions, resp, opts.mode, s, &mut mobility);
+        report.max_move = apply_correction(
+            &mut cur.positions,
+            resp,
+            opts.mode,
+            s,
+            min_move,
+            &mut mobility,
+        );
         on_iteration(&report);
 
         // Relax; if relaxing re-tangles a mesh the correction had made clean, relax less.
@@ -325,6 +334,7 @@ fn apply_correction(
     resp: &crate::response::Response,
     mode: Mode,
     s: &ResponseSettings,
+    min_move: f64,
     mobility: &mut [f64],
 ) -> f64 {
     let force_gain = if s.stiffness > 0.0 {
@@ -341,7 +351,7 @@ fn apply_correction(
     for (v, p) in x.iter_mut().enumerate() {
         let f = resp.forces[v].map(f64::from);
         let flags = resp.flags[v];
-        let d = match mode {
+        let mut d = match mode {
             Mode::Forces => f.map(|c| c * force_gain),
             Mode::Displace if flags & BOUNDARY_PUSH != 0 => {
                 let d = resp.displacements[v].map(f64::from);
@@ -349,10 +359,14 @@ fn apply_correction(
             }
             Mode::Displace => resp.displacements[v].map(f64::from),
         };
+        let mut m = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if m > 0.0 && m < min_move {
+            d = d.map(|c| c * min_move / m);
+            m = min_move;
+        }
         for k in 0..3 {
             p[k] += d[k];
         }
-        let m = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
         max_move = max_move.max(m);
         mobility[v] = if m > 0.0 {
             s.moved_mobility

@@ -75,6 +75,10 @@ pub struct ResponseSettings {
     /// `untangle resolve`: once intersection-free, this many more relaxation rounds, each kept
     /// only if the mesh stays intersection-free (halving the step after a rejected one).
     pub polish_rounds: u32,
+    /// `untangle resolve`: a vertex the correction moves at all moves at least this many mean
+    /// edge lengths (of the input), so that shallow intersections, whose targets are very
+    /// close, are pushed through instead of creeping toward the other side forever.
+    pub min_step: f64,
     /// `untangle resolve`, force mode: a vertex moves `force_step * F / stiffness` world units per
     /// iteration (so an unsaturated force moves it that fraction of the way to its target).
     pub force_step: f64,
@@ -102,6 +106,7 @@ impl Default for ResponseSettings {
             far_mobility: 0.05,
             moved_mobility: 0.1,
             polish_rounds: 12,
+            min_step: 0.1,
             force_step: 0.6,
         }
     }
@@ -166,6 +171,7 @@ impl ResponseSettings {
         nonneg("displacement_fraction", self.displacement_fraction)?;
         nonneg("far_mobility", self.far_mobility)?;
         nonneg("moved_mobility", self.moved_mobility)?;
+        nonneg("min_step", self.min_step)?;
         nonneg("force_step", self.force_step)?;
         if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
             return Err(SettingsError::Range {
