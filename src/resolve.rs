@@ -167,6 +167,7 @@ pub fn resolve(
     let mut analyzer = Analyzer::default();
     let mut responder = Responder::default();
     let mut mobility = vec![0.0f64; mesh.vertex_count()];
+    let mut ring = RingScratch::default();
     let mut iterations = 0;
     let s = &opts.settings;
     let max_iters = opts.max_iters.max(1);
@@ -226,6 +227,7 @@ pub fn resolve(
             min_move,
             &mut mobility,
         );
+        spread_mobility(&topo, &mut mobility, s, &mut ring);
         on_iteration(&report);
 
         // Relax; if relaxing re-tangles a mesh the correction had made clean, relax less.
@@ -377,6 +379,43 @@ fn apply_correction(
         };
     }
     max_move
+}
+
+/// Scratch of [`spread_mobility`].
+#[derive(Default)]
+struct RingScratch {
+    seen: Vec<bool>,
+    ring: Vec<u32>,
+    next: Vec<u32>,
+}
+
+/// Makes the `relax_rings` edge rings around the corrected and flagged vertices fully mobile,
+/// so the cloth around a correction follows it instead of the correction tearing it.
+fn spread_mobility(topo: &Topology, mobility: &mut [f64], s: &ResponseSettings, r: &mut RingScratch) {
+    let n = mobility.len();
+    r.seen.clear();
+    r.seen.resize(n, false);
+    r.ring.clear();
+    for (v, &m) in mobility.iter().enumerate() {
+        if m != s.far_mobility {
+            r.seen[v] = true;
+            r.ring.push(v as u32);
+        }
+    }
+    for _ in 0..s.relax_rings {
+        r.next.clear();
+        for &v in &r.ring {
+            for &e in topo.vertex_edges(v) {
+                let w = topo.other_vertex(e, v) as usize;
+                if !r.seen[w] {
+                    r.seen[w] = true;
+                    mobility[w] = 1.0;
+                    r.next.push(w as u32);
+                }
+            }
+        }
+        std::mem::swap(&mut r.ring, &mut r.next);
+    }
 }
 
 /// Gauss-Seidel passes over the edges toward their rest lengths, weighted by mobility.

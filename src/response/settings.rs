@@ -75,6 +75,9 @@ pub struct ResponseSettings {
     /// `untangle resolve`: once intersection-free, this many more relaxation rounds, each kept
     /// only if the mesh stays intersection-free (halving the step after a rejected one).
     pub polish_rounds: u32,
+    /// `untangle resolve`: the relaxation moves vertices within this many edge rings of a
+    /// corrected or flagged vertex freely; beyond, `far_mobility` applies.
+    pub relax_rings: u32,
     /// `untangle resolve`: a vertex the correction moves at all moves at least this many mean
     /// edge lengths (of the input), so that shallow intersections, whose targets are very
     /// close, are pushed through instead of creeping toward the other side forever.
@@ -106,6 +109,7 @@ impl Default for ResponseSettings {
             far_mobility: 0.05,
             moved_mobility: 0.1,
             polish_rounds: 12,
+            relax_rings: 4,
             min_step: 0.1,
             force_step: 0.6,
         }
