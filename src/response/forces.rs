@@ -82,15 +82,31 @@ pub(crate) fn apply_sample_forces(
         }
         let uv = mesh.triangle_uvs(t as usize);
         let mut rng = SplitMix64::new(settings.seed ^ ((path.id as u64) << 32) ^ t as u64);
-        for _ in 0..settings.sample_tries {
-            let w = rng.barycentric();
-            let s = [
-                w[0] * uv[0][0] + w[1] * uv[1][0] + w[2] * uv[2][0],
-                w[0] * uv[0][1] + w[1] * uv[1][1] + w[2] * uv[2][1],
-            ];
-            if !geom::polygon_contains(poly.clone(), s) {
+        let np = path.points.len();
+        for k in 0..settings.sample_tries {
+            // First half of the tries: uniform in the triangle. Second half: a random convex
+            // combination of three path points (the loop may be far smaller than the triangle).
+            let s = if k < settings.sample_tries / 2 || np < 3 {
+                let w = rng.barycentric();
+                [
+                    w[0] * uv[0][0] + w[1] * uv[1][0] + w[2] * uv[2][0],
+                    w[0] * uv[0][1] + w[1] * uv[1][1] + w[2] * uv[2][1],
+                ]
+            } else {
+                let w = rng.barycentric();
+                let pick = |r: &mut SplitMix64| path.points[(r.next_u64() % np as u64) as usize].uv;
+                let (a, b, c) = (pick(&mut rng), pick(&mut rng), pick(&mut rng));
+                [
+                    w[0] * a[0] + w[1] * b[0] + w[2] * c[0],
+                    w[0] * a[1] + w[1] * b[1] + w[2] * c[1],
+                ]
+            };
+            if !geom::tri_contains(&uv, s) || !geom::polygon_contains(poly.clone(), s) {
                 continue;
             }
+            let Some(w) = geom::barycentric(&uv, s) else {
+                break;
+            };
             let Some(at) = locator.locate(mesh, topo, fit.eval(s), component) else {
                 break;
             };
