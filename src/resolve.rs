@@ -159,6 +159,10 @@ pub fn resolve(
         .collect();
     let mean_edge = rest.iter().sum::<f64>() / rest.len().max(1) as f64;
     let min_move = opts.settings.min_step * mean_edge;
+    let max_move = match opts.mode {
+        Mode::Forces => opts.settings.max_step * mean_edge,
+        Mode::Displace => f64::INFINITY,
+    };
     let mut cur = mesh.clone();
     let mut best = mesh.positions.clone();
     let mut best_pairs = usize::MAX;
@@ -224,7 +228,7 @@ pub fn resolve(
             resp,
             opts.mode,
             s,
-            min_move,
+            [min_move, max_move],
             &mut mobility,
         );
         spread_mobility(&topo, &mut mobility, s, &mut ring);
@@ -336,7 +340,7 @@ fn apply_correction(
     resp: &crate::response::Response,
     mode: Mode,
     s: &ResponseSettings,
-    min_move: f64,
+    [min_move, max_step]: [f64; 2],
     mobility: &mut [f64],
 ) -> f64 {
     let force_gain = if s.stiffness > 0.0 {
@@ -365,6 +369,10 @@ fn apply_correction(
         if m > 0.0 && m < min_move {
             d = d.map(|c| c * min_move / m);
             m = min_move;
+        }
+        if m > max_step {
+            d = d.map(|c| c * max_step / m);
+            m = max_step;
         }
         for k in 0..3 {
             p[k] += d[k];

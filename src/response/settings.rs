@@ -82,6 +82,10 @@ pub struct ResponseSettings {
     /// edge lengths (of the input), so that shallow intersections, whose targets are very
     /// close, are pushed through instead of creeping toward the other side forever.
     pub min_step: f64,
+    /// `untangle resolve`, force mode: no vertex moves more than this many mean edge lengths in
+    /// one iteration, so the relaxation can keep up (`max_force / stiffness` caps it in world
+    /// units; this caps it relative to the mesh's resolution).
+    pub max_step: f64,
     /// `untangle resolve`, force mode: a vertex moves `force_step * F / stiffness` world units per
     /// iteration (so an unsaturated force moves it that fraction of the way to its target).
     pub force_step: f64,
@@ -111,6 +115,7 @@ impl Default for ResponseSettings {
             polish_rounds: 12,
             relax_rings: 8,
             min_step: 0.1,
+            max_step: 0.5,
             force_step: 0.6,
         }
     }
@@ -176,6 +181,7 @@ impl ResponseSettings {
         nonneg("far_mobility", self.far_mobility)?;
         nonneg("moved_mobility", self.moved_mobility)?;
         nonneg("min_step", self.min_step)?;
+        nonneg("max_step", self.max_step)?;
         nonneg("force_step", self.force_step)?;
         if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
             return Err(SettingsError::Range {
