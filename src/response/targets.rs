@@ -85,10 +85,71 @@ impl UvLocator {
         })
     }
 
+    /// Like [`UvLocator::locate`], but first walks the mesh from triangle `hint` toward `uv`
+    /// (inside-vertex targets of one path are close to each other, so the walk usually takes a
+    /// step or two); falls back to the BVH when the walk leaves the domain, meets a uv seam or
+    /// takes too long.
+    pub fn locate_from(
+        &self,
+        mesh: &Mesh,
+        topo: &Topology,
+        uv: [f64; 2],
+        component: u32,
+        hint: Option<u32>,
+    ) -> Option<Location> {
+        if let Some(h) = hint {
+            if topo.tri_component.get(h as usize) == Some(&component) {
+                if let Some(at) = walk(mesh, topo, h, uv, 32) {
+                    return Some(at);
+                }
+            }
+        }
+        self.locate(mesh, topo, uv, component)
+    }
+
     /// The world position of a location.
     pub fn world(mesh: &Mesh, at: &Location) -> [f64; 3] {
         geom::blend3(&mesh.triangle_points(at.tri as usize), at.bary)
     }
+}
+
+/// Walks from triangle `start` toward `uv` across the edge opposite the most negative
+/// barycentric coordinate; `None` on leaving the mesh, at a uv seam, or after `steps` steps.
+fn walk(mesh: &Mesh, topo: &Topology, start: u32, uv: [f64; 2], steps: usize) -> Option<Location> {
+    let mut t = start as usize;
+    for _ in 0..steps {
+        let tuv = mesh.triangle_uvs(t);
+        let b = geom::barycentric(&tuv, uv)?;
+        if geom::tri_contains(&tuv, uv) {
+            let b = b.map(|x| x.clamp(0.0, 1.0));
+            let sum = b[0] + b[1] + b[2];
+            return Some(Location {
+                tri: t as u32,
+                bary: b.map(|x| x / sum),
+            });
+        }
+        let j = (0..3).min_by(|&x, &y| b[x].total_cmp(&b[y]))?;
+        // Edge k joins corners k and k + 1: the edge opposite corner j is k = j + 1.
+        let k = (j + 1) % 3;
+        let e = topo.tri_edges[t][k];
+        let n = topo.other_face(e, t as u32);
+        if n == crate::mesh::NO_FACE {
+            return None;
+        }
+        let n = n as usize;
+        // The shared edge must have the same uvs on both sides (no seam).
+        let (va, vb) = (mesh.triangles[t][k], mesh.triangles[t][(k + 1) % 3]);
+        let nuv = mesh.triangle_uvs(n);
+        let ntri = mesh.triangles[n];
+        for (v, uv_t) in [(va, tuv[k]), (vb, tuv[(k + 1) % 3])] {
+            let c = ntri.iter().position(|&w| w == v)?;
+            if nuv[c] != uv_t {
+                return None;
+            }
+        }
+        t = n;
+    }
+    None
 }
 
 /// A triangle's uv box at `z = 0`, loosened by a relative `1e-6` so f32 rounding never makes it
@@ -129,12 +190,14 @@ pub(crate) fn compute_targets(
     component: u32,
     out: &mut Vec<Target>,
 ) {
+    let mut hint = None;
     for &v in vertices {
         let Some(&uv) = vertex_uvs.get(v as usize) else {
             continue;
         };
         let target_uv = fit.eval(uv);
-        if let Some(at) = locator.locate(mesh, topo, target_uv, component) {
+        if let Some(at) = locator.locate_from(mesh, topo, target_uv, component, hint) {
+            hint = Some(at.tri);
             out.push(Target {
                 vertex: v,
                 path,
@@ -168,6 +231,15 @@ mod tests {
                 "{w:?}"
             );
             assert_eq!(w[2], comp as f64);
+        }
+        // The walk from any start finds the same triangle as the BVH.
+        let direct = loc.locate(&mesh, &topo, [0.3, 0.55], 1).unwrap();
+        for start in [18, 27, 35, 3] {
+            let w = loc
+                .locate_from(&mesh, &topo, [0.3, 0.55], 1, Some(start))
+                .unwrap();
+            assert_eq!(w.tri, direct.tri);
+            assert!(w.bary.iter().zip(&direct.bary).all(|(a, b)| (a - b).abs() < 1e-12));
         }
         // Outside the domain: the nearest point of the nearest triangle.
         let at = loc.locate(&mesh, &topo, [1.5, 0.5], 1).unwrap();
