@@ -399,7 +399,12 @@ struct RingScratch {
 
 /// Makes the `relax_rings` edge rings around the corrected and flagged vertices fully mobile,
 /// so the cloth around a correction follows it instead of the correction tearing it.
-fn spread_mobility(topo: &Topology, mobility: &mut [f64], s: &ResponseSettings, r: &mut RingScratch) {
+fn spread_mobility(
+    topo: &Topology,
+    mobility: &mut [f64],
+    s: &ResponseSettings,
+    r: &mut RingScratch,
+) {
     let n = mobility.len();
     r.seen.clear();
     r.seen.resize(n, false);

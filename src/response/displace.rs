@@ -27,10 +27,12 @@ pub(crate) fn accumulate(
     }
 }
 
-/// Averages the accumulated displacements into `out` (zero where no target).
-pub(crate) fn finish(sum: &[[f64; 3]], count: &[u32], out: &mut [[f32; 3]]) {
-    for ((o, s), &c) in out.iter_mut().zip(sum).zip(count) {
-        *o = if c == 0 {
+/// Averages the accumulated displacements of `vertices` into `out` (zero where no target).
+pub(crate) fn finish(sum: &[[f64; 3]], count: &[u32], vertices: &[u32], out: &mut [[f32; 3]]) {
+    for &v in vertices {
+        let v = v as usize;
+        let (s, c) = (sum[v], count[v]);
+        out[v] = if c == 0 {
             [0.0; 3]
         } else {
             let n = c as f64;

@@ -8,7 +8,7 @@
 //! point of the triangle that lies inside the path (exact point-in-polygon in uv); its force is
 //! spread to the triangle's corners by barycentric weights.
 
-use super::{geom, sampling::SplitMix64, RbfFit, ResponseSettings, Target, UvLocator};
+use super::{geom, sampling::SplitMix64, RbfFit, ResponseSettings, Target, Touched, UvLocator};
 use crate::gia::Path;
 use crate::mesh::{Mesh, Topology};
 
@@ -23,9 +23,16 @@ pub fn penalty_force(x: [f64; 3], p: [f64; 3], stiffness: f64, max_force: f64) -
     [d[0] * m, d[1] * m, d[2] * m]
 }
 
+/// Per-vertex force sums and the list of vertices they touch (so a frame clears only those).
+pub(crate) struct Accum<'a> {
+    pub(crate) acc: &'a mut [[f64; 3]],
+    pub(crate) touched: &'a mut Touched,
+}
+
 #[inline]
-fn add(acc: &mut [[f64; 3]], v: u32, f: [f64; 3], w: f64) {
-    if let Some(a) = acc.get_mut(v as usize) {
+fn add(acc: &mut Accum, v: u32, f: [f64; 3], w: f64) {
+    acc.touched.touch(v);
+    if let Some(a) = acc.acc.get_mut(v as usize) {
         for k in 0..3 {
             a[k] += w * f[k];
         }
@@ -34,7 +41,7 @@ fn add(acc: &mut [[f64; 3]], v: u32, f: [f64; 3], w: f64) {
 
 /// Adds `f` on triangle `tri`'s corners with weights `bary`.
 #[inline]
-pub(crate) fn add_on_tri(acc: &mut [[f64; 3]], mesh: &Mesh, tri: u32, bary: [f64; 3], f: [f64; 3]) {
+pub(crate) fn add_on_tri(acc: &mut Accum, mesh: &Mesh, tri: u32, bary: [f64; 3], f: [f64; 3]) {
     let t = mesh.triangles[tri as usize];
     for k in 0..3 {
         add(acc, t[k], f, bary[k]);
@@ -43,7 +50,7 @@ pub(crate) fn add_on_tri(acc: &mut [[f64; 3]], mesh: &Mesh, tri: u32, bary: [f64
 
 /// Eq. 4 for each target: `F` on the inside vertex, `-F` at the target.
 pub(crate) fn apply_target_forces(
-    acc: &mut [[f64; 3]],
+    acc: &mut Accum,
     mesh: &Mesh,
     targets: &[Target],
     settings: &ResponseSettings,
@@ -60,7 +67,7 @@ pub(crate) fn apply_target_forces(
 /// segment of the path. `tri_seen` is scratch (cleared before return).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn apply_sample_forces(
-    acc: &mut [[f64; 3]],
+    acc: &mut Accum,
     mesh: &Mesh,
     topo: &Topology,
     locator: &UvLocator,

@@ -11,7 +11,7 @@
 //!
 //! Other bits are reserved and always zero.
 
-use super::ResponseSettings;
+use super::{ResponseSettings, Touched};
 use crate::gia::Analysis;
 use crate::mesh::{Mesh, Topology};
 use std::cmp::Ordering;
@@ -75,11 +75,12 @@ impl BandScratch {
 }
 
 /// Sets [`INSIDE`] on every inside vertex of `analysis`.
-pub(crate) fn mark_inside(analysis: &Analysis, flags: &mut [u32]) {
+pub(crate) fn mark_inside(analysis: &Analysis, flags: &mut [u32], touched: &mut Touched) {
     for p in &analysis.paths {
         for &v in &p.inside_vertices {
             if let Some(f) = flags.get_mut(v as usize) {
                 *f |= INSIDE;
+                touched.touch(v);
             }
         }
     }
@@ -92,6 +93,7 @@ pub(crate) fn mark_band(
     analysis: &Analysis,
     settings: &ResponseSettings,
     flags: &mut [u32],
+    touched: &mut Touched,
     s: &mut BandScratch,
 ) {
     let nv = mesh.vertex_count();
@@ -111,6 +113,7 @@ pub(crate) fn mark_band(
                     s.dist[v as usize] = 0.0;
                     s.ring.push(v);
                     flags[v as usize] |= NEAR_PATH;
+                    touched.touch(v);
                 }
             }
         }
@@ -125,6 +128,7 @@ pub(crate) fn mark_band(
                 continue;
             }
             flags[v as usize] |= NEAR_PATH;
+            touched.touch(v);
             let pv = mesh.positions[v as usize];
             for &e in topo.vertex_edges(v) {
                 let w = topo.other_vertex(e, v);
@@ -151,6 +155,7 @@ pub(crate) fn mark_band(
                     s.next.push(w);
                 }
                 flags[w as usize] |= NEAR_PATH;
+                touched.touch(w);
             }
         }
         std::mem::swap(&mut s.ring, &mut s.next);
@@ -187,7 +192,10 @@ mod tests {
             };
             let mut flags = vec![0u32; m.vertex_count()];
             let mut st = st.clone();
-            mark_band(&m, &topo, &a, &s, &mut flags, &mut st);
+            let mut t = Touched::default();
+            t.reset(m.vertex_count());
+            mark_band(&m, &topo, &a, &s, &mut flags, &mut t, &mut st);
+            assert_eq!(t.list().len(), flags.iter().filter(|&&f| f != 0).count());
             assert!(flags.iter().all(|&f| f & !NEAR_PATH == 0));
             flags.iter().filter(|&&f| f != 0).count()
         };
@@ -201,8 +209,10 @@ mod tests {
         let s = ResponseSettings::default();
         let mut f1 = vec![0u32; m.vertex_count()];
         let mut f2 = vec![0u32; m.vertex_count()];
-        mark_band(&m, &topo, &a, &s, &mut f1, &mut st);
-        mark_band(&m, &topo, &a, &s, &mut f2, &mut st);
+        let mut t = Touched::default();
+        t.reset(m.vertex_count());
+        mark_band(&m, &topo, &a, &s, &mut f1, &mut t, &mut st);
+        mark_band(&m, &topo, &a, &s, &mut f2, &mut t, &mut st);
         assert_eq!(f1, f2);
     }
 }

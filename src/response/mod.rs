@@ -31,6 +31,7 @@ pub use boundary_push::{boundary_force, BoundaryField};
 pub use forces::penalty_force;
 pub use masks::{BOUNDARY_PUSH, INSIDE, NEAR_PATH};
 pub use rbf::{RbfError, RbfFit};
+pub(crate) use respond::Touched;
 pub use respond::{respond, PathIssue, Responder, Response, ResponseError, ResponseTimings};
 pub use settings::{ResponseSettings, SettingsError};
 pub use targets::{Location, Target, UvLocator};

@@ -90,7 +90,39 @@ pub struct Responder {
     va: Vec<u32>,
     vb: Vec<u32>,
     band: masks::BandScratch,
+    touched: Touched,
     response: Response,
+}
+
+/// The vertices a frame wrote to (forces, displacements, flags): the next frame clears only
+/// these, so a frame costs what its intersections cost, not what the mesh's size costs.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Touched {
+    seen: Vec<bool>,
+    list: Vec<u32>,
+}
+
+impl Touched {
+    /// Forgets everything, for `n` vertices.
+    pub(crate) fn reset(&mut self, n: usize) {
+        self.seen.clear();
+        self.seen.resize(n, false);
+        self.list.clear();
+    }
+
+    #[inline]
+    pub(crate) fn touch(&mut self, v: u32) {
+        if let Some(s) = self.seen.get_mut(v as usize) {
+            if !*s {
+                *s = true;
+                self.list.push(v);
+            }
+        }
+    }
+
+    pub(crate) fn list(&self) -> &[u32] {
+        &self.list
+    }
 }
 
 /// One-shot response (builds a fresh [`Responder`]); a simulation loop keeps a `Responder`.
@@ -157,12 +189,33 @@ impl Responder {
         out.targets = 0;
         out.samples = 0;
         out.pushed_paths = 0;
-        reset(&mut out.forces, nv, [0.0; 3]);
-        reset(&mut out.displacements, nv, [0.0; 3]);
-        reset(&mut out.flags, nv, 0);
-        reset(&mut self.acc, nv, [0.0; 3]);
-        reset(&mut self.dsum, nv, [0.0; 3]);
-        reset(&mut self.dcount, nv, 0);
+        if out.forces.len() != nv
+            || out.displacements.len() != nv
+            || out.flags.len() != nv
+            || self.acc.len() != nv
+            || self.touched.seen.len() != nv
+        {
+            reset(&mut out.forces, nv, [0.0; 3]);
+            reset(&mut out.displacements, nv, [0.0; 3]);
+            reset(&mut out.flags, nv, 0);
+            reset(&mut self.acc, nv, [0.0; 3]);
+            reset(&mut self.dsum, nv, [0.0; 3]);
+            reset(&mut self.dcount, nv, 0);
+            self.touched.reset(nv);
+        } else {
+            // Clear only what the last frame wrote.
+            for &v in &self.touched.list {
+                let v = v as usize;
+                out.forces[v] = [0.0; 3];
+                out.displacements[v] = [0.0; 3];
+                out.flags[v] = 0;
+                self.acc[v] = [0.0; 3];
+                self.dsum[v] = [0.0; 3];
+                self.dcount[v] = 0;
+                self.touched.seen[v] = false;
+            }
+            self.touched.list.clear();
+        }
         self.targets.clear();
 
         // Correspondence and targets (and the sample-point forces of vertex-free regions).
@@ -197,7 +250,10 @@ impl Responder {
             if path.inside_vertices.is_empty() {
                 let ts = Instant::now();
                 out.samples += forces::apply_sample_forces(
-                    &mut self.acc,
+                    &mut forces::Accum {
+                        acc: &mut self.acc,
+                        touched: &mut self.touched,
+                    },
                     mesh,
                     topo,
                     &self.locator,
@@ -226,7 +282,15 @@ impl Responder {
         let t1 = Instant::now();
 
         // Eq. 4 forces and displacements.
-        forces::apply_target_forces(&mut self.acc, mesh, &self.targets, settings);
+        forces::apply_target_forces(
+            &mut forces::Accum {
+                acc: &mut self.acc,
+                touched: &mut self.touched,
+            },
+            mesh,
+            &self.targets,
+            settings,
+        );
         displace::accumulate(
             mesh,
             &self.targets,
@@ -234,7 +298,12 @@ impl Responder {
             &mut self.dsum,
             &mut self.dcount,
         );
-        displace::finish(&self.dsum, &self.dcount, &mut out.displacements);
+        displace::finish(
+            &self.dsum,
+            &self.dcount,
+            &self.touched.list,
+            &mut out.displacements,
+        );
         let t2 = Instant::now();
 
         // BI/BI boundary push.
@@ -264,6 +333,7 @@ impl Responder {
             }
             let back = -(self.va.len() as f64) / self.vb.len() as f64;
             for &v in &self.va {
+                self.touched.touch(v);
                 let a = &mut self.acc[v as usize];
                 for k in 0..3 {
                     a[k] += f[k];
@@ -271,6 +341,7 @@ impl Responder {
                 out.flags[v as usize] |= BOUNDARY_PUSH;
             }
             for &v in &self.vb {
+                self.touched.touch(v);
                 let a = &mut self.acc[v as usize];
                 for k in 0..3 {
                     a[k] += back * f[k];
@@ -279,19 +350,21 @@ impl Responder {
             }
             out.pushed_paths += 1;
         }
-        for (o, a) in out.forces.iter_mut().zip(&self.acc) {
-            *o = [a[0] as f32, a[1] as f32, a[2] as f32];
+        for &v in &self.touched.list {
+            let a = self.acc[v as usize];
+            out.forces[v as usize] = [a[0] as f32, a[1] as f32, a[2] as f32];
         }
         let t3 = Instant::now();
 
         // CCD-disable mask.
-        masks::mark_inside(analysis, &mut out.flags);
+        masks::mark_inside(analysis, &mut out.flags, &mut self.touched);
         masks::mark_band(
             mesh,
             topo,
             analysis,
             settings,
             &mut out.flags,
+            &mut self.touched,
             &mut self.band,
         );
         let t4 = Instant::now();
@@ -435,6 +508,35 @@ mod tests {
         assert_eq!(resp.flags[0], 0);
         assert_eq!(resp.flags[17 * 17], 0);
         assert_eq!(resp.forces[0], [0.0; 3]);
+    }
+
+    #[test]
+    fn reused_responder_matches_a_fresh_one_frame_after_frame() {
+        let (mesh, topo, a) = closed_pair(17);
+        let (_, _, bi) = bi_bi();
+        let s = ResponseSettings::default();
+        let clean = Analysis {
+            vertices: a.vertices,
+            triangles: a.triangles,
+            ..Default::default()
+        };
+        let mut r = Responder::default();
+        let first = r.run(&mesh, &topo, &a, &s).unwrap().clone();
+        assert!(first.flags.iter().any(|&f| f != 0));
+        let second = r.run(&mesh, &topo, &clean, &s).unwrap().clone();
+        assert!(second.forces.iter().all(|f| *f == [0.0; 3]));
+        assert!(second.displacements.iter().all(|f| *f == [0.0; 3]));
+        assert!(second.flags.iter().all(|&f| f == 0));
+        let third = r.run(&mesh, &topo, &a, &s).unwrap();
+        assert_eq!(third.forces, first.forces);
+        assert_eq!(third.displacements, first.displacements);
+        assert_eq!(third.flags, first.flags);
+        // A different mesh through the same responder.
+        let (m2, t2, _) = bi_bi();
+        let fresh = respond(&m2, &t2, &bi, &s).unwrap();
+        let reused = r.run(&m2, &t2, &bi, &s).unwrap();
+        assert_eq!(reused.forces, fresh.forces);
+        assert_eq!(reused.flags, fresh.flags);
     }
 
     #[test]

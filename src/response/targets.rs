@@ -239,7 +239,11 @@ mod tests {
                 .locate_from(&mesh, &topo, [0.3, 0.55], 1, Some(start))
                 .unwrap();
             assert_eq!(w.tri, direct.tri);
-            assert!(w.bary.iter().zip(&direct.bary).all(|(a, b)| (a - b).abs() < 1e-12));
+            assert!(w
+                .bary
+                .iter()
+                .zip(&direct.bary)
+                .all(|(a, b)| (a - b).abs() < 1e-12));
         }
         // Outside the domain: the nearest point of the nearest triangle.
         let at = loc.locate(&mesh, &topo, [1.5, 0.5], 1).unwrap();
