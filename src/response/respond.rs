@@ -120,6 +120,7 @@ impl Touched {
         }
     }
 
+    #[cfg(test)]
     pub(crate) fn list(&self) -> &[u32] {
         &self.list
     }
