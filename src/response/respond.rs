@@ -7,6 +7,7 @@ use super::{
 };
 use crate::gia::{Analysis, Path, PathKind};
 use crate::mesh::{Mesh, Topology};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -83,8 +84,7 @@ pub struct Responder {
     acc: Vec<[f64; 3]>,
     dsum: Vec<[f64; 3]>,
     dcount: Vec<u32>,
-    centers: Vec<[f64; 2]>,
-    values: Vec<[f64; 2]>,
+    path_targets: Vec<Vec<Target>>,
     targets: Vec<Target>,
     tri_seen: Vec<u32>,
     va: Vec<u32>,
@@ -219,66 +219,80 @@ impl Responder {
         }
         self.targets.clear();
 
-        // Correspondence and targets (and the sample-point forces of vertex-free regions).
-        let mut t_sample = 0.0;
-        for path in &analysis.paths {
-            if matches!(path.kind, PathKind::II | PathKind::BI) {
-                continue;
-            }
-            if let Err(error) = check_path(analysis, path, nv, nt) {
-                out.issues.push(PathIssue {
-                    path: path.id,
-                    error,
-                });
-                continue;
-            }
-            let partner = &analysis.paths[path.partner];
-            let component = side_component(topo, partner);
-            let count = settings.center_count(path.segment_tris.len().max(1));
-            let fit =
-                rbf::sample_centers(path, partner, count, &mut self.centers, &mut self.values)
-                    .and_then(|()| RbfFit::fit(path.id, &self.centers, &self.values, settings));
-            let fit = match fit {
-                Ok(f) => f,
-                Err(e) => {
-                    out.issues.push(PathIssue {
-                        path: path.id,
-                        error: e.into(),
-                    });
-                    continue;
+        // Correspondence and targets, one path per task (paths are independent); then the
+        // sample-point forces of vertex-free regions.
+        let np = analysis.paths.len();
+        if self.path_targets.len() < np {
+            self.path_targets.resize_with(np, Vec::new);
+        }
+        let (locator, vertex_uvs) = (&self.locator, &self.vertex_uvs);
+        let fits: Vec<Option<Result<(RbfFit, u32), ResponseError>>> = analysis
+            .paths
+            .par_iter()
+            .zip(self.path_targets[..np].par_iter_mut())
+            .map(|(path, out_targets)| {
+                out_targets.clear();
+                if matches!(path.kind, PathKind::II | PathKind::BI) {
+                    return None;
                 }
-            };
-            if path.inside_vertices.is_empty() {
-                let ts = Instant::now();
-                out.samples += forces::apply_sample_forces(
-                    &mut forces::Accum {
-                        acc: &mut self.acc,
-                        touched: &mut self.touched,
-                    },
-                    mesh,
-                    topo,
-                    &self.locator,
-                    &fit,
-                    path,
-                    component,
-                    settings,
-                    &mut self.tri_seen,
-                );
-                t_sample += ms(ts, Instant::now());
-            } else {
+                if let Err(e) = check_path(analysis, path, nv, nt) {
+                    return Some(Err(e));
+                }
+                let partner = &analysis.paths[path.partner];
+                let component = side_component(topo, partner);
+                let count = settings.center_count(path.segment_tris.len().max(1));
+                let (mut centers, mut values) = (Vec::new(), Vec::new());
+                let fit = rbf::sample_centers(path, partner, count, &mut centers, &mut values)
+                    .and_then(|()| RbfFit::fit(path.id, &centers, &values, settings));
+                let fit = match fit {
+                    Ok(f) => f,
+                    Err(e) => return Some(Err(e.into())),
+                };
                 targets::compute_targets(
                     mesh,
                     topo,
-                    &self.locator,
+                    locator,
                     &fit,
-                    &self.vertex_uvs,
+                    vertex_uvs,
                     &path.inside_vertices,
                     path.id as u32,
                     component,
-                    &mut self.targets,
+                    out_targets,
                 );
+                Some(Ok((fit, component)))
+            })
+            .collect();
+        let ts = Instant::now();
+        for (path, fit) in analysis.paths.iter().zip(&fits) {
+            match fit {
+                None => {}
+                Some(Err(error)) => out.issues.push(PathIssue {
+                    path: path.id,
+                    error: error.clone(),
+                }),
+                Some(Ok((fit, component))) if path.inside_vertices.is_empty() => {
+                    out.samples += forces::apply_sample_forces(
+                        &mut forces::Accum {
+                            acc: &mut self.acc,
+                            touched: &mut self.touched,
+                        },
+                        mesh,
+                        topo,
+                        &self.locator,
+                        fit,
+                        path,
+                        *component,
+                        settings,
+                        &mut self.tri_seen,
+                    );
+                }
+                Some(Ok(_)) => {}
             }
         }
+        for t in &self.path_targets[..np] {
+            self.targets.extend_from_slice(t);
+        }
+        let t_sample = ms(ts, Instant::now());
         out.targets = self.targets.len();
         let t1 = Instant::now();
 
