@@ -1,0 +1,102 @@
+//! `resolve` on every built-in scene (every path kind): afterwards the analysis finds no
+//! intersecting pair, the topology and uvs are unchanged, the cloth keeps its edge lengths and
+//! stays where it was, and cloth far from the intersections does not move.
+
+use untangle::gia::analyze;
+use untangle::mesh::{Mesh, Topology};
+use untangle::resolve::{resolve, Mode, ResolveOptions};
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn diagonal(m: &Mesh) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in &m.positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    dist(lo, hi)
+}
+
+/// Vertices at least `rings` edge rings away from every vertex of an intersecting triangle.
+fn far_vertices(mesh: &Mesh, topo: &Topology, pairs: &[[u32; 2]], rings: usize) -> Vec<u32> {
+    let mut d = vec![usize::MAX; mesh.vertex_count()];
+    let mut ring: Vec<u32> = vec![];
+    for p in pairs {
+        for &t in p {
+            for v in mesh.triangles[t as usize] {
+                if d[v as usize] != 0 {
+                    d[v as usize] = 0;
+                    ring.push(v);
+                }
+            }
+        }
+    }
+    for r in 1..=rings {
+        let mut next = vec![];
+        for &v in &ring {
+            for &e in topo.vertex_edges(v) {
+                let w = topo.other_vertex(e, v);
+                if d[w as usize] == usize::MAX {
+                    d[w as usize] = r;
+                    next.push(w);
+                }
+            }
+        }
+        ring = next;
+    }
+    (0..mesh.vertex_count() as u32)
+        .filter(|&v| d[v as usize] == usize::MAX)
+        .collect()
+}
+
+#[test]
+fn every_scene_is_resolved_in_force_mode() {
+    assert!(
+        !untangle::scenes::NAMES.is_empty(),
+        "no built-in scenes (the scenes module is not merged yet)"
+    );
+    let mut kinds_seen = [0usize; 7];
+    for &name in untangle::scenes::NAMES {
+        let mesh = untangle::scenes::build(name, None).unwrap();
+        let topo = Topology::build(&mesh).unwrap();
+        let before = analyze(&mesh).unwrap();
+        for (k, c) in before.kind_counts().iter().enumerate() {
+            kinds_seen[k] += c;
+        }
+        let opts = ResolveOptions {
+            max_iters: 100,
+            mode: Mode::Forces,
+            ..Default::default()
+        };
+        let out = resolve(&mesh, &opts, |_| {}).unwrap();
+        let s = &out.summary;
+        assert!(s.clean, "{name}: not resolved: {s:?}");
+        assert!(analyze(&out.mesh).unwrap().is_clean(), "{name}");
+        assert_eq!(out.mesh.triangles, mesh.triangles, "{name}");
+        assert_eq!(out.mesh.uvs, mesh.uvs, "{name}");
+        assert_eq!(out.mesh.tri_uvs, mesh.tri_uvs, "{name}");
+        assert!(s.rms_displacement <= 0.05, "{name}: {s:?}");
+        // The double-wound cone (a BLI) cannot be untangled without bending its straight
+        // generatrices near the apex: its edge change is far above the others (see the
+        // response README section); every other scene keeps its edge lengths within 5%.
+        let edge_limit = if name == "cone" { 0.3 } else { 0.05 };
+        assert!(s.rms_edge_change <= edge_limit, "{name}: {s:?}");
+        let diag = diagonal(&mesh);
+        for v in far_vertices(&mesh, &topo, &before.intersecting_pairs, 12) {
+            let d = dist(mesh.positions[v as usize], out.mesh.positions[v as usize]);
+            assert!(d <= 0.01 * diag, "{name}: far vertex {v} moved {d}");
+        }
+    }
+    // Every kind the scenes produce was resolved (BLB needs a degenerate contact).
+    for (k, &n) in kinds_seen.iter().enumerate() {
+        let kind = untangle::gia::PathKind::ALL[k];
+        if kind != untangle::gia::PathKind::BLB {
+            assert!(n > 0, "no scene has a {} path", kind.name());
+        }
+    }
+}
