@@ -172,6 +172,7 @@ pub fn resolve(
     let mut responder = Responder::default();
     let mut mobility = vec![0.0f64; mesh.vertex_count()];
     let mut ring = RingScratch::default();
+    let mut ever_moved = vec![false; mesh.vertex_count()];
     let mut iterations = 0;
     let s = &opts.settings;
     let max_iters = opts.max_iters.max(1);
@@ -211,6 +212,7 @@ pub fn resolve(
                     &topo,
                     &rest,
                     &mobility,
+                    &ever_moved,
                     s,
                     &mut analyzer,
                 )?;
@@ -230,6 +232,7 @@ pub fn resolve(
             s,
             [min_move, max_move],
             &mut mobility,
+            &mut ever_moved,
         );
         spread_mobility(&topo, &mut mobility, s, &mut ring);
         on_iteration(&report);
@@ -300,18 +303,21 @@ pub fn resolve(
 
 /// Once clean: further relaxation rounds over the region the corrections touched, each kept
 /// only if the mesh stays intersection-free, to bring edge lengths back toward the input's.
+#[allow(clippy::too_many_arguments)]
 fn polish(
     cur: &mut Mesh,
     trial: &mut Mesh,
     topo: &Topology,
     rest: &[f64],
     mobility: &[f64],
+    ever_moved: &[bool],
     s: &ResponseSettings,
     analyzer: &mut Analyzer,
 ) -> Result<(), ResolveError> {
     let mob: Vec<f64> = mobility
         .iter()
-        .map(|&m| if m > s.far_mobility { 1.0 } else { m })
+        .zip(ever_moved)
+        .map(|(&m, &moved)| if moved { 1.0 } else { m })
         .collect();
     let mut t = 1.0;
     for _ in 0..s.polish_rounds {
@@ -342,6 +348,7 @@ fn apply_correction(
     s: &ResponseSettings,
     [min_move, max_step]: [f64; 2],
     mobility: &mut [f64],
+    ever_moved: &mut [bool],
 ) -> f64 {
     let force_gain = if s.stiffness > 0.0 {
         s.force_step / s.stiffness
@@ -378,6 +385,7 @@ fn apply_correction(
             p[k] += d[k];
         }
         max_move = max_move.max(m);
+        ever_moved[v] |= m > 0.0;
         mobility[v] = if m > 0.0 {
             s.moved_mobility
         } else if flags != 0 {
@@ -397,8 +405,9 @@ struct RingScratch {
     next: Vec<u32>,
 }
 
-/// Makes the `relax_rings` edge rings around the corrected and flagged vertices fully mobile,
-/// so the cloth around a correction follows it instead of the correction tearing it.
+/// Makes the `relax_rings` edge rings around the corrected and flagged vertices mobile, falling
+/// off with the ring, so the cloth around a correction follows it instead of the correction
+/// tearing it, while cloth farther away stays put.
 fn spread_mobility(
     topo: &Topology,
     mobility: &mut [f64],
@@ -415,14 +424,17 @@ fn spread_mobility(
             r.ring.push(v as u32);
         }
     }
-    for _ in 0..s.relax_rings {
+    for k in 0..s.relax_rings {
+        // Mobility falls off linearly from 1 next to the correction to `far_mobility`.
+        let t = (k + 1) as f64 / (s.relax_rings + 1) as f64;
+        let m = 1.0 + t * (s.far_mobility - 1.0);
         r.next.clear();
         for &v in &r.ring {
             for &e in topo.vertex_edges(v) {
                 let w = topo.other_vertex(e, v) as usize;
                 if !r.seen[w] {
                     r.seen[w] = true;
-                    mobility[w] = 1.0;
+                    mobility[w] = m;
                     r.next.push(w as u32);
                 }
             }
