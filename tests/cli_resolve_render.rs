@@ -1,0 +1,190 @@
+//! `untangle resolve` and `untangle render` end to end (the binary, its exit codes and outputs).
+//! Needs `cli::resolve` and `cli::render` wired into `src/cli/mod.rs`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_untangle"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("untangle-cli-resp-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+/// Two 17x17 sheets, the first with a bump through the second (a CLOSED pair).
+fn write_bump(path: &Path) {
+    let n = 17;
+    let mut s = String::new();
+    let mut faces = String::new();
+    for sheet in 0..2 {
+        for j in 0..n {
+            for i in 0..n {
+                let (u, v) = (i as f64 / (n - 1) as f64, j as f64 / (n - 1) as f64);
+                let r = ((u - 0.5f64).powi(2) + (v - 0.5f64).powi(2)).sqrt();
+                let z = if sheet == 1 {
+                    1.0
+                } else if r < 0.25 {
+                    1.25
+                } else {
+                    0.0
+                };
+                s += &format!("v {} {} {}\nvt {} {}\n", 2.0 * u, 2.0 * v, z, u, v);
+            }
+        }
+        let o = sheet * n * n + 1;
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                let a = o + j * n + i;
+                let (b, c, d) = (a + 1, a + n + 1, a + n);
+                faces += &format!("f {a}/{a} {b}/{b} {c}/{c}\nf {a}/{a} {c}/{c} {d}/{d}\n");
+            }
+        }
+    }
+    std::fs::write(path, s + &faces).unwrap();
+}
+
+#[test]
+fn resolve_writes_an_untangled_mesh_and_reports_json() {
+    let (input, output) = (tmp("bump.obj"), tmp("bump-out.obj"));
+    write_bump(&input);
+    let out = bin()
+        .args([
+            "resolve",
+            input.to_str().unwrap(),
+            "-o",
+            output.to_str().unwrap(),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert!(lines.len() >= 2);
+    assert_eq!(lines[0]["iteration"], 0);
+    assert_eq!(lines[0]["paths"]["CLOSED"], 2);
+    assert!(lines[0]["intersecting_pairs"].as_u64().unwrap() > 0);
+    let summary = &lines.last().unwrap()["summary"];
+    assert_eq!(summary["clean"], true);
+    assert_eq!(summary["final_pairs"], 0);
+    let (before, _) = untangle::io::load_mesh(&input).unwrap();
+    let (after, _) = untangle::io::load_mesh(&output).unwrap();
+    assert!(untangle::gia::analyze(&after).unwrap().is_clean());
+    assert_eq!(after.triangles, before.triangles);
+    assert_eq!(after.uvs, before.uvs);
+}
+
+#[test]
+fn resolve_exit_codes() {
+    let (input, output) = (tmp("bump2.obj"), tmp("bump2-out.obj"));
+    write_bump(&input);
+    // Iterations run out: exit 1, the best mesh is still written.
+    let out = bin()
+        .args([
+            "resolve",
+            input.to_str().unwrap(),
+            "-o",
+            output.to_str().unwrap(),
+            "--max-iters",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(untangle::io::load_mesh(&output).is_ok());
+    // Bad input: exit 2 with a message.
+    let bad = tmp("bad.obj");
+    std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+    for args in [
+        vec![
+            "resolve",
+            bad.to_str().unwrap(),
+            "-o",
+            output.to_str().unwrap(),
+        ],
+        vec![
+            "resolve",
+            "/nonexistent/x.obj",
+            "-o",
+            output.to_str().unwrap(),
+        ],
+        vec![
+            "render",
+            bad.to_str().unwrap(),
+            "-o",
+            tmp("bad.png").to_str().unwrap(),
+        ],
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(!out.stderr.is_empty());
+    }
+    // Bad settings file: exit 2, naming the field.
+    let cfg = tmp("bad.toml");
+    std::fs::write(&cfg, "stifness = 1.0\n").unwrap();
+    let out = bin()
+        .args([
+            "resolve",
+            input.to_str().unwrap(),
+            "-o",
+            output.to_str().unwrap(),
+            "--settings",
+            cfg.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("stifness"));
+}
+
+#[test]
+fn render_writes_a_png_of_the_requested_views() {
+    let input = tmp("bump3.obj");
+    write_bump(&input);
+    for (view, panels) in [("uv", 1), ("world", 1), ("both", 2)] {
+        let png = tmp(&format!("bump-{view}.png"));
+        let out = bin()
+            .args([
+                "render",
+                input.to_str().unwrap(),
+                "-o",
+                png.to_str().unwrap(),
+                "--view",
+                view,
+                "--size",
+                "256",
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let pm = tiny_skia::Pixmap::decode_png(&std::fs::read(&png).unwrap()).unwrap();
+        assert_eq!(pm.width(), 256 * panels);
+        assert!(pm.height() > 256);
+        let red = untangle::render::kind_color(untangle::gia::PathKind::Closed);
+        let n = pm
+            .pixels()
+            .iter()
+            .filter(|c| {
+                let c = c.demultiply();
+                [c.red(), c.green(), c.blue()] == red
+            })
+            .count();
+        assert!(n > 600, "{view}: {n} CLOSED-coloured pixels");
+    }
+}
