@@ -177,14 +177,15 @@ fn render_writes_a_png_of_the_requested_views() {
         assert_eq!(pm.width(), 256 * panels);
         assert!(pm.height() > 256);
         let red = untangle::render::kind_color(untangle::gia::PathKind::Closed);
-        let n = pm
-            .pixels()
+        // Path pixels in the panels (the legend's swatch, below them, not counted).
+        let w = pm.width() as usize;
+        let n = pm.pixels()[..w * 256]
             .iter()
             .filter(|c| {
                 let c = c.demultiply();
                 [c.red(), c.green(), c.blue()] == red
             })
             .count();
-        assert!(n > 600, "{view}: {n} CLOSED-coloured pixels");
+        assert!(n > 100 * panels, "{view}: {n} CLOSED-coloured pixels");
     }
 }
