@@ -186,6 +186,6 @@ fn render_writes_a_png_of_the_requested_views() {
                 [c.red(), c.green(), c.blue()] == red
             })
             .count();
-        assert!(n > 100 * panels, "{view}: {n} CLOSED-coloured pixels");
+        assert!(n > 100 * panels as usize, "{view}: {n} CLOSED-coloured pixels");
     }
 }
