@@ -46,6 +46,37 @@ fn write_bump(path: &Path) {
     std::fs::write(path, s + &faces).unwrap();
 }
 
+/// A tiny OBJ reader for these tests (`v`, `vt`, `f a/ta b/tb c/tc`), independent of `io`.
+fn read_obj(path: &Path) -> untangle::mesh::Mesh {
+    let mut m = untangle::mesh::Mesh::default();
+    for line in std::fs::read_to_string(path).unwrap().lines() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.first() {
+            Some(&"v") => m.positions.push([
+                t[1].parse().unwrap(),
+                t[2].parse().unwrap(),
+                t[3].parse().unwrap(),
+            ]),
+            Some(&"vt") => m.uvs.push([t[1].parse().unwrap(), t[2].parse().unwrap()]),
+            Some(&"f") => {
+                let c: Vec<(u32, u32)> = t[1..4]
+                    .iter()
+                    .map(|x| {
+                        let mut it = x.split('/');
+                        let v: u32 = it.next().unwrap().parse().unwrap();
+                        let vt: u32 = it.next().unwrap().parse().unwrap();
+                        (v - 1, vt - 1)
+                    })
+                    .collect();
+                m.triangles.push([c[0].0, c[1].0, c[2].0]);
+                m.tri_uvs.push([c[0].1, c[1].1, c[2].1]);
+            }
+            _ => {}
+        }
+    }
+    m
+}
+
 #[test]
 fn resolve_writes_an_untangled_mesh_and_reports_json() {
     let (input, output) = (tmp("bump.obj"), tmp("bump-out.obj"));
@@ -78,8 +109,8 @@ fn resolve_writes_an_untangled_mesh_and_reports_json() {
     let summary = &lines.last().unwrap()["summary"];
     assert_eq!(summary["clean"], true);
     assert_eq!(summary["final_pairs"], 0);
-    let (before, _) = untangle::io::load_mesh(&input).unwrap();
-    let (after, _) = untangle::io::load_mesh(&output).unwrap();
+    let (before, after) = (read_obj(&input), read_obj(&output));
+    assert!(!untangle::gia::analyze(&before).unwrap().is_clean());
     assert!(untangle::gia::analyze(&after).unwrap().is_clean());
     assert_eq!(after.triangles, before.triangles);
     assert_eq!(after.uvs, before.uvs);
@@ -102,7 +133,7 @@ fn resolve_exit_codes() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
-    assert!(untangle::io::load_mesh(&output).is_ok());
+    assert_eq!(read_obj(&output).triangles.len(), 2 * 2 * 16 * 16);
     // Bad input: exit 2 with a message.
     let bad = tmp("bad.obj");
     std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
@@ -186,6 +217,9 @@ fn render_writes_a_png_of_the_requested_views() {
                 [c.red(), c.green(), c.blue()] == red
             })
             .count();
-        assert!(n > 100 * panels as usize, "{view}: {n} CLOSED-coloured pixels");
+        assert!(
+            n > 100 * panels as usize,
+            "{view}: {n} CLOSED-coloured pixels"
+        );
     }
 }
