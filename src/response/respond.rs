@@ -751,3 +751,81 @@ mod with_core {
         assert!(resp.targets > 0);
     }
 }
+
+#[cfg(test)]
+mod robustness {
+    use super::*;
+    use crate::gia::{Feature, PathPoint};
+    use crate::response::test_meshes::closed_pair;
+    use proptest::prelude::*;
+
+    fn arb_path(nv: u32, nt: u32, np: usize) -> impl Strategy<Value = Path> {
+        let kinds = prop::sample::select(PathKind::ALL.to_vec());
+        (
+            kinds,
+            0..np + 2,
+            any::<bool>(),
+            prop::collection::vec(
+                (
+                    -0.5f64..1.5,
+                    -0.5f64..1.5,
+                    0..nt + 3,
+                    prop::option::of(-1e3f64..1e3),
+                ),
+                0..12,
+            ),
+            prop::collection::vec(0..nv + 5, 0..20),
+            prop::collection::vec(0u32..14, 0..12),
+        )
+            .prop_map(move |(kind, partner, closed, pts, inside, pp)| {
+                let points: Vec<PathPoint> = pts
+                    .iter()
+                    .map(|&(u, v, tri, z)| PathPoint {
+                        feature: Feature::Vertex(0),
+                        world: [u, v, z.unwrap_or(f64::NAN)],
+                        uv: [u, v],
+                        tri,
+                    })
+                    .collect();
+                Path {
+                    id: 0,
+                    kind,
+                    partner,
+                    split_from: None,
+                    closed,
+                    segment_tris: points.iter().map(|p| p.tri).collect(),
+                    segments: vec![],
+                    partner_point: pp,
+                    points,
+                    loop_vertices: vec![],
+                    boundary_ends: 0,
+                    inside_vertices: inside,
+                }
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+        /// Whatever paths an analysis holds (indices out of range, NaNs, empty or degenerate
+        /// curves, wrong partners), the response reports issues and never panics; its forces
+        /// are finite and sum to zero.
+        #[test]
+        fn inconsistent_analyses_never_panic(paths in prop::collection::vec(arb_path(2 * 81, 2 * 128, 4), 0..4)) {
+            let (mesh, topo, mut a) = closed_pair(9);
+            a.paths = paths;
+            for (i, p) in a.paths.iter_mut().enumerate() {
+                p.id = i;
+            }
+            let resp = respond(&mesh, &topo, &a, &ResponseSettings::default()).unwrap();
+            let mut sum = [0.0f64; 3];
+            for f in &resp.forces {
+                prop_assert!(f.iter().all(|x| x.is_finite()));
+                for k in 0..3 {
+                    sum[k] += f[k] as f64;
+                }
+            }
+            prop_assert!(sum.iter().all(|x| x.abs() < 1e-3), "{:?}", sum);
+            prop_assert!(resp.displacements.iter().all(|d| d.iter().all(|x| x.is_finite())));
+        }
+    }
+}
