@@ -6,7 +6,9 @@
 //! An inside region with no vertex (a small loop inside a few triangles) gets sample points
 //! instead: per triangle holding one of the path's segments, a deterministic pseudo-random
 //! point of the triangle that lies inside the path (exact point-in-polygon in uv); its force is
-//! spread to the triangle's corners by barycentric weights.
+//! spread to the triangle's corners by barycentric weights. For direct separation, the sample
+//! point's displacement is spread to the corners as the least-norm corner displacements that
+//! move the point that far.
 
 use super::{geom, sampling::SplitMix64, RbfFit, ResponseSettings, Target, Touched, UvLocator};
 use crate::gia::Path;
@@ -27,6 +29,9 @@ pub fn penalty_force(x: [f64; 3], p: [f64; 3], stiffness: f64, max_force: f64) -
 pub(crate) struct Accum<'a> {
     pub(crate) acc: &'a mut [[f64; 3]],
     pub(crate) touched: &'a mut Touched,
+    /// Direct-separation displacement sums and counts (see [`super::displace`]).
+    pub(crate) dsum: &'a mut [[f64; 3]],
+    pub(crate) dcount: &'a mut [u32],
 }
 
 #[inline]
@@ -122,6 +127,17 @@ pub(crate) fn apply_sample_forces(
             let f = penalty_force(x, p, settings.stiffness, settings.max_force);
             add_on_tri(acc, mesh, t, w, f);
             add_on_tri(acc, mesh, at.tri, at.bary, [-f[0], -f[1], -f[2]]);
+            // Direct separation of the sample point: the least-norm corner displacements
+            // that move it `displacement_fraction` of the way to its target.
+            let w2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+            let d = geom::sub3(p, x).map(|c| c * settings.displacement_fraction / w2);
+            for (k, &v) in mesh.triangles[t as usize].iter().enumerate() {
+                let v = v as usize;
+                for (s, dc) in acc.dsum[v].iter_mut().zip(d) {
+                    *s += w[k] * dc;
+                }
+                acc.dcount[v] += 1;
+            }
             samples += 1;
             break;
         }

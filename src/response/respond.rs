@@ -275,6 +275,8 @@ impl Responder {
                         &mut forces::Accum {
                             acc: &mut self.acc,
                             touched: &mut self.touched,
+                            dsum: &mut self.dsum,
+                            dcount: &mut self.dcount,
                         },
                         mesh,
                         topo,
@@ -301,6 +303,8 @@ impl Responder {
             &mut forces::Accum {
                 acc: &mut self.acc,
                 touched: &mut self.touched,
+                dsum: &mut self.dsum,
+                dcount: &mut self.dcount,
             },
             mesh,
             &self.targets,
@@ -595,6 +599,10 @@ mod tests {
         let resp = respond(&mesh, &topo, &a, &ResponseSettings::default()).unwrap();
         assert_eq!(resp.targets, 0);
         assert!(resp.samples >= 2, "{}", resp.samples);
+        // Direct separation moves the sample triangles' corners too: A's down, B's up.
+        let da: f64 = resp.displacements[..17 * 17].iter().map(|d| d[2] as f64).sum();
+        let db: f64 = resp.displacements[17 * 17..].iter().map(|d| d[2] as f64).sum();
+        assert!(da < 0.0 && db > 0.0, "{da} {db}");
         let sum = total(&resp.forces);
         assert!(sum.iter().all(|x| x.abs() < 1e-4), "{sum:?}");
         // A's sample sits on the bump (z = 2), B's target is at z = 1: A is pushed down.
