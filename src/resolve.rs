@@ -159,10 +159,7 @@ pub fn resolve(
         .collect();
     let mean_edge = rest.iter().sum::<f64>() / rest.len().max(1) as f64;
     let min_move = opts.settings.min_step * mean_edge;
-    let max_move = match opts.mode {
-        Mode::Forces => opts.settings.max_step * mean_edge,
-        Mode::Displace => f64::INFINITY,
-    };
+    let max_move = opts.settings.max_step * mean_edge;
     let mut cur = mesh.clone();
     let mut best = mesh.positions.clone();
     let mut best_pairs = usize::MAX;
@@ -364,11 +361,22 @@ fn apply_correction(
     for (v, p) in x.iter_mut().enumerate() {
         let f = resp.forces[v].map(f64::from);
         let flags = resp.flags[v];
+        // Force-driven moves are capped at `max_step`; direct-separation displacements are not
+        // (they are the paper's one-step separation).
+        let cap = |d: [f64; 3]| {
+            let m = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if m > max_step {
+                d.map(|c| c * max_step / m)
+            } else {
+                d
+            }
+        };
         let mut d = match mode {
-            Mode::Forces => f.map(|c| c * force_gain),
+            Mode::Forces => cap(f.map(|c| c * force_gain)),
             Mode::Displace if flags & BOUNDARY_PUSH != 0 => {
                 let d = resp.displacements[v].map(f64::from);
-                [0, 1, 2].map(|k| d[k] + f[k] * push_gain)
+                let push = cap(f.map(|c| c * push_gain));
+                [0, 1, 2].map(|k| d[k] + push[k])
             }
             Mode::Displace => resp.displacements[v].map(f64::from),
         };
@@ -376,10 +384,6 @@ fn apply_correction(
         if m > 0.0 && m < min_move {
             d = d.map(|c| c * min_move / m);
             m = min_move;
-        }
-        if m > max_step {
-            d = d.map(|c| c * max_step / m);
-            m = max_step;
         }
         for k in 0..3 {
             p[k] += d[k];

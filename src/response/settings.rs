@@ -82,9 +82,10 @@ pub struct ResponseSettings {
     /// edge lengths (of the input), so that shallow intersections, whose targets are very
     /// close, are pushed through instead of creeping toward the other side forever.
     pub min_step: f64,
-    /// `untangle resolve`, force mode: no vertex moves more than this many mean edge lengths in
-    /// one iteration, so the relaxation can keep up (`max_force / stiffness` caps it in world
-    /// units; this caps it relative to the mesh's resolution).
+    /// `untangle resolve`: no force-driven move (force mode, and the boundary push in both
+    /// modes) exceeds this many mean edge lengths in one iteration, so the relaxation can keep
+    /// up (`max_force / stiffness` caps it in world units; this caps it relative to the mesh's
+    /// resolution). Direct-separation displacements are not capped.
     pub max_step: f64,
     /// `untangle resolve`, force mode: a vertex moves `force_step * F / stiffness` world units per
     /// iteration (so an unsaturated force moves it that fraction of the way to its target).
