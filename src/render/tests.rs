@@ -95,20 +95,3 @@ fn single_views_and_bad_sizes() {
         Err(RenderError::Mismatch { .. })
     ));
 }
-
-#[test]
-#[ignore]
-fn write_sample_picture() {
-    let mesh = crate::response::test_meshes::two_sheets(17, 1.5);
-    let a = crate::gia::analyze(&mesh).unwrap();
-    let png = render_png(
-        &mesh,
-        &a,
-        &RenderOptions {
-            view: View::Both,
-            panel: 500,
-        },
-    )
-    .unwrap();
-    std::fs::write("/tmp/untangle-render.png", png).unwrap();
-}

@@ -600,8 +600,14 @@ mod tests {
         assert_eq!(resp.targets, 0);
         assert!(resp.samples >= 2, "{}", resp.samples);
         // Direct separation moves the sample triangles' corners too: A's down, B's up.
-        let da: f64 = resp.displacements[..17 * 17].iter().map(|d| d[2] as f64).sum();
-        let db: f64 = resp.displacements[17 * 17..].iter().map(|d| d[2] as f64).sum();
+        let da: f64 = resp.displacements[..17 * 17]
+            .iter()
+            .map(|d| d[2] as f64)
+            .sum();
+        let db: f64 = resp.displacements[17 * 17..]
+            .iter()
+            .map(|d| d[2] as f64)
+            .sum();
         assert!(da < 0.0 && db > 0.0, "{da} {db}");
         let sum = total(&resp.forces);
         assert!(sum.iter().all(|x| x.abs() < 1e-4), "{sum:?}");
