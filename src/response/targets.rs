@@ -120,7 +120,18 @@ fn walk(mesh: &Mesh, topo: &Topology, start: u32, uv: [f64; 2], steps: usize) ->
     for _ in 0..steps {
         let tuv = mesh.triangle_uvs(t);
         let b = geom::barycentric(&tuv, uv)?;
-        if geom::tri_contains(&tuv, uv) {
+        let lo = b[0].min(b[1]).min(b[2]);
+        // Clearly inside or clearly outside by the floating-point weights; near an edge the
+        // exact test decides.
+        const FILTER: f64 = 1e-9;
+        let inside = if lo > FILTER {
+            true
+        } else if lo < -FILTER {
+            false
+        } else {
+            geom::tri_contains(&tuv, uv)
+        };
+        if inside {
             let b = b.map(|x| x.clamp(0.0, 1.0));
             let sum = b[0] + b[1] + b[2];
             return Some(Location {
