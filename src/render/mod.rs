@@ -2,18 +2,20 @@
 //! parameter domain with its triangles, each path in its kind's colour, loop vertices marked,
 //! inside regions shaded, a legend; and a world view (orthographic) of the same.
 //!
-//! - [`uv_view`]: the parameter domain, one cloth piece beside the next.
-//! - [`world_view`]: an orthographic view, triangles painted back to front.
-//! - [`legend`]: the colour swatches with the kinds' names and counts, under the panels
-//!   (as many rows as the width needs).
+//! - `uv_view`: the parameter domain, one cloth piece beside the next.
+//! - `world_view`: an orthographic view, triangles painted back to front.
+//! - `legend`: the colour swatches with the kinds' names and counts, under the panels
+//!   (as many rows as the width needs; [`legend_height`]).
 //! - `font`: the tiny built-in bitmap font the legend is written in.
 //!
 //! Drawing is tiny-skia's (anti-aliased paths, fills and strokes).
 
 mod font;
-pub mod legend;
-pub mod uv_view;
-pub mod world_view;
+pub(crate) mod legend;
+pub(crate) mod uv_view;
+pub(crate) mod world_view;
+
+pub use legend::height as legend_height;
 
 use crate::gia::{Analysis, PathKind};
 use crate::mesh::Mesh;

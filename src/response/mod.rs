@@ -2,27 +2,43 @@
 //! per-vertex correction forces, direct-separation displacements and the CCD-disable mask.
 //!
 //! One file an operation, in the order [`Responder::run`] calls them:
-//! - [`rbf`]: the thin-plate RBF correspondence between a path and its partner.
-//! - [`targets`]: each inside vertex's target, located on the partner side with a uv BVH.
-//! - [`forces`]: eq. 4 penalty forces, applied symmetrically (momentum is conserved), and the
-//!   sample points of vertex-free regions.
-//! - [`boundary_push`]: the BI/BI distance-to-boundary push (eqs. 5-6).
-//! - [`masks`]: the CCD-disable flags ([`INSIDE`], [`NEAR_PATH`], [`BOUNDARY_PUSH`]).
-//! - [`displace`]: the direct-separation displacements.
-//! - [`respond`]: the whole response with reusable buffers.
+//! - `rbf`: the thin-plate RBF correspondence between a path and its partner ([`RbfFit`]).
+//! - `targets`: each inside vertex's target, located on the partner side with a uv BVH
+//!   ([`UvLocator`], [`Target`]).
+//! - `forces`: eq. 4 penalty forces ([`penalty_force`]), applied symmetrically (momentum is
+//!   conserved), and the sample points of vertex-free regions.
+//! - `boundary_push`: the BI/BI distance-to-boundary push, eqs. 5-6 ([`BoundaryField`],
+//!   [`boundary_force`]).
+//! - `masks`: the CCD-disable mask (below).
+//! - `displace`: the direct-separation displacements ([`Response::displacements`]).
+//! - `respond`: the whole response with reusable buffers ([`Responder`], [`respond()`]).
 //!
 //! Gains live in [`ResponseSettings`].
+//!
+//! # The CCD-disable mask
+//! [`Response::flags`] holds one `u32` per vertex. A simulator running collision prevention
+//! (continuous collision detection) next to the untangling switches CCD off for every vertex
+//! whose flags are nonzero, so wrong-side cloth can cross back through the cloth it is tangled
+//! with.
+//!
+//! | bit | name | set on |
+//! |---|---|---|
+//! | `1` | [`INSIDE`] | every inside vertex of any path (the wrong-side cloth) |
+//! | `2` | [`NEAR_PATH`] | the band around the intersection lines: the vertices of every intersecting triangle, grown by [`ResponseSettings::band_rings`] edge rings and by [`ResponseSettings::band_width`] world units along edges |
+//! | `4` | [`BOUNDARY_PUSH`] | every vertex receiving a BI/BI boundary-push force (both sides) |
+//!
+//! Other bits are reserved and always zero.
 
-pub mod boundary_push;
-pub mod displace;
-pub mod forces;
+pub(crate) mod boundary_push;
+pub(crate) mod displace;
+pub(crate) mod forces;
 pub(crate) mod geom;
-pub mod masks;
-pub mod rbf;
-pub mod respond;
+pub(crate) mod masks;
+pub(crate) mod rbf;
+pub(crate) mod respond;
 pub(crate) mod sampling;
-pub mod settings;
-pub mod targets;
+pub(crate) mod settings;
+pub(crate) mod targets;
 
 #[cfg(test)]
 pub(crate) mod test_meshes;
