@@ -170,6 +170,7 @@ pub fn resolve(
     let mut mobility = vec![0.0f64; mesh.vertex_count()];
     let mut ring = RingScratch::default();
     let mut ever_moved = vec![false; mesh.vertex_count()];
+    let mut relax_passes = opts.settings.relax_iterations;
     let mut iterations = 0;
     let s = &opts.settings;
     let max_iters = opts.max_iters.max(1);
@@ -211,6 +212,7 @@ pub fn resolve(
                     &mobility,
                     &ever_moved,
                     s,
+                    relax_passes,
                     &mut analyzer,
                 )?;
                 best.clone_from(&cur.positions);
@@ -231,7 +233,18 @@ pub fn resolve(
             &mut mobility,
             &mut ever_moved,
         );
-        spread_mobility(&topo, &mut mobility, s, &mut ring);
+        // The mobile band grows with the penetration depth (in edge lengths), so a deep
+        // intersection on a fine mesh spreads its correction over as many rings as it needs.
+        let depth = responder
+            .targets()
+            .iter()
+            .map(|t| dist(t.world, cur.positions[t.vertex as usize]))
+            .fold(report.max_move, f64::max);
+        let rings = s
+            .relax_rings
+            .max((s.depth_rings * depth / mean_edge).ceil().min(1e4) as u32);
+        relax_passes = s.relax_iterations.max(2 * rings);
+        spread_mobility(&topo, &mut mobility, s.far_mobility, rings, &mut ring);
         on_iteration(&report);
 
         // Relax; if relaxing re-tangles a mesh the correction had made clean, relax less.
@@ -241,7 +254,7 @@ pub fn resolve(
             &topo,
             &rest,
             &mobility,
-            s.relax_iterations,
+            relax_passes,
         );
         let t0 = std::time::Instant::now();
         let relaxed = analyzer.run(&cur, &topo)?;
@@ -309,6 +322,7 @@ fn polish(
     mobility: &[f64],
     ever_moved: &[bool],
     s: &ResponseSettings,
+    passes: u32,
     analyzer: &mut Analyzer,
 ) -> Result<(), ResolveError> {
     let mob: Vec<f64> = mobility
@@ -319,7 +333,7 @@ fn polish(
     let mut t = 1.0;
     for _ in 0..s.polish_rounds {
         trial.positions.clone_from(&cur.positions);
-        relax(&mut trial.positions, topo, rest, &mob, s.relax_iterations);
+        relax(&mut trial.positions, topo, rest, &mob, passes);
         if t < 1.0 {
             for (p, c) in trial.positions.iter_mut().zip(&cur.positions) {
                 for k in 0..3 {
@@ -415,7 +429,8 @@ struct RingScratch {
 fn spread_mobility(
     topo: &Topology,
     mobility: &mut [f64],
-    s: &ResponseSettings,
+    far_mobility: f64,
+    rings: u32,
     r: &mut RingScratch,
 ) {
     let n = mobility.len();
@@ -423,15 +438,15 @@ fn spread_mobility(
     r.seen.resize(n, false);
     r.ring.clear();
     for (v, &m) in mobility.iter().enumerate() {
-        if m != s.far_mobility {
+        if m != far_mobility {
             r.seen[v] = true;
             r.ring.push(v as u32);
         }
     }
-    for k in 0..s.relax_rings {
+    for k in 0..rings {
         // Mobility falls off linearly from 1 next to the correction to `far_mobility`.
-        let t = (k + 1) as f64 / (s.relax_rings + 1) as f64;
-        let m = 1.0 + t * (s.far_mobility - 1.0);
+        let t = (k + 1) as f64 / (rings + 1) as f64;
+        let m = 1.0 + t * (far_mobility - 1.0);
         r.next.clear();
         for &v in &r.ring {
             for &e in topo.vertex_edges(v) {

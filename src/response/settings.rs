@@ -78,6 +78,10 @@ pub struct ResponseSettings {
     /// `untangle resolve`: the relaxation moves vertices within this many edge rings of a
     /// corrected or flagged vertex freely; beyond, `far_mobility` applies.
     pub relax_rings: u32,
+    /// `untangle resolve`: the mobile band is at least this many rings per mean edge length of
+    /// the deepest penetration (target distance), so deep intersections on fine meshes spread
+    /// their correction far enough; the relaxation then makes at least two passes per ring.
+    pub depth_rings: f64,
     /// `untangle resolve`: a vertex the correction moves at all moves at least this many mean
     /// edge lengths (of the input), so that shallow intersections, whose targets are very
     /// close, are pushed through instead of creeping toward the other side forever.
@@ -115,6 +119,7 @@ impl Default for ResponseSettings {
             moved_mobility: 0.0,
             polish_rounds: 12,
             relax_rings: 8,
+            depth_rings: 2.0,
             min_step: 0.1,
             max_step: 0.5,
             force_step: 0.6,
@@ -182,6 +187,7 @@ impl ResponseSettings {
         nonneg("far_mobility", self.far_mobility)?;
         nonneg("moved_mobility", self.moved_mobility)?;
         nonneg("min_step", self.min_step)?;
+        nonneg("depth_rings", self.depth_rings)?;
         nonneg("max_step", self.max_step)?;
         nonneg("force_step", self.force_step)?;
         if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
