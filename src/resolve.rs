@@ -247,7 +247,8 @@ pub fn resolve(
         spread_mobility(&topo, &mut mobility, s.far_mobility, rings, &mut ring);
         on_iteration(&report);
 
-        // Relax; if relaxing re-tangles a mesh the correction had made clean, relax less.
+        // Relax. If the relaxed mesh made no progress, look at the unrelaxed one: keep it if it
+        // is better, and if it is clean, keep the most relaxed blend that stays clean.
         corrected.clone_from(&cur.positions);
         relax(
             &mut cur.positions,
@@ -258,7 +259,8 @@ pub fn resolve(
         );
         let t0 = std::time::Instant::now();
         let relaxed = analyzer.run(&cur, &topo)?;
-        if relaxed.is_clean() {
+        if relaxed.is_clean() || relaxed.intersecting_pairs.len() < pairs {
+            // Clean, or still progressing: keep the relaxed mesh.
             analysis = relaxed;
         } else {
             trial.positions.clone_from(&corrected);
