@@ -116,7 +116,7 @@ impl Default for ResponseSettings {
             sample_tries: 32,
             relax_iterations: 20,
             far_mobility: 0.05,
-            moved_mobility: 0.0,
+            moved_mobility: 0.03,
             polish_rounds: 12,
             relax_rings: 8,
             depth_rings: 2.0,
