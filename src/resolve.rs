@@ -171,6 +171,7 @@ pub fn resolve(
     let mut ring = RingScratch::default();
     let mut ever_moved = vec![false; mesh.vertex_count()];
     let mut relax_passes = opts.settings.relax_iterations;
+    let mut since_best = 0usize;
     let mut iterations = 0;
     let s = &opts.settings;
     let max_iters = opts.max_iters.max(1);
@@ -184,6 +185,11 @@ pub fn resolve(
         let pairs = analysis.intersecting_pairs.len();
         if it == 0 {
             initial_pairs = pairs;
+        }
+        if pairs < best_pairs {
+            since_best = 0;
+        } else {
+            since_best += 1;
         }
         if pairs <= best_pairs {
             best_pairs = pairs;
@@ -229,7 +235,17 @@ pub fn resolve(
             resp,
             opts.mode,
             s,
-            [min_move, max_move],
+            // Stalled for `stall_iterations`: pin the corrected vertices during relaxation, so
+            // the relaxation cannot undo what the corrections do.
+            [
+                min_move,
+                max_move,
+                if since_best >= s.stall_iterations {
+                    0.0
+                } else {
+                    s.moved_mobility
+                },
+            ],
             &mut mobility,
             &mut ever_moved,
         );
@@ -359,7 +375,7 @@ fn apply_correction(
     resp: &crate::response::Response,
     mode: Mode,
     s: &ResponseSettings,
-    [min_move, max_step]: [f64; 2],
+    [min_move, max_step, moved_mobility]: [f64; 3],
     mobility: &mut [f64],
     ever_moved: &mut [bool],
 ) -> f64 {
@@ -407,7 +423,7 @@ fn apply_correction(
         max_move = max_move.max(m);
         ever_moved[v] |= m > 0.0;
         mobility[v] = if m > 0.0 {
-            s.moved_mobility
+            moved_mobility
         } else if flags != 0 {
             1.0
         } else {

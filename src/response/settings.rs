@@ -72,6 +72,9 @@ pub struct ResponseSettings {
     /// input's edge lengths describe the tangled shape, so relaxing the corrected vertices fully
     /// would pull them back.
     pub moved_mobility: f64,
+    /// `untangle resolve`: after this many iterations without fewer intersecting pairs, the
+    /// corrected vertices are pinned during relaxation (`moved_mobility` 0).
+    pub stall_iterations: usize,
     /// `untangle resolve`: once intersection-free, this many more relaxation rounds, each kept
     /// only if the mesh stays intersection-free (halving the step after a rejected one).
     pub polish_rounds: u32,
@@ -117,6 +120,7 @@ impl Default for ResponseSettings {
             relax_iterations: 20,
             far_mobility: 0.05,
             moved_mobility: 0.03,
+            stall_iterations: 8,
             polish_rounds: 12,
             relax_rings: 8,
             depth_rings: 2.0,
