@@ -266,13 +266,7 @@ pub fn resolve(
         // Relax. If the relaxed mesh made no progress, look at the unrelaxed one: keep it if it
         // is better, and if it is clean, keep the most relaxed blend that stays clean.
         corrected.clone_from(&cur.positions);
-        relax(
-            &mut cur.positions,
-            &topo,
-            &rest,
-            &mobility,
-            relax_passes,
-        );
+        relax(&mut cur.positions, &topo, &rest, &mobility, relax_passes);
         let t0 = std::time::Instant::now();
         let relaxed = analyzer.run(&cur, &topo)?;
         if relaxed.is_clean() || relaxed.intersecting_pairs.len() < pairs {
