@@ -29,6 +29,8 @@ pub(crate) struct NarrowContext<'a> {
     pub mesh: &'a Mesh,
     pub topo: &'a Topology,
     pub planes: &'a [PlaneFilter],
+    /// Vertices whose fan cannot self-intersect (see `flat_fans`).
+    pub flat: &'a [bool],
 }
 
 /// Planes of all triangles, for the fast certified side tests.
@@ -60,10 +62,23 @@ impl NarrowContext<'_> {
         }
     }
 
+    /// The plane filter of triangle `t`: precomputed, or made on the spot when the context has
+    /// none (single-pair tests).
+    #[inline]
+    fn plane(&self, t: u32) -> PlaneFilter {
+        match self.planes.get(t as usize) {
+            Some(p) => *p,
+            None => {
+                let [a, b, c] = self.mesh.triangle_points(t as usize);
+                PlaneFilter::new(a, b, c)
+            }
+        }
+    }
+
     /// Side of vertex `v` relative to triangle `t` (+1 front, -1 back), exact and perturbed.
     #[inline]
     fn side(&self, t: u32, v: u32) -> i8 {
-        let fast = self.planes[t as usize].side_fast(self.mesh.positions[v as usize]);
+        let fast = self.plane(t).side_fast(self.mesh.positions[v as usize]);
         if fast != 0 {
             return fast;
         }
@@ -123,6 +138,9 @@ impl NarrowContext<'_> {
             0 => self.disjoint_pair(a, b, ta, tb)?,
             1 => {
                 let (i, j) = shared[0];
+                if self.flat.get(ta[i] as usize).copied().unwrap_or(false) {
+                    return None;
+                }
                 self.vertex_pair(a, b, ta, tb, i, j)?
             }
             _ => return None,
@@ -137,17 +155,21 @@ impl NarrowContext<'_> {
 
     /// Two triangles without a shared vertex.
     fn disjoint_pair(&self, a: u32, b: u32, ta: [u32; 3], tb: [u32; 3]) -> Option<[Feature; 2]> {
-        let pa = &self.planes[b as usize];
+        let pos = &self.mesh.positions;
+        if separated_along_centroids(&ta.map(|v| pos[v as usize]), &tb.map(|v| pos[v as usize])) {
+            return None;
+        }
+        let pa = self.plane(b);
         let fa = ta.map(|v| pa.side_fast(self.mesh.positions[v as usize]));
         if fa[0] != 0 && fa[0] == fa[1] && fa[1] == fa[2] {
             return None;
         }
-        let pb = &self.planes[a as usize];
+        let pb = self.plane(a);
         let fb = tb.map(|v| pb.side_fast(self.mesh.positions[v as usize]));
         if fb[0] != 0 && fb[0] == fb[1] && fb[1] == fb[2] {
             return None;
         }
-        if (fa.contains(&0) || fb.contains(&0)) && self.separated_in_projection(&ta, &tb) {
+        if self.separated_in_projection(&ta, &tb) {
             // Closed triangles that do not touch cannot cross, whatever the perturbation.
             return None;
         }
@@ -223,7 +245,7 @@ impl NarrowContext<'_> {
         tf: [u32; 3],
     ) -> Option<Feature> {
         let (p, q) = (tt[k], tt[(k + 1) % 3]);
-        let plane = &self.planes[f as usize];
+        let plane = self.plane(f);
         let (fp, fq) = (
             plane.side_fast(self.mesh.positions[p as usize]),
             plane.side_fast(self.mesh.positions[q as usize]),
@@ -231,7 +253,17 @@ impl NarrowContext<'_> {
         if fp != 0 && fp == fq {
             return None;
         }
-        if (fp == 0 || fq == 0) && self.segment_separated_in_projection(p, q, &tf) {
+        // The edge can only cross if it touches the (closed) face: boxes first, then a certified
+        // separating direction, then an exact projection test; all are cheaper than the
+        // orientation tests they save.
+        let pos = &self.mesh.positions;
+        if !self.boxes_touch(&[p, q], &tf)
+            || separated_along_centroids(
+                &[pos[p as usize], pos[q as usize]],
+                &tf.map(|v| pos[v as usize]),
+            )
+            || self.segment_separated_in_projection(p, q, &tf)
+        {
             return None;
         }
         let mut sides = [0i8; 3];
@@ -278,6 +310,25 @@ impl NarrowContext<'_> {
         separated_2d(&s, &tt)
     }
 
+    /// Exactly: do the boxes of two vertex sets touch?
+    #[inline]
+    fn boxes_touch(&self, a: &[u32], b: &[u32]) -> bool {
+        let pos = &self.mesh.positions;
+        (0..3).all(|k| {
+            let (mut alo, mut ahi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &v in a {
+                alo = alo.min(pos[v as usize][k]);
+                ahi = ahi.max(pos[v as usize][k]);
+            }
+            let (mut blo, mut bhi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &v in b {
+                blo = blo.min(pos[v as usize][k]);
+                bhi = bhi.max(pos[v as usize][k]);
+            }
+            alo <= bhi && blo <= ahi
+        })
+    }
+
     #[inline]
     fn project(&self, v: u32, (i, j): (usize, usize)) -> Coord<f64> {
         let p = self.mesh.positions[v as usize];
@@ -294,7 +345,7 @@ impl NarrowContext<'_> {
                     self.mesh.positions[p as usize],
                     self.mesh.positions[q as usize],
                 );
-                let plane = &self.planes[face as usize];
+                let plane = self.plane(face);
                 let (dp, dq) = (plane.value(p), plane.value(q));
                 let mut t = dp / (dp - dq);
                 if !t.is_finite() {
@@ -342,4 +393,42 @@ fn separated_2d(a: &[Coord<f64>], b: &[Coord<f64>]) -> bool {
         false
     }
     by_edges_of(a, b) || by_edges_of(b, a)
+}
+
+/// Certified in floating point: do the closed convex hulls of `a` and `b` project to disjoint
+/// intervals on the direction between their centroids? Any direction gives a valid test; the
+/// dot products carry the standard error bound (`|fl(d.p) - d.p| <= 3u sum |d_i p_i|`, taken
+/// four times over here to cover the roundings of the bound itself), so `true` is exact. Tiny
+/// magnitudes (where underflow would void the bound) give `false`.
+#[inline]
+fn separated_along_centroids<const A: usize, const B: usize>(
+    a: &[[f64; 3]; A],
+    b: &[[f64; 3]; B],
+) -> bool {
+    const ERR: f64 = 6.0 * f64::EPSILON; // 12 u
+    let (ka, kb) = (1.0 / A as f64, 1.0 / B as f64);
+    let mut d = [0.0f64; 3];
+    for i in 0..3 {
+        let sa: f64 = a.iter().map(|p| p[i]).sum();
+        let sb: f64 = b.iter().map(|p| p[i]).sum();
+        d[i] = sb * kb - sa * ka;
+    }
+    let proj = |p: &[f64; 3]| {
+        let (x, y, z) = (d[0] * p[0], d[1] * p[1], d[2] * p[2]);
+        (x + y + z, (x.abs() + y.abs() + z.abs()) * ERR)
+    };
+    let mut hi_a = f64::NEG_INFINITY;
+    let mut lo_b = f64::INFINITY;
+    let mut scale = 0.0f64;
+    for p in a {
+        let (v, e) = proj(p);
+        hi_a = hi_a.max(v + e);
+        scale = scale.max(e);
+    }
+    for p in b {
+        let (v, e) = proj(p);
+        lo_b = lo_b.min(v - e);
+        scale = scale.max(e);
+    }
+    scale > 1e-280 && hi_a < lo_b
 }
