@@ -16,4 +16,7 @@ pub mod cli;
 pub mod gia;
 pub mod io;
 pub mod mesh;
+pub mod render;
+pub mod resolve;
+pub mod response;
 pub mod scenes;
