@@ -7,6 +7,8 @@
 //! stderr starting with `error: `.
 
 pub mod analyze;
+pub mod render;
+pub mod resolve;
 pub mod scene;
 
 use clap::{Parser, Subcommand};
@@ -30,6 +32,10 @@ pub struct Cli {
 pub enum Command {
     /// Find and classify every intersection path of a mesh (OBJ or PLY).
     Analyze(analyze::AnalyzeArgs),
+    /// Untangle a modelled garment offline: analyse, correct, relax, until intersection-free.
+    Resolve(resolve::ResolveArgs),
+    /// Draw a mesh's paths, loop vertices and inside regions (uv and world views) to a PNG.
+    Render(render::RenderArgs),
     /// Write a built-in scene as OBJ (or list the scenes).
     Scene(scene::SceneArgs),
 }
@@ -38,6 +44,8 @@ pub enum Command {
 pub fn run(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Analyze(a) => analyze::run(&a),
+        Command::Resolve(a) => resolve::run(&a),
+        Command::Render(a) => render::run(&a),
         Command::Scene(a) => scene::run(&a),
     }
 }
