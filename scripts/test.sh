@@ -47,6 +47,10 @@ fi
 if [ -f scripts/meshlib_contours.py ]; then
     run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle --random 40
 fi
+if [ -f scripts/meshlab_resolve_check.py ]; then
+    run_check "MeshLab finds nothing left after resolve (forces)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces
+    run_check "MeshLab finds nothing left after resolve (displace)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode displace
+fi
 
 echo
 echo "tests: $passed passed, $failed failed"
