@@ -15,4 +15,6 @@
 pub mod gia;
 pub mod io;
 pub mod mesh;
+pub mod mock;
 pub mod scenes;
+pub mod serve;

@@ -1,0 +1,526 @@
+//! Rust client of the `untangle` sidecar daemon.
+//!
+//! A simulator connects to a session served by `untangle serve --session NAME`, sends its mesh
+//! (triangles and uvs) once, then every step publishes its positions and waits for that frame's
+//! corrections: a force, a displacement and CCD flags per vertex.
+//!
+//! # A simulator loop
+//! ```no_run
+//! use untangle_client::{Client, ClientOptions};
+//! # fn simulate(_: &mut [[f32; 3]], _: &[untangle_proto::VertexCorrection]) {}
+//! # let (triangles, uvs, mut positions): (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>) = (vec![], vec![], vec![]);
+//! let mut client = Client::connect("demo", ClientOptions::default())?;
+//! client.set_mesh(&triangles, &uvs)?;               // waits for the daemon's acknowledgement
+//! for frame in 0..600u64 {
+//!     let answer = client.step(frame, &positions)?;   // publish zero-copy, wait (with timeout)
+//!     if answer.is_ok() {
+//!         // forces, displacements and CCD flags, one per vertex
+//!         simulate(&mut positions, answer.corrections());
+//!     }
+//! }
+//! # Ok::<(), untangle_client::ClientError>(())
+//! ```
+//! [`Client::step_with`] lets the simulator write its positions straight into the loaned shared
+//! memory instead of copying them from a slice.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use std::time::{Duration, Instant};
+use untangle_proto::{
+    event, qos, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, Status,
+    VertexCorrection, MESH_ACK_FRAME,
+};
+
+pub use untangle_proto as proto;
+
+/// What went wrong on the client side. Each variant says what to do about it.
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    /// The session name is not usable.
+    #[error(transparent)]
+    BadSession(#[from] untangle_proto::BadSessionName),
+    /// No daemon has created the session's services.
+    #[error("no daemon serves session `{session}` (start `untangle serve --session {session}`): {detail}")]
+    NoDaemon { session: String, detail: String },
+    /// No answer arrived in time.
+    #[error("no answer from the daemon of session `{session}` within {timeout:?} for {what} (is the daemon running? restart it and send the mesh again)")]
+    Timeout {
+        session: String,
+        timeout: Duration,
+        what: String,
+    },
+    /// The daemon rejected the mesh.
+    #[error("the daemon rejected the mesh: {status}: {reason}")]
+    MeshRejected { status: String, reason: String },
+    /// A frame was published before any mesh.
+    #[error("no mesh sent yet: call set_mesh before step")]
+    NoMesh,
+    /// The arguments do not fit the mesh.
+    #[error("{0}")]
+    BadInput(String),
+    /// An iceoryx2 operation failed.
+    #[error("iceoryx2: {0}")]
+    Ipc(String),
+}
+
+fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ClientError {
+    move |e| ClientError::Ipc(format!("{what}: {e:?}"))
+}
+
+/// Connection options.
+#[derive(Clone, Debug)]
+pub struct ClientOptions {
+    /// How long [`Client::step`], [`Client::wait`] and [`Client::set_mesh`] wait for an answer.
+    pub timeout: Duration,
+    /// Vertices expected, to size the first shared-memory segment (it grows as needed).
+    pub expected_vertices: usize,
+}
+
+impl Default for ClientOptions {
+    fn default() -> Self {
+        ClientOptions {
+            timeout: Duration::from_secs(2),
+            expected_vertices: 1024,
+        }
+    }
+}
+
+type CorrectionsSample = Sample<ipc::Service, [VertexCorrection], CorrectionsHeader>;
+
+/// The daemon's answer to one frame (or to a mesh): a borrowed shared-memory sample.
+pub struct Answer {
+    sample: CorrectionsSample,
+    received: Instant,
+}
+
+impl Answer {
+    /// The header: status, counts, timings.
+    pub fn header(&self) -> &CorrectionsHeader {
+        self.sample.user_header()
+    }
+    /// The status (`None` for a code this client does not know).
+    pub fn status(&self) -> Option<Status> {
+        self.header().status()
+    }
+    /// Whether the status is ok.
+    pub fn is_ok(&self) -> bool {
+        self.header().status == Status::Ok.code()
+    }
+    /// Why the status is not ok.
+    pub fn reason(&self) -> String {
+        self.header().reason()
+    }
+    /// One correction per vertex (empty unless ok). The length is taken from the header.
+    pub fn corrections(&self) -> &[VertexCorrection] {
+        let p = self.sample.payload();
+        &p[..(self.header().vertex_count as usize).min(p.len())]
+    }
+    /// Intersecting triangle pairs in the frame.
+    pub fn intersecting_pairs(&self) -> u32 {
+        self.header().intersecting_pairs
+    }
+    /// When this client received the answer.
+    pub fn received_at(&self) -> Instant {
+        self.received
+    }
+}
+
+struct MeshInfo {
+    generation: u64,
+    vertices: usize,
+}
+
+/// A connection to one session's daemon.
+pub struct Client {
+    session: String,
+    options: ClientOptions,
+    // Ports are dropped before the node (field order).
+    mesh_pub: Publisher<ipc::Service, [u32], MeshHeader>,
+    mesh_notify: Notifier<ipc::Service>,
+    state_pub: Publisher<ipc::Service, [f32], StateHeader>,
+    state_notify: Notifier<ipc::Service>,
+    corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    corr_listen: Listener<ipc::Service>,
+    stats_sub: Subscriber<ipc::Service, Stats, ()>,
+    stats_listen: Listener<ipc::Service>,
+    control_notify: Notifier<ipc::Service>,
+    mesh: Option<MeshInfo>,
+    next_generation: u64,
+    epoch: Instant,
+    _node: Node<ipc::Service>,
+}
+
+impl Client {
+    /// Opens the services of `session`. Fails with [`ClientError::NoDaemon`] when no daemon
+    /// serves it.
+    pub fn connect(session: &str, options: ClientOptions) -> Result<Client, ClientError> {
+        let names = ServiceNames::new(session)?;
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(ipc("create node"))?;
+        let no_daemon = |e: String| ClientError::NoDaemon {
+            session: session.to_string(),
+            detail: e,
+        };
+        let sname = |s: &str| -> Result<ServiceName, ClientError> {
+            s.try_into().map_err(ipc("service name"))
+        };
+        let event = |name: &str| -> Result<_, ClientError> {
+            node.service_builder(&sname(name)?)
+                .event()
+                .max_notifiers(qos::event::MAX_NOTIFIERS)
+                .max_listeners(qos::event::MAX_LISTENERS)
+                .event_id_max_value(qos::event::EVENT_ID_MAX_VALUE)
+                .open()
+                .map_err(|e| no_daemon(format!("{name}: {e:?}")))
+        };
+        let mesh_svc = node
+            .service_builder(&sname(&names.mesh)?)
+            .publish_subscribe::<[u32]>()
+            .user_header::<MeshHeader>()
+            .max_publishers(qos::mesh::MAX_PUBLISHERS)
+            .max_subscribers(qos::mesh::MAX_SUBSCRIBERS)
+            .history_size(qos::mesh::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::mesh::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::mesh::ENABLE_SAFE_OVERFLOW)
+            .open()
+            .map_err(|e| no_daemon(format!("mesh: {e:?}")))?;
+        let state_svc = node
+            .service_builder(&sname(&names.state)?)
+            .publish_subscribe::<[f32]>()
+            .user_header::<StateHeader>()
+            .max_publishers(qos::state::MAX_PUBLISHERS)
+            .max_subscribers(qos::state::MAX_SUBSCRIBERS)
+            .history_size(qos::state::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::state::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::state::ENABLE_SAFE_OVERFLOW)
+            .open()
+            .map_err(|e| no_daemon(format!("state: {e:?}")))?;
+        let corr_svc = node
+            .service_builder(&sname(&names.corrections)?)
+            .publish_subscribe::<[VertexCorrection]>()
+            .user_header::<CorrectionsHeader>()
+            .max_publishers(qos::corrections::MAX_PUBLISHERS)
+            .max_subscribers(qos::corrections::MAX_SUBSCRIBERS)
+            .history_size(qos::corrections::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::corrections::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::corrections::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::corrections::ENABLE_SAFE_OVERFLOW)
+            .open()
+            .map_err(|e| no_daemon(format!("corrections: {e:?}")))?;
+        let stats_svc = node
+            .service_builder(&sname(&names.stats)?)
+            .publish_subscribe::<Stats>()
+            .max_publishers(qos::stats::MAX_PUBLISHERS)
+            .max_subscribers(qos::stats::MAX_SUBSCRIBERS)
+            .history_size(qos::stats::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::stats::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::stats::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::stats::ENABLE_SAFE_OVERFLOW)
+            .open()
+            .map_err(|e| no_daemon(format!("stats: {e:?}")))?;
+
+        let hint = options.expected_vertices.max(1);
+        let mesh_pub = mesh_svc
+            .publisher_builder()
+            .initial_max_slice_len(hint * 8)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(1)
+            .create()
+            .map_err(ipc("mesh publisher"))?;
+        let state_pub = state_svc
+            .publisher_builder()
+            .initial_max_slice_len(hint * 3)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(1)
+            .create()
+            .map_err(ipc("state publisher"))?;
+        let corr_sub = corr_svc
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("corrections subscriber"))?;
+        let stats_sub = stats_svc
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("stats subscriber"))?;
+        let mesh_notify = event(&names.mesh)?
+            .notifier_builder()
+            .create()
+            .map_err(ipc("mesh notifier"))?;
+        let state_notify = event(&names.state)?
+            .notifier_builder()
+            .create()
+            .map_err(ipc("state notifier"))?;
+        let control_notify = event(&names.control)?
+            .notifier_builder()
+            .create()
+            .map_err(ipc("control notifier"))?;
+        let corr_listen = event(&names.corrections)?
+            .listener_builder()
+            .create()
+            .map_err(ipc("corrections listener"))?;
+        let stats_listen = event(&names.stats)?
+            .listener_builder()
+            .create()
+            .map_err(ipc("stats listener"))?;
+        // A generation unlikely to repeat across client restarts.
+        let next_generation = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(1)
+            | 1;
+        Ok(Client {
+            session: session.to_string(),
+            options,
+            mesh_pub,
+            mesh_notify,
+            state_pub,
+            state_notify,
+            corr_sub,
+            corr_listen,
+            stats_sub,
+            stats_listen,
+            control_notify,
+            mesh: None,
+            next_generation,
+            epoch: Instant::now(),
+            _node: node,
+        })
+    }
+
+    /// The session name.
+    pub fn session(&self) -> &str {
+        &self.session
+    }
+
+    /// The generation of the mesh last accepted.
+    pub fn generation(&self) -> Option<u64> {
+        self.mesh.as_ref().map(|m| m.generation)
+    }
+
+    /// Sends a mesh with one uv per vertex and waits for the daemon to accept it.
+    pub fn set_mesh(&mut self, triangles: &[[u32; 3]], uvs: &[[f32; 2]]) -> Result<(), ClientError> {
+        self.send_mesh(uvs.len(), triangles, None, uvs)
+    }
+
+    /// Sends a mesh with per-corner uvs (`tri_uvs[t][k]` indexes `uvs`), so uv seams are kept.
+    pub fn set_mesh_per_corner(
+        &mut self,
+        vertex_count: usize,
+        triangles: &[[u32; 3]],
+        tri_uvs: &[[u32; 3]],
+        uvs: &[[f32; 2]],
+    ) -> Result<(), ClientError> {
+        if tri_uvs.len() != triangles.len() {
+            return Err(ClientError::BadInput(format!(
+                "{} triangles but {} uv triples",
+                triangles.len(),
+                tri_uvs.len()
+            )));
+        }
+        self.send_mesh(vertex_count, triangles, Some(tri_uvs), uvs)
+    }
+
+    fn send_mesh(
+        &mut self,
+        vertex_count: usize,
+        triangles: &[[u32; 3]],
+        tri_uvs: Option<&[[u32; 3]]>,
+        uvs: &[[f32; 2]],
+    ) -> Result<(), ClientError> {
+        let too_big = |what: &str, n: usize| {
+            ClientError::BadInput(format!("{what} {n} does not fit the protocol's u32 counts"))
+        };
+        let nv = u32::try_from(vertex_count).map_err(|_| too_big("vertex count", vertex_count))?;
+        let nt = u32::try_from(triangles.len()).map_err(|_| too_big("triangle count", triangles.len()))?;
+        let nu = u32::try_from(uvs.len()).map_err(|_| too_big("uv count", uvs.len()))?;
+        let generation = self.next_generation;
+        self.next_generation = self.next_generation.wrapping_add(2).max(1);
+        let mode = if tri_uvs.is_some() {
+            uv_mode::PER_CORNER
+        } else {
+            uv_mode::PER_VERTEX
+        };
+        let header = MeshHeader::new(generation, nv, nt, nu, mode);
+        let words = header
+            .payload_words()
+            .ok_or_else(|| too_big("mesh size", triangles.len()))?;
+        let mut sample = self
+            .mesh_pub
+            .loan_slice_uninit(words)
+            .map_err(ipc("loan mesh sample"))?;
+        *sample.user_header_mut() = header;
+        let t3 = triangles.len() * 3;
+        let c3 = if tri_uvs.is_some() { t3 } else { 0 };
+        let sample = sample.write_from_fn(|i| {
+            if i < t3 {
+                triangles[i / 3][i % 3]
+            } else if i < t3 + c3 {
+                let j = i - t3;
+                tri_uvs.map_or(0, |c| c[j / 3][j % 3])
+            } else {
+                let j = i - t3 - c3;
+                uvs[j / 2][j % 2].to_bits()
+            }
+        });
+        self.drain_answers();
+        sample.send().map_err(ipc("send mesh"))?;
+        self.mesh_notify
+            .notify_with_custom_event_id(EventId::new(event::MESH_SENT))
+            .map_err(ipc("notify mesh"))?;
+        self.mesh = None;
+        let answer = self.wait_for(generation, MESH_ACK_FRAME, "the mesh")?;
+        if !answer.is_ok() {
+            return Err(ClientError::MeshRejected {
+                status: answer.status().map_or("unknown", |s| s.name()).to_string(),
+                reason: answer.reason(),
+            });
+        }
+        self.mesh = Some(MeshInfo {
+            generation,
+            vertices: vertex_count,
+        });
+        Ok(())
+    }
+
+    fn now_ns(&self) -> u64 {
+        self.epoch.elapsed().as_nanos() as u64
+    }
+
+    /// Publishes frame `frame` with the positions written by `fill` straight into the loaned
+    /// shared memory (`fill` gets one `[x, y, z]` per vertex, zeroed), without waiting.
+    pub fn publish_with<F: FnOnce(&mut [[f32; 3]])>(&mut self, frame: u64, fill: F) -> Result<(), ClientError> {
+        let (generation, nv) = match &self.mesh {
+            Some(m) => (m.generation, m.vertices),
+            None => return Err(ClientError::NoMesh),
+        };
+        let mut sample = self
+            .state_pub
+            .loan_slice_uninit(nv * 3)
+            .map_err(ipc("loan state sample"))?;
+        *sample.user_header_mut() = StateHeader::new(generation, frame, nv as u32, self.now_ns());
+        let mut sample = sample.write_from_fn(|_| 0.0);
+        let flat: &mut [f32] = sample.payload_mut();
+        let (chunks, _) = flat.as_chunks_mut::<3>();
+        fill(chunks);
+        self.send_state(sample)
+    }
+
+    /// Publishes frame `frame` with `positions` copied into the loaned sample, without waiting.
+    pub fn publish(&mut self, frame: u64, positions: &[[f32; 3]]) -> Result<(), ClientError> {
+        let (generation, nv) = match &self.mesh {
+            Some(m) => (m.generation, m.vertices),
+            None => return Err(ClientError::NoMesh),
+        };
+        if positions.len() != nv {
+            return Err(ClientError::BadInput(format!(
+                "{} positions for a mesh of {nv} vertices",
+                positions.len()
+            )));
+        }
+        let mut sample = self
+            .state_pub
+            .loan_slice_uninit(nv * 3)
+            .map_err(ipc("loan state sample"))?;
+        *sample.user_header_mut() = StateHeader::new(generation, frame, nv as u32, self.now_ns());
+        let flat = positions.as_flattened();
+        let sample = sample.write_from_slice(flat);
+        self.send_state(sample)
+    }
+
+    fn send_state(
+        &mut self,
+        sample: iceoryx2::sample_mut::SampleMut<ipc::Service, [f32], StateHeader>,
+    ) -> Result<(), ClientError> {
+        sample.send().map_err(ipc("send state"))?;
+        self.state_notify
+            .notify_with_custom_event_id(EventId::new(event::STATE_SENT))
+            .map_err(ipc("notify state"))?;
+        Ok(())
+    }
+
+    /// Publishes frame `frame` and waits for its answer (at most the timeout).
+    pub fn step(&mut self, frame: u64, positions: &[[f32; 3]]) -> Result<Answer, ClientError> {
+        self.publish(frame, positions)?;
+        self.wait(frame)
+    }
+
+    /// Like [`Client::step`], the positions written in place by `fill`.
+    pub fn step_with<F: FnOnce(&mut [[f32; 3]])>(&mut self, frame: u64, fill: F) -> Result<Answer, ClientError> {
+        self.publish_with(frame, fill)?;
+        self.wait(frame)
+    }
+
+    /// Waits for the answer to frame `frame` of the current mesh. Answers to older frames are
+    /// dropped; an answer to a newer frame (the daemon skipped this one) is returned instead.
+    pub fn wait(&mut self, frame: u64) -> Result<Answer, ClientError> {
+        let generation = self.generation().ok_or(ClientError::NoMesh)?;
+        self.wait_for(generation, frame, &format!("frame {frame}"))
+    }
+
+    fn drain_answers(&mut self) {
+        while let Ok(Some(_)) = self.corr_sub.receive() {}
+        let _ = self.corr_listen.try_wait(|_| {});
+    }
+
+    fn wait_for(&mut self, generation: u64, frame: u64, what: &str) -> Result<Answer, ClientError> {
+        let deadline = Instant::now() + self.options.timeout;
+        loop {
+            while let Some(sample) = self.corr_sub.receive().map_err(ipc("receive corrections"))? {
+                let h = sample.user_header();
+                let matches = h.generation == generation
+                    && (h.frame == frame || (frame != MESH_ACK_FRAME && h.frame != MESH_ACK_FRAME && h.frame > frame));
+                if matches {
+                    return Ok(Answer {
+                        sample,
+                        received: Instant::now(),
+                    });
+                }
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(ClientError::Timeout {
+                    session: self.session.clone(),
+                    timeout: self.options.timeout,
+                    what: what.to_string(),
+                });
+            }
+            self.corr_listen
+                .timed_wait(|_| {}, deadline - now)
+                .map_err(ipc("wait for corrections"))?;
+        }
+    }
+
+    /// Asks the daemon for its counters and waits for them.
+    pub fn stats(&mut self) -> Result<Stats, ClientError> {
+        while let Ok(Some(_)) = self.stats_sub.receive() {}
+        let _ = self.stats_listen.try_wait(|_| {});
+        self.control_notify
+            .notify_with_custom_event_id(EventId::new(event::STATS_REQUEST))
+            .map_err(ipc("notify control"))?;
+        let deadline = Instant::now() + self.options.timeout;
+        loop {
+            if let Some(s) = self.stats_sub.receive().map_err(ipc("receive stats"))? {
+                return Ok(*s.payload());
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                return Err(ClientError::Timeout {
+                    session: self.session.clone(),
+                    timeout: self.options.timeout,
+                    what: "the counters".to_string(),
+                });
+            }
+            self.stats_listen
+                .timed_wait(|_| {}, deadline - now)
+                .map_err(ipc("wait for stats"))?;
+        }
+    }
+}

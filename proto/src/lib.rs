@@ -1,0 +1,463 @@
+//! Wire types of the `untangle` sidecar protocol over iceoryx2 `=0.10.0`.
+//!
+//! Every type here is `#[repr(C)]`, [`ZeroCopySend`] and carries an explicit `#[type_name]`, so a
+//! client in another language can declare the same layout under the same name. `PROTOCOL.md`
+//! beside this crate is the byte-level specification; this crate is its Rust transcription and
+//! the single source the daemon and the Rust client share.
+//!
+//! # Services of a session `S`
+//! | name | pattern | payload | user header | direction |
+//! |---|---|---|---|---|
+//! | `untangle/S/mesh` | pub/sub | `[u32]` | [`MeshHeader`] | client -> daemon |
+//! | `untangle/S/state` | pub/sub | `[f32]` | [`StateHeader`] | client -> daemon |
+//! | `untangle/S/corrections` | pub/sub | `[VertexCorrection]` | [`CorrectionsHeader`] | daemon -> clients |
+//! | `untangle/S/stats` | pub/sub | [`Stats`] | none | daemon -> clients |
+//! | same four names | event | - | - | wake-ups, ids in [`event`] |
+//! | `untangle/S/control` | event | - | - | client -> daemon ([`event::STATS_REQUEST`]) |
+//!
+//! The daemon creates every service; clients open them.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+pub mod qos;
+
+/// `b"UNTG"` read as a little-endian `u32`: the first four bytes of every header.
+pub const MAGIC: u32 = u32::from_le_bytes(*b"UNTG");
+/// The protocol version this crate speaks. A header with another version is rejected.
+pub const PROTOCOL_VERSION: u32 = 1;
+/// `frame` of the corrections sample that answers a mesh (its acknowledgement or rejection).
+pub const MESH_ACK_FRAME: u64 = u64::MAX;
+/// Length of [`CorrectionsHeader::reason`].
+pub const REASON_LEN: usize = 128;
+/// Number of path kinds, in this order: CLOSED, LL, BLI, BLB, BB, BI, II (the eighth slot of
+/// [`CorrectionsHeader::path_counts`] is reserved and zero).
+pub const PATH_KINDS: [&str; 7] = ["CLOSED", "LL", "BLI", "BLB", "BB", "BI", "II"];
+
+/// How the uvs of a mesh are given ([`MeshHeader::uv_mode`]).
+pub mod uv_mode {
+    /// One uv per vertex (`uv_count == vertex_count`); a corner's uv is its vertex's. No seams.
+    pub const PER_VERTEX: u32 = 0;
+    /// A uv table of `uv_count` entries and three uv indices per triangle: seams are edges whose
+    /// two triangles index different uvs at a shared vertex.
+    pub const PER_CORNER: u32 = 1;
+}
+
+/// Event ids. Each id is used on exactly one event service (named in its doc).
+pub mod event {
+    /// On `untangle/S/mesh`: a client published a mesh.
+    pub const MESH_SENT: usize = 1;
+    /// On `untangle/S/state`: a client published a state frame.
+    pub const STATE_SENT: usize = 2;
+    /// On `untangle/S/corrections`: the daemon published a corrections sample.
+    pub const CORRECTIONS_SENT: usize = 3;
+    /// On `untangle/S/control`: a client asks for the counters.
+    pub const STATS_REQUEST: usize = 4;
+    /// On `untangle/S/stats`: the daemon published the counters.
+    pub const STATS_SENT: usize = 5;
+    /// The largest id (the event services' `event_id_max_value`).
+    pub const MAX: usize = 7;
+}
+
+/// Per-vertex flag bits of [`VertexCorrection::flags`].
+pub mod flags {
+    /// Switch continuous collision detection off for this vertex this step, so the cloth can pass
+    /// back through itself. Any nonzero `flags` implies it.
+    pub const CCD_OFF: u32 = 1 << 0;
+    /// The vertex lies in an inside region (the part of the cloth on the wrong side).
+    pub const INSIDE_REGION: u32 = 1 << 1;
+    /// The vertex belongs to a triangle an intersection path crosses.
+    pub const ON_PATH: u32 = 1 << 2;
+}
+
+/// Status of a corrections sample ([`CorrectionsHeader::status`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum Status {
+    /// The frame was analysed; the payload holds one correction per vertex.
+    Ok = 0,
+    /// The header's `magic` is not [`MAGIC`].
+    BadMagic = 1,
+    /// The header's `version` is not [`PROTOCOL_VERSION`].
+    BadVersion = 2,
+    /// The frame's `generation` is not the mesh generation the daemon holds (send the mesh).
+    UnknownGeneration = 3,
+    /// The frame's `vertex_count` differs from its mesh's.
+    VertexCountMismatch = 4,
+    /// The payload length does not match the counts in the header.
+    PayloadSizeMismatch = 5,
+    /// A position or uv is NaN or infinite.
+    NonFinite = 6,
+    /// A triangle (or corner uv) index is out of range.
+    IndexOutOfRange = 7,
+    /// The mesh exceeds the daemon's configured size limits.
+    MeshTooLarge = 8,
+    /// The mesh is not a valid cloth mesh (empty, zero-area triangle, non-manifold edge, ...).
+    InvalidMesh = 9,
+    /// The analysis or response failed on this frame.
+    AnalysisFailed = 10,
+    /// The header's `uv_mode` is unknown.
+    BadUvMode = 11,
+}
+
+impl Status {
+    /// Every status, by code.
+    pub const ALL: [Status; 12] = [
+        Status::Ok,
+        Status::BadMagic,
+        Status::BadVersion,
+        Status::UnknownGeneration,
+        Status::VertexCountMismatch,
+        Status::PayloadSizeMismatch,
+        Status::NonFinite,
+        Status::IndexOutOfRange,
+        Status::MeshTooLarge,
+        Status::InvalidMesh,
+        Status::AnalysisFailed,
+        Status::BadUvMode,
+    ];
+
+    /// The status of wire code `code`, if known.
+    pub fn from_code(code: u32) -> Option<Status> {
+        Status::ALL.get(code as usize).copied()
+    }
+
+    /// The wire code.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+
+    /// The protocol's name of the status (`"ok"`, `"bad_magic"`, ...), as clients report it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::BadMagic => "bad_magic",
+            Status::BadVersion => "bad_version",
+            Status::UnknownGeneration => "unknown_generation",
+            Status::VertexCountMismatch => "vertex_count_mismatch",
+            Status::PayloadSizeMismatch => "payload_size_mismatch",
+            Status::NonFinite => "non_finite",
+            Status::IndexOutOfRange => "index_out_of_range",
+            Status::MeshTooLarge => "mesh_too_large",
+            Status::InvalidMesh => "invalid_mesh",
+            Status::AnalysisFailed => "analysis_failed",
+            Status::BadUvMode => "bad_uv_mode",
+        }
+    }
+}
+
+/// Header of a mesh sample on `untangle/S/mesh` (40 bytes).
+///
+/// The payload is `[u32]`: `3 * triangle_count` vertex indices, then (per-corner uvs only)
+/// `3 * triangle_count` uv indices, then `2 * uv_count` uv coordinates as IEEE-754 `f32` bit
+/// patterns.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("untangle::MeshHeader")]
+#[repr(C)]
+pub struct MeshHeader {
+    pub magic: u32,
+    pub version: u32,
+    /// The mesh generation this sample defines; chosen by the client, nonzero, new per mesh.
+    pub generation: u64,
+    /// The first frame number that will use this mesh (informational).
+    pub frame: u64,
+    pub vertex_count: u32,
+    pub triangle_count: u32,
+    pub uv_count: u32,
+    /// [`uv_mode::PER_VERTEX`] or [`uv_mode::PER_CORNER`].
+    pub uv_mode: u32,
+}
+
+impl MeshHeader {
+    /// A header with magic and version set.
+    pub fn new(generation: u64, vertex_count: u32, triangle_count: u32, uv_count: u32, uv_mode: u32) -> Self {
+        MeshHeader {
+            magic: MAGIC,
+            version: PROTOCOL_VERSION,
+            generation,
+            frame: 0,
+            vertex_count,
+            triangle_count,
+            uv_count,
+            uv_mode,
+        }
+    }
+
+    /// Payload length in `u32` words the header implies, or `None` on overflow / unknown mode.
+    pub fn payload_words(&self) -> Option<usize> {
+        let t = self.triangle_count as usize;
+        let tri_words = t.checked_mul(3)?;
+        let corner_words = match self.uv_mode {
+            uv_mode::PER_VERTEX => 0,
+            uv_mode::PER_CORNER => tri_words,
+            _ => return None,
+        };
+        let uv_words = (self.uv_count as usize).checked_mul(2)?;
+        tri_words.checked_add(corner_words)?.checked_add(uv_words)
+    }
+}
+
+/// Header of a state sample on `untangle/S/state` (40 bytes). The payload is `[f32]` of length
+/// `3 * vertex_count`: x, y, z of each vertex.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("untangle::StateHeader")]
+#[repr(C)]
+pub struct StateHeader {
+    pub magic: u32,
+    pub version: u32,
+    /// The mesh generation the positions belong to.
+    pub generation: u64,
+    /// Frame number, chosen by the client, increasing.
+    pub frame: u64,
+    pub vertex_count: u32,
+    /// Reserved, zero.
+    pub flags: u32,
+    /// The client's clock when it published (any epoch); echoed in the corrections.
+    pub client_time_ns: u64,
+}
+
+impl StateHeader {
+    /// A header with magic and version set.
+    pub fn new(generation: u64, frame: u64, vertex_count: u32, client_time_ns: u64) -> Self {
+        StateHeader {
+            magic: MAGIC,
+            version: PROTOCOL_VERSION,
+            generation,
+            frame,
+            vertex_count,
+            flags: 0,
+            client_time_ns,
+        }
+    }
+}
+
+/// The correction of one vertex (28 bytes), element of the corrections payload.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("untangle::VertexCorrection")]
+#[repr(C)]
+pub struct VertexCorrection {
+    /// Force to apply to the vertex this step (simulation units).
+    pub force: [f32; 3],
+    /// Suggested position change (for position-based simulators), world units.
+    pub displacement: [f32; 3],
+    /// Bits of [`flags`].
+    pub flags: u32,
+}
+
+/// Header of a corrections sample on `untangle/S/corrections` (352 bytes).
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("untangle::CorrectionsHeader")]
+#[repr(C)]
+pub struct CorrectionsHeader {
+    pub magic: u32,
+    pub version: u32,
+    /// The generation of the frame (or mesh) answered.
+    pub generation: u64,
+    /// The frame answered, or [`MESH_ACK_FRAME`] for the answer to a mesh.
+    pub frame: u64,
+    /// A [`Status`] code.
+    pub status: u32,
+    /// Number of [`VertexCorrection`]s in the payload (0 unless the status is ok).
+    pub vertex_count: u32,
+    /// Intersecting triangle pairs found.
+    pub intersecting_pairs: u32,
+    /// Intersection segments found.
+    pub segments: u32,
+    /// Paths of each kind, in [`PATH_KINDS`] order; slot 7 reserved.
+    pub path_counts: [u32; 8],
+    /// Vertices with nonzero flags.
+    pub flagged_vertices: u32,
+    /// Length in bytes of the UTF-8 text in `reason`.
+    pub reason_len: u32,
+    /// [`StateHeader::client_time_ns`] of the frame answered (0 for a mesh answer).
+    pub client_time_ns: u64,
+    /// Frames the daemon has skipped so far in this session (newest frame wins).
+    pub frames_skipped: u64,
+    /// Milliseconds: validate, broad phase, narrow phase, paths, regions, response, analysis total,
+    /// daemon total (receive to publish).
+    pub timings_ms: [f32; 8],
+    /// Why the status is not ok: UTF-8, `reason_len` bytes, zero padded.
+    pub reason: [u8; REASON_LEN],
+    /// Reserved, zero.
+    pub reserved: [u64; 12],
+}
+
+impl Default for CorrectionsHeader {
+    fn default() -> Self {
+        CorrectionsHeader {
+            magic: MAGIC,
+            version: PROTOCOL_VERSION,
+            generation: 0,
+            frame: 0,
+            status: 0,
+            vertex_count: 0,
+            intersecting_pairs: 0,
+            segments: 0,
+            path_counts: [0; 8],
+            flagged_vertices: 0,
+            reason_len: 0,
+            client_time_ns: 0,
+            frames_skipped: 0,
+            timings_ms: [0.0; 8],
+            reason: [0; REASON_LEN],
+            reserved: [0; 12],
+        }
+    }
+}
+
+impl CorrectionsHeader {
+    /// Sets the reason text, cut at a character boundary to fit [`REASON_LEN`].
+    pub fn set_reason(&mut self, text: &str) {
+        let mut n = text.len().min(REASON_LEN);
+        while !text.is_char_boundary(n) {
+            n -= 1;
+        }
+        self.reason = [0; REASON_LEN];
+        self.reason[..n].copy_from_slice(&text.as_bytes()[..n]);
+        self.reason_len = n as u32;
+    }
+
+    /// The reason text (lossy on invalid UTF-8).
+    pub fn reason(&self) -> String {
+        let n = (self.reason_len as usize).min(REASON_LEN);
+        String::from_utf8_lossy(&self.reason[..n]).into_owned()
+    }
+
+    /// The status, if the code is known.
+    pub fn status(&self) -> Option<Status> {
+        Status::from_code(self.status)
+    }
+}
+
+/// The daemon's counters, on `untangle/S/stats` (96 bytes), published on
+/// [`event::STATS_REQUEST`] and when the daemon shuts down.
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[type_name("untangle::Stats")]
+#[repr(C)]
+pub struct Stats {
+    pub magic: u32,
+    pub version: u32,
+    /// The mesh generation held (0: none).
+    pub generation: u64,
+    /// The last frame answered.
+    pub frame: u64,
+    /// State samples received.
+    pub frames_in: u64,
+    /// Frames answered with status ok.
+    pub answered: u64,
+    /// Frames dropped because a newer one was waiting.
+    pub skipped: u64,
+    /// Frames answered with an error status.
+    pub bad: u64,
+    /// Mesh samples received.
+    pub meshes_in: u64,
+    /// Meshes rejected.
+    pub meshes_bad: u64,
+    /// Dead nodes removed by the periodic cleanup.
+    pub dead_nodes_cleaned: u64,
+    /// Milliseconds since the daemon started.
+    pub uptime_ms: u64,
+    /// Reserved, zero.
+    pub reserved: u64,
+}
+
+/// Service names of a session.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ServiceNames {
+    pub mesh: String,
+    pub state: String,
+    pub corrections: String,
+    pub stats: String,
+    pub control: String,
+}
+
+/// Why a session name is not usable.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BadSessionName(pub String);
+
+impl std::fmt::Display for BadSessionName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "bad session name `{}`: use 1 to 64 characters from A-Z a-z 0-9 - _ .",
+            self.0
+        )
+    }
+}
+
+impl std::error::Error for BadSessionName {}
+
+impl ServiceNames {
+    /// The names of session `session` (1 to 64 characters of `[A-Za-z0-9_.-]`).
+    pub fn new(session: &str) -> Result<Self, BadSessionName> {
+        let ok = !session.is_empty()
+            && session.len() <= 64
+            && session
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_' || b == b'.');
+        if !ok {
+            return Err(BadSessionName(session.to_string()));
+        }
+        let n = |s: &str| format!("untangle/{session}/{s}");
+        Ok(ServiceNames {
+            mesh: n("mesh"),
+            state: n("state"),
+            corrections: n("corrections"),
+            stats: n("stats"),
+            control: n("control"),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::mem::{align_of, size_of};
+
+    #[test]
+    fn layouts_match_protocol_md() {
+        assert_eq!(size_of::<MeshHeader>(), 40);
+        assert_eq!(size_of::<StateHeader>(), 40);
+        assert_eq!(size_of::<VertexCorrection>(), 28);
+        assert_eq!(align_of::<VertexCorrection>(), 4);
+        assert_eq!(size_of::<CorrectionsHeader>(), 352);
+        assert_eq!(size_of::<Stats>(), 96);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, timings_ms), 96);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, reason), 128);
+        assert_eq!(MAGIC.to_le_bytes(), *b"UNTG");
+    }
+
+    #[test]
+    fn reason_is_cut_on_a_char_boundary() {
+        let mut h = CorrectionsHeader::default();
+        let long = "é".repeat(100);
+        h.set_reason(&long);
+        assert!(h.reason_len as usize <= REASON_LEN);
+        assert_eq!(h.reason(), "é".repeat(64));
+    }
+
+    #[test]
+    fn session_names_are_checked() {
+        assert!(ServiceNames::new("demo-1.a_b").is_ok());
+        assert!(ServiceNames::new("").is_err());
+        assert!(ServiceNames::new("a/b").is_err());
+        assert_eq!(ServiceNames::new("s").unwrap().state, "untangle/s/state");
+    }
+
+    #[test]
+    fn status_codes_round_trip() {
+        for s in Status::ALL {
+            assert_eq!(Status::from_code(s.code()), Some(s));
+        }
+        assert_eq!(Status::from_code(999), None);
+    }
+
+    #[test]
+    fn mesh_payload_words() {
+        let h = MeshHeader::new(1, 4, 2, 4, uv_mode::PER_VERTEX);
+        assert_eq!(h.payload_words(), Some(6 + 8));
+        let h = MeshHeader::new(1, 4, 2, 6, uv_mode::PER_CORNER);
+        assert_eq!(h.payload_words(), Some(12 + 12));
+        let h = MeshHeader::new(1, 4, 2, 6, 7);
+        assert_eq!(h.payload_words(), None);
+    }
+}

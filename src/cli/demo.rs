@@ -1,0 +1,117 @@
+//! `untangle demo`: a daemon and the mock simulator as two processes, the run shown live, the
+//! summary at the end.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+
+/// Start `untangle serve` and `untangle mock` as two processes and show the cloth tangling and
+/// being untangled.
+#[derive(clap::Args, Debug, Clone)]
+pub struct DemoArgs {
+    /// Session name (default: `demo-<pid>`).
+    #[arg(long)]
+    pub session: Option<String>,
+    /// Mock scene: drape or offset.
+    #[arg(long, default_value = "drape")]
+    pub scene: String,
+    /// Vertices along a side.
+    #[arg(long, default_value_t = 24)]
+    pub size: usize,
+    /// Frames to simulate.
+    #[arg(long, default_value_t = 600)]
+    pub frames: u64,
+    /// Frames per second (0: as fast as answers come).
+    #[arg(long, default_value_t = 60.0)]
+    pub rate: f64,
+    /// Ignore the corrections (the baseline).
+    #[arg(long)]
+    pub no_untangle: bool,
+    /// JSON lines instead of the live line.
+    #[arg(long)]
+    pub json: bool,
+    /// Save the whole stream (mesh and frames, bincode 2) for `untangle replay`.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+}
+
+/// Stops the daemon (SIGTERM, then waits) however the demo ends.
+struct DaemonGuard(Option<Child>);
+
+impl DaemonGuard {
+    fn stop(&mut self) -> Option<std::process::ExitStatus> {
+        let mut child = self.0.take()?;
+        if let Ok(pid) = i32::try_from(child.id()) {
+            // SAFETY: kill(2) on our own child's pid, which we have not yet waited for, so the
+            // pid cannot have been reused.
+            unsafe {
+                libc::kill(pid, libc::SIGTERM);
+            }
+        }
+        child.wait().ok()
+    }
+}
+
+impl Drop for DaemonGuard {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// Runs the demo.
+pub fn run(args: DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let exe = std::env::current_exe()?;
+    let session = args
+        .session
+        .clone()
+        .unwrap_or_else(|| format!("demo-{}", std::process::id()));
+    if !args.json {
+        println!(
+            "untangle demo: daemon `untangle serve --session {session}` + simulator `untangle mock --scene {} --size {}` ({} frames)",
+            args.scene, args.size, args.frames
+        );
+    }
+    let daemon = Command::new(&exe)
+        .args(["serve", "--session", &session])
+        .env(
+            "RUST_LOG",
+            std::env::var("RUST_LOG").unwrap_or_else(|_| "warn".to_string()),
+        )
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .spawn()?;
+    let mut guard = DaemonGuard(Some(daemon));
+    let mut mock = Command::new(&exe);
+    mock.args(["mock", "--session", &session, "--scene", &args.scene])
+        .args(["--size", &args.size.to_string()])
+        .args(["--frames", &args.frames.to_string()])
+        .args(["--rate", &args.rate.to_string()]);
+    if args.no_untangle {
+        mock.arg("--no-untangle");
+    }
+    if args.json {
+        mock.arg("--json");
+    }
+    if let Some(r) = &args.record {
+        mock.arg("--record").arg(r);
+    }
+    let status = mock.stdin(Stdio::null()).status()?;
+    let daemon_status = guard.stop();
+    if !status.success() {
+        return Err(format!("the mock simulator failed ({status})").into());
+    }
+    if let Some(s) = daemon_status {
+        if !s.success() {
+            return Err(format!("the daemon exited with {s}").into());
+        }
+    }
+    if !args.json {
+        if let Some(r) = &args.record {
+            println!(
+                "recorded to {}: replay with `untangle replay {} --session NAME`",
+                r.display(),
+                r.display()
+            );
+        }
+    }
+    Ok(())
+}

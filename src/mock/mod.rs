@@ -1,0 +1,20 @@
+//! The bundled mock publisher: a small cloth simulator of its own that tangles by itself,
+//! coupled to the daemon through `untangle-client` like any external simulator.
+//!
+//! - `cloth`: the position-based cloth (gravity, a sphere, no self-collision).
+//! - `scene`: its scenes.
+//! - `run`: the coupled loop.
+//! - `summary`: per-frame lines and the summary.
+//! - `record`: bincode 2 recordings of a stream, for `demo --record` and `replay`.
+
+mod cloth;
+mod record;
+mod run;
+mod scene;
+mod summary;
+
+pub use cloth::{Cloth, ClothSettings};
+pub use record::{read_recording, Record, RecordError, Recorder, RECORDING_MAGIC};
+pub use run::{connect_with_retry, run_mock, MockError, MockOptions};
+pub use scene::{build as build_scene, MockScene, MockSceneError, MOCK_SCENES};
+pub use summary::{percentile, FrameLine, Summary, SummaryBuilder};

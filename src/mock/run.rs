@@ -1,0 +1,147 @@
+//! The mock simulator's loop, coupled to the daemon through `untangle-client` exactly as an
+//! external simulator would be: send the mesh, then each frame publish the positions, wait for
+//! the corrections, apply the forces and honour the CCD flags, step.
+
+use super::record::{Record, RecordError, Recorder};
+use super::scene::{build, MockSceneError};
+use super::summary::{FrameLine, Summary, SummaryBuilder};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+use untangle_client::{Client, ClientError, ClientOptions};
+
+/// Options of a mock run.
+#[derive(Clone, Debug)]
+pub struct MockOptions {
+    pub session: String,
+    pub scene: String,
+    /// Vertices along a side.
+    pub size: usize,
+    pub frames: u64,
+    /// Frames per second to aim for (0: as fast as the daemon answers).
+    pub rate_hz: f64,
+    /// Apply the daemon's corrections (false: the baseline that stays tangled).
+    pub untangle: bool,
+    /// Record the stream here.
+    pub record: Option<PathBuf>,
+    /// How long to keep trying to reach the daemon at start.
+    pub connect_timeout: Duration,
+    /// How long to wait for each answer.
+    pub answer_timeout: Duration,
+}
+
+impl Default for MockOptions {
+    fn default() -> Self {
+        MockOptions {
+            session: "demo".into(),
+            scene: "drape".into(),
+            size: 24,
+            frames: 600,
+            rate_hz: 0.0,
+            untangle: true,
+            record: None,
+            connect_timeout: Duration::from_secs(10),
+            answer_timeout: Duration::from_secs(5),
+        }
+    }
+}
+
+/// Why a mock run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum MockError {
+    #[error(transparent)]
+    Scene(#[from] MockSceneError),
+    #[error(transparent)]
+    Client(#[from] ClientError),
+    #[error(transparent)]
+    Record(#[from] RecordError),
+}
+
+/// Connects to `session`, retrying until `timeout` (the daemon may still be starting).
+pub fn connect_with_retry(session: &str, options: ClientOptions, timeout: Duration) -> Result<Client, ClientError> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        match Client::connect(session, options.clone()) {
+            Ok(c) => return Ok(c),
+            Err(ClientError::NoDaemon { .. }) if Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Runs the mock; `on_frame` sees every frame's line.
+pub fn run_mock(opts: &MockOptions, mut on_frame: impl FnMut(&FrameLine)) -> Result<Summary, MockError> {
+    let mut scene = build(&opts.scene, opts.size)?;
+    let nv = scene.cloth.positions.len();
+    let mut client = connect_with_retry(
+        &opts.session,
+        ClientOptions {
+            timeout: opts.answer_timeout,
+            expected_vertices: nv,
+        },
+        opts.connect_timeout,
+    )?;
+    client.set_mesh(&scene.triangles, &scene.uvs)?;
+    let mut recorder = match &opts.record {
+        Some(path) => {
+            let mut r = Recorder::create(path, &scene.name)?;
+            r.write(&Record::Mesh {
+                triangles: scene.triangles.clone(),
+                uvs: scene.uvs.clone(),
+            })?;
+            Some(r)
+        }
+        None => None,
+    };
+    let mut summary = SummaryBuilder::new(&scene.name, nv, opts.untangle);
+    let mut forces = vec![[0.0f32; 3]; nv];
+    let mut flags = vec![0u32; nv];
+    let period = (opts.rate_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / opts.rate_hz));
+    let start = Instant::now();
+    for frame in 0..opts.frames {
+        if let Some(r) = recorder.as_mut() {
+            r.write(&Record::Frame {
+                frame,
+                positions: scene.cloth.positions.clone(),
+            })?;
+        }
+        let t0 = Instant::now();
+        let answer = client.step(frame, &scene.cloth.positions)?;
+        let rtt = (answer.received_at() - t0).as_secs_f64() * 1e3;
+        let h = *answer.header();
+        let ok = answer.is_ok();
+        if ok && opts.untangle {
+            for ((f, g), c) in forces.iter_mut().zip(flags.iter_mut()).zip(answer.corrections()) {
+                *f = c.force;
+                *g = c.flags;
+            }
+        } else {
+            forces.iter_mut().for_each(|f| *f = [0.0; 3]);
+            flags.iter_mut().for_each(|g| *g = 0);
+        }
+        let line = FrameLine {
+            frame,
+            status: answer.status().map_or("unknown", |s| s.name()).to_string(),
+            intersecting_pairs: h.intersecting_pairs,
+            flagged_vertices: h.flagged_vertices,
+            round_trip_ms: rtt,
+            analysis_ms: h.timings_ms[6],
+        };
+        drop(answer);
+        summary.add(&line, h.frames_skipped);
+        on_frame(&line);
+        scene.cloth.step(opts.untangle.then_some((&forces[..], &flags[..])));
+        if let Some(p) = period {
+            let due = start + p * (frame as u32 + 1);
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+        }
+    }
+    if let Some(r) = recorder {
+        r.finish()?;
+    }
+    Ok(summary.finish())
+}

@@ -1,0 +1,347 @@
+//! The daemon's loop: wait in a WaitSet on the mesh, state and control events and a housekeeping
+//! interval; answer meshes and the newest frame; publish counters on request; clean up dead nodes.
+
+use super::counters::Counters;
+use super::ports::{ipc_err, DaemonPorts};
+use super::process::{FrameOutput, FrameProcessor};
+use super::session::MeshState;
+use super::settings::ServeSettings;
+use super::shutdown::Shutdown;
+use super::validate_frame::{check_state, FrameError};
+use super::ServeError;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use std::time::{Duration, Instant};
+use tracing::{debug, info, info_span, warn};
+use untangle_proto::{event, CorrectionsHeader, ServiceNames, StateHeader, Status, VertexCorrection, MESH_ACK_FRAME};
+
+/// A running daemon's state (everything but the WaitSet and its listeners).
+struct Daemon<'p> {
+    settings: ServeSettings,
+    ports: DaemonPorts,
+    node: Node<ipc::Service>,
+    processor: &'p mut dyn FrameProcessor,
+    held: Option<MeshState>,
+    counters: Counters,
+    last_frame: u64,
+    started: Instant,
+    last_log: Instant,
+    logged: Counters,
+}
+
+/// What woke the loop.
+#[derive(Default)]
+struct Woken {
+    mesh: bool,
+    state: bool,
+    control: bool,
+    tick: bool,
+}
+
+/// Serves session `session` until `shutdown` is triggered or SIGINT/SIGTERM arrives; returns the
+/// final counters.
+pub fn serve(
+    session: &str,
+    settings: &ServeSettings,
+    processor: &mut dyn FrameProcessor,
+    shutdown: &Shutdown,
+) -> Result<Counters, ServeError> {
+    let names = ServiceNames::new(session)?;
+    let node = NodeBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<ipc::Service>()
+        .map_err(ipc_err("create node"))?;
+    // Remove what dead daemons and clients left behind before creating our services.
+    let cleaned = node.try_cleanup_dead_nodes();
+    let (listeners, ports) = DaemonPorts::create(&node, &names, settings.expected_vertices)?;
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<ipc::Service>()
+        .map_err(ipc_err("create waitset"))?;
+    let mut daemon = Daemon {
+        settings: settings.clone(),
+        ports,
+        node,
+        processor,
+        held: None,
+        counters: Counters {
+            dead_nodes_cleaned: cleaned.cleanups,
+            ..Counters::default()
+        },
+        last_frame: 0,
+        started: Instant::now(),
+        last_log: Instant::now(),
+        logged: Counters::default(),
+    };
+    let g_mesh = waitset
+        .attach_notification(&listeners.mesh)
+        .map_err(ipc_err("attach mesh listener"))?;
+    let g_state = waitset
+        .attach_notification(&listeners.state)
+        .map_err(ipc_err("attach state listener"))?;
+    let g_control = waitset
+        .attach_notification(&listeners.control)
+        .map_err(ipc_err("attach control listener"))?;
+    let g_tick = waitset
+        .attach_interval(Duration::from_millis(settings.housekeeping_interval_ms.max(1)))
+        .map_err(ipc_err("attach interval"))?;
+    info!(session, "serving untangle/{session}/{{mesh,state,corrections,stats,control}}");
+
+    loop {
+        let mut woken = Woken::default();
+        let result = waitset
+            .wait_and_process_once(|id| {
+                woken.mesh |= id.has_event_from(&g_mesh);
+                woken.state |= id.has_event_from(&g_state);
+                woken.control |= id.has_event_from(&g_control);
+                woken.tick |= id.has_event_from(&g_tick) || id.has_missed_deadline(&g_tick);
+                CallbackProgression::Continue
+            })
+            .map_err(ipc_err("wait"))?;
+        match result {
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
+                info!("termination requested by signal");
+                break;
+            }
+            WaitSetRunResult::StopRequest | WaitSetRunResult::AllEventsHandled => {}
+        }
+        if shutdown.is_triggered() {
+            info!("shutdown requested");
+            break;
+        }
+        let mut stats_requested = false;
+        // Consume the notifications; the subscribers are drained regardless, so a coalesced or
+        // early event never loses a sample.
+        if woken.mesh {
+            let _ = listeners.mesh.try_wait(|_| {});
+        }
+        if woken.state {
+            let _ = listeners.state.try_wait(|_| {});
+        }
+        if woken.control {
+            let _ = listeners.control.try_wait(|a| {
+                stats_requested |= a.id.as_value() == event::STATS_REQUEST;
+            });
+        }
+        daemon.serve_meshes();
+        daemon.serve_newest_state();
+        if stats_requested {
+            daemon.publish_stats();
+        }
+        if woken.tick {
+            daemon.housekeeping();
+        }
+    }
+    drop((g_mesh, g_state, g_control, g_tick));
+    daemon.publish_stats();
+    let c = daemon.counters;
+    info!(
+        frames_in = c.frames_in,
+        answered = c.answered,
+        skipped = c.skipped,
+        bad = c.bad,
+        meshes_in = c.meshes_in,
+        meshes_bad = c.meshes_bad,
+        "stopped"
+    );
+    Ok(c)
+}
+
+/// Loans a corrections sample, writes `header` and (when given) one correction per vertex of
+/// `out`, sends it and wakes the clients. Failures are logged: the daemon keeps serving.
+fn publish_corrections(ports: &DaemonPorts, header: &CorrectionsHeader, out: Option<&FrameOutput>) {
+    let n = out.map_or(0, |o| o.forces.len());
+    let sample = match ports.corr_pub.loan_slice_uninit(n) {
+        Ok(s) => s,
+        Err(e) => {
+            warn!("loaning a corrections sample of {n} vertices failed: {e:?}");
+            return;
+        }
+    };
+    let mut sample = sample;
+    *sample.user_header_mut() = *header;
+    sample.user_header_mut().vertex_count = n as u32;
+    let sample = match out {
+        Some(o) => sample.write_from_fn(|i| VertexCorrection {
+            force: o.forces[i],
+            displacement: o.displacements[i],
+            flags: o.flags[i],
+        }),
+        None => sample.write_from_fn(|_| VertexCorrection::default()),
+    };
+    if let Err(e) = sample.send() {
+        warn!("sending corrections failed: {e:?}");
+        return;
+    }
+    if let Err(e) = ports
+        .corr_notify
+        .notify_with_custom_event_id(EventId::new(event::CORRECTIONS_SENT))
+    {
+        warn!("waking the clients failed: {e:?}");
+    }
+}
+
+impl Daemon<'_> {
+    fn serve_meshes(&mut self) {
+        loop {
+            let sample = match self.ports.mesh_sub.receive() {
+                Ok(Some(s)) => s,
+                Ok(None) => return,
+                Err(e) => {
+                    warn!("receiving a mesh failed: {e:?}");
+                    return;
+                }
+            };
+            let t0 = Instant::now();
+            self.counters.meshes_in += 1;
+            let h = *sample.user_header();
+            let _span = info_span!("mesh", generation = h.generation).entered();
+            let result = MeshState::from_sample(&h, sample.payload(), &self.settings.limits, self.processor);
+            drop(sample);
+            let (status, reason) = match result {
+                Ok(state) => {
+                    info!(
+                        vertices = state.mesh.vertex_count(),
+                        triangles = state.mesh.triangle_count(),
+                        components = state.topo.component_count,
+                        "mesh accepted"
+                    );
+                    self.held = Some(state);
+                    (Status::Ok, String::new())
+                }
+                Err(e) => {
+                    self.counters.meshes_bad += 1;
+                    warn!("mesh rejected: {e}");
+                    // A rejected mesh replaces nothing, but frames of its generation are unknown.
+                    (e.status(), e.to_string())
+                }
+            };
+            let mut header = CorrectionsHeader {
+                generation: h.generation,
+                frame: MESH_ACK_FRAME,
+                status: status.code(),
+                frames_skipped: self.counters.skipped,
+                ..CorrectionsHeader::default()
+            };
+            header.set_reason(&reason);
+            header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
+            publish_corrections(&self.ports, &header, None);
+        }
+    }
+
+    fn serve_newest_state(&mut self) {
+        let mut newest = None;
+        loop {
+            match self.ports.state_sub.receive() {
+                Ok(Some(s)) => {
+                    self.counters.frames_in += 1;
+                    if newest.is_some() {
+                        self.counters.skipped += 1;
+                    }
+                    newest = Some(s);
+                }
+                Ok(None) => break,
+                Err(e) => {
+                    warn!("receiving a frame failed: {e:?}");
+                    break;
+                }
+            }
+        }
+        let Some(sample) = newest else { return };
+        let t0 = Instant::now();
+        let h: StateHeader = *sample.user_header();
+        let _span = info_span!("frame", generation = h.generation, frame = h.frame).entered();
+        let mut header = CorrectionsHeader {
+            generation: h.generation,
+            frame: h.frame,
+            client_time_ns: h.client_time_ns,
+            ..CorrectionsHeader::default()
+        };
+        let held = self.held.as_mut();
+        let result = check_state(&h, sample.payload().len(), held.as_ref().map(|s| s.key()))
+            .and_then(|()| {
+                let state = held.ok_or(FrameError::UnknownGeneration {
+                    got: h.generation,
+                    have: None,
+                })?;
+                state.load(sample.payload())?;
+                self.processor.process(&state.mesh, &state.topo)
+            });
+        match result {
+            Ok(out) => {
+                drop(sample);
+                header.status = Status::Ok.code();
+                header.intersecting_pairs = out.intersecting_pairs;
+                header.segments = out.segments;
+                header.path_counts[..7].copy_from_slice(&out.path_counts);
+                header.flagged_vertices = out.flags.iter().filter(|&&f| f != 0).count() as u32;
+                header.timings_ms[..7].copy_from_slice(&out.timings_ms);
+                self.counters.answered += 1;
+                self.last_frame = h.frame;
+                header.frames_skipped = self.counters.skipped;
+                header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
+                debug!(pairs = out.intersecting_pairs, "answered");
+                publish_corrections(&self.ports, &header, Some(out));
+            }
+            Err(e) => {
+                drop(sample);
+                self.counters.bad += 1;
+                header.status = e.status().code();
+                header.set_reason(&e.to_string());
+                header.frames_skipped = self.counters.skipped;
+                header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
+                warn!("bad frame: {e}");
+                publish_corrections(&self.ports, &header, None);
+            }
+        }
+        self.maybe_log();
+    }
+
+    fn publish_stats(&mut self) {
+        let generation = self.held.as_ref().map_or(0, |s| s.generation);
+        let stats = self.counters.to_stats(
+            generation,
+            self.last_frame,
+            self.started.elapsed().as_millis() as u64,
+        );
+        match self.ports.stats_pub.send_copy(stats) {
+            Ok(_) => {
+                let _ = self
+                    .ports
+                    .stats_notify
+                    .notify_with_custom_event_id(EventId::new(event::STATS_SENT));
+            }
+            Err(e) => warn!("publishing the counters failed: {e:?}"),
+        }
+    }
+
+    fn housekeeping(&mut self) {
+        let c = self.node.try_cleanup_dead_nodes();
+        if c.cleanups > 0 || c.failed_cleanups > 0 {
+            info!(cleaned = c.cleanups, failed = c.failed_cleanups, "dead nodes cleaned up");
+        }
+        self.counters.dead_nodes_cleaned += c.cleanups;
+        self.maybe_log();
+    }
+
+    fn maybe_log(&mut self) {
+        if self.last_log.elapsed() < Duration::from_millis(self.settings.log_interval_ms) {
+            return;
+        }
+        self.last_log = Instant::now();
+        let c = self.counters;
+        if c != self.logged {
+            info!(
+                frames_in = c.frames_in,
+                answered = c.answered,
+                skipped = c.skipped,
+                bad = c.bad,
+                meshes_in = c.meshes_in,
+                meshes_bad = c.meshes_bad,
+                dead_nodes_cleaned = c.dead_nodes_cleaned,
+                "counters"
+            );
+            self.logged = c;
+        }
+    }
+}

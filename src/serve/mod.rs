@@ -1,0 +1,46 @@
+//! `untangle serve`: the sidecar daemon over iceoryx2.
+//!
+//! A simulator (any language; see `proto/PROTOCOL.md`) sends its mesh once per generation and its
+//! positions every frame; the daemon validates each frame, runs the analysis and response through
+//! a [`FrameProcessor`] that keeps per-mesh state between frames, and publishes per-vertex
+//! corrections back. One file a part:
+//! - [`settings`]: limits and intervals, loadable from TOML.
+//! - `ports`: the services the daemon creates and its ports on them.
+//! - `frame_loop`: the WaitSet loop (mesh, state, control events and a housekeeping interval).
+//! - `session`: the mesh generation held, its topology and reused buffers.
+//! - `validate_frame`: header, limit, payload and finiteness checks, each mapped to a status.
+//! - `counters`: frames in, answered, skipped, bad.
+//! - `process`: the analysis + response seam.
+//! - `shutdown`: a shutdown flag passed in (signals stop it too).
+//! - `logging`: `RUST_LOG`-driven tracing, with iceoryx2's log routed into it.
+
+mod counters;
+mod frame_loop;
+mod logging;
+mod ports;
+mod process;
+mod session;
+pub mod settings;
+mod shutdown;
+mod validate_frame;
+
+pub use counters::Counters;
+pub use frame_loop::serve;
+pub use logging::init_tracing;
+pub use process::{FrameOutput, FrameProcessor, GiaProcessor, NullProcessor};
+pub use settings::{Limits, ServeSettings, SettingsError};
+pub use shutdown::Shutdown;
+pub use validate_frame::FrameError;
+
+/// Why the daemon could not start or had to stop.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    #[error(transparent)]
+    BadSession(#[from] untangle_proto::BadSessionName),
+    #[error("cannot create service {service}: {detail} (is another daemon serving this session? stop it, or pick another --session)")]
+    Create { service: String, detail: String },
+    #[error("iceoryx2: {0}")]
+    Ipc(String),
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+}

@@ -1,0 +1,168 @@
+//! The daemon's iceoryx2 services and ports: it creates every service of its session (with the
+//! QoS of `untangle_proto::qos`) and holds one port on each.
+
+use super::ServeError;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use untangle_proto::{
+    qos, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, VertexCorrection,
+};
+
+pub(crate) fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ServeError {
+    move |e| ServeError::Ipc(format!("{what}: {e:?}"))
+}
+
+/// The listeners the daemon's WaitSet waits on.
+pub struct DaemonListeners {
+    pub mesh: Listener<ipc::Service>,
+    pub state: Listener<ipc::Service>,
+    pub control: Listener<ipc::Service>,
+}
+
+/// Every other port the daemon holds.
+pub struct DaemonPorts {
+    pub mesh_sub: Subscriber<ipc::Service, [u32], MeshHeader>,
+    pub state_sub: Subscriber<ipc::Service, [f32], StateHeader>,
+    pub corr_pub: Publisher<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    pub corr_notify: Notifier<ipc::Service>,
+    pub stats_pub: Publisher<ipc::Service, Stats, ()>,
+    pub stats_notify: Notifier<ipc::Service>,
+}
+
+impl DaemonPorts {
+    /// Creates the session's services. Fails if they exist (another daemon serves the session).
+    pub fn create(
+        node: &Node<ipc::Service>,
+        names: &ServiceNames,
+        expected_vertices: usize,
+    ) -> Result<(DaemonListeners, Self), ServeError> {
+        let sname = |s: &str| -> Result<ServiceName, ServeError> {
+            s.try_into().map_err(ipc_err("service name"))
+        };
+        let exists = |name: &str| {
+            let name = name.to_string();
+            move |e: iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError| {
+                ServeError::Create {
+                    service: name,
+                    detail: format!("{e:?}"),
+                }
+            }
+        };
+        let event = |name: &str| -> Result<_, ServeError> {
+            node.service_builder(&sname(name)?)
+                .event()
+                .max_notifiers(qos::event::MAX_NOTIFIERS)
+                .max_listeners(qos::event::MAX_LISTENERS)
+                .event_id_max_value(qos::event::EVENT_ID_MAX_VALUE)
+                .create()
+                .map_err(|e| ServeError::Create {
+                    service: format!("{name} (event)"),
+                    detail: format!("{e:?}"),
+                })
+        };
+        let mesh_svc = node
+            .service_builder(&sname(&names.mesh)?)
+            .publish_subscribe::<[u32]>()
+            .user_header::<MeshHeader>()
+            .max_publishers(qos::mesh::MAX_PUBLISHERS)
+            .max_subscribers(qos::mesh::MAX_SUBSCRIBERS)
+            .history_size(qos::mesh::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::mesh::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::mesh::ENABLE_SAFE_OVERFLOW)
+            .create()
+            .map_err(exists(&names.mesh))?;
+        let state_svc = node
+            .service_builder(&sname(&names.state)?)
+            .publish_subscribe::<[f32]>()
+            .user_header::<StateHeader>()
+            .max_publishers(qos::state::MAX_PUBLISHERS)
+            .max_subscribers(qos::state::MAX_SUBSCRIBERS)
+            .history_size(qos::state::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::state::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::state::ENABLE_SAFE_OVERFLOW)
+            .create()
+            .map_err(exists(&names.state))?;
+        let corr_svc = node
+            .service_builder(&sname(&names.corrections)?)
+            .publish_subscribe::<[VertexCorrection]>()
+            .user_header::<CorrectionsHeader>()
+            .max_publishers(qos::corrections::MAX_PUBLISHERS)
+            .max_subscribers(qos::corrections::MAX_SUBSCRIBERS)
+            .history_size(qos::corrections::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::corrections::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::corrections::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::corrections::ENABLE_SAFE_OVERFLOW)
+            .create()
+            .map_err(exists(&names.corrections))?;
+        let stats_svc = node
+            .service_builder(&sname(&names.stats)?)
+            .publish_subscribe::<Stats>()
+            .max_publishers(qos::stats::MAX_PUBLISHERS)
+            .max_subscribers(qos::stats::MAX_SUBSCRIBERS)
+            .history_size(qos::stats::HISTORY_SIZE)
+            .subscriber_max_buffer_size(qos::stats::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .subscriber_max_borrowed_samples(qos::stats::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+            .enable_safe_overflow(qos::stats::ENABLE_SAFE_OVERFLOW)
+            .create()
+            .map_err(exists(&names.stats))?;
+
+        let mesh_sub = mesh_svc
+            .subscriber_builder()
+            .create()
+            .map_err(ipc_err("mesh subscriber"))?;
+        let state_sub = state_svc
+            .subscriber_builder()
+            .create()
+            .map_err(ipc_err("state subscriber"))?;
+        let corr_pub = corr_svc
+            .publisher_builder()
+            .initial_max_slice_len(expected_vertices.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(1)
+            .create()
+            .map_err(ipc_err("corrections publisher"))?;
+        let stats_pub = stats_svc
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(ipc_err("stats publisher"))?;
+        let mesh_listen = event(&names.mesh)?
+            .listener_builder()
+            .create()
+            .map_err(ipc_err("mesh listener"))?;
+        let state_listen = event(&names.state)?
+            .listener_builder()
+            .create()
+            .map_err(ipc_err("state listener"))?;
+        let control_listen = event(&names.control)?
+            .listener_builder()
+            .create()
+            .map_err(ipc_err("control listener"))?;
+        let corr_notify = event(&names.corrections)?
+            .notifier_builder()
+            .create()
+            .map_err(ipc_err("corrections notifier"))?;
+        let stats_notify = event(&names.stats)?
+            .notifier_builder()
+            .create()
+            .map_err(ipc_err("stats notifier"))?;
+        let listeners = DaemonListeners {
+            mesh: mesh_listen,
+            state: state_listen,
+            control: control_listen,
+        };
+        Ok((listeners, DaemonPorts {
+            mesh_sub,
+            state_sub,
+            corr_pub,
+            corr_notify,
+            stats_pub,
+            stats_notify,
+        }))
+    }
+}

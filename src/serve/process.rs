@@ -1,0 +1,116 @@
+//! The one call per frame that the daemon makes into the engine: analysis + response.
+//!
+//! [`FrameProcessor`] is the seam: the daemon owns the ports, the validation and the mesh state,
+//! and hands each validated frame to a processor that returns per-vertex forces, displacements
+//! and flags with the report numbers. [`GiaProcessor`] is the real one (the incremental
+//! [`Analyzer`](crate::gia::Analyzer), then the response); tests and the overhead benchmark use
+//! [`NullProcessor`].
+
+use super::validate_frame::FrameError;
+use crate::gia::{Analysis, Analyzer};
+use crate::mesh::{validate, Mesh, Topology};
+use std::time::Instant;
+
+/// What the engine computed for one frame. Buffers are reused between frames.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameOutput {
+    /// Force per vertex.
+    pub forces: Vec<[f32; 3]>,
+    /// Displacement per vertex.
+    pub displacements: Vec<[f32; 3]>,
+    /// Flag bits per vertex (`untangle_proto::flags`).
+    pub flags: Vec<u32>,
+    /// Intersecting triangle pairs.
+    pub intersecting_pairs: u32,
+    /// Intersection segments.
+    pub segments: u32,
+    /// Paths per kind, in `PathKind::ALL` order.
+    pub path_counts: [u32; 7],
+    /// Milliseconds: validate, broad, narrow, paths, regions, response, total.
+    pub timings_ms: [f32; 7],
+}
+
+impl FrameOutput {
+    /// Zeroes the per-vertex buffers, sized for `n` vertices (no allocation once grown).
+    pub fn reset(&mut self, n: usize) {
+        self.forces.clear();
+        self.forces.resize(n, [0.0; 3]);
+        self.displacements.clear();
+        self.displacements.resize(n, [0.0; 3]);
+        self.flags.clear();
+        self.flags.resize(n, 0);
+        self.intersecting_pairs = 0;
+        self.segments = 0;
+        self.path_counts = [0; 7];
+        self.timings_ms = [0.0; 7];
+    }
+
+    /// Fills the report numbers from an analysis.
+    pub fn set_report(&mut self, a: &Analysis) {
+        self.intersecting_pairs = a.intersecting_pairs.len().min(u32::MAX as usize) as u32;
+        self.segments = a.segments.len().min(u32::MAX as usize) as u32;
+        for (c, n) in self.path_counts.iter_mut().zip(a.kind_counts()) {
+            *c = n.min(u32::MAX as usize) as u32;
+        }
+        let t = &a.timings;
+        self.timings_ms[1] = t.broad as f32;
+        self.timings_ms[2] = t.narrow as f32;
+        self.timings_ms[3] = t.paths as f32;
+        self.timings_ms[4] = t.regions as f32;
+    }
+}
+
+/// Analysis and response of one frame, with state kept across the frames of one mesh generation.
+pub trait FrameProcessor {
+    /// A new mesh generation begins: drop per-mesh state (the BVH, caches).
+    fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology);
+    /// Processes the current positions of `mesh` (validated counts, finite).
+    fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError>;
+}
+
+/// No analysis: zero corrections. For measuring the daemon's own overhead.
+#[derive(Default)]
+pub struct NullProcessor {
+    out: FrameOutput,
+}
+
+impl FrameProcessor for NullProcessor {
+    fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {}
+    fn process(&mut self, mesh: &Mesh, _topo: &Topology) -> Result<&FrameOutput, FrameError> {
+        self.out.reset(mesh.vertex_count());
+        Ok(&self.out)
+    }
+}
+
+/// The engine: exact validation, the incremental GIA, then the response.
+///
+/// NOTE: the response (`crate::response`, issue 3) is not merged yet; until it is, the forces,
+/// displacements and flags are zero and only the analysis report is real.
+#[derive(Default)]
+pub struct GiaProcessor {
+    analyzer: Analyzer,
+    out: FrameOutput,
+}
+
+impl FrameProcessor for GiaProcessor {
+    fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {
+        self.analyzer = Analyzer::default();
+    }
+
+    fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError> {
+        let t0 = Instant::now();
+        self.out.reset(mesh.vertex_count());
+        validate(mesh)?;
+        let t1 = Instant::now();
+        let analysis = self.analyzer.run(mesh, topo);
+        self.out.set_report(&analysis);
+        let t2 = Instant::now();
+        // Response: pending issue 3 (zero corrections until it lands).
+        let t3 = Instant::now();
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
+        self.out.timings_ms[0] = ms(t0, t1);
+        self.out.timings_ms[5] = ms(t2, t3);
+        self.out.timings_ms[6] = ms(t0, t3);
+        Ok(&self.out)
+    }
+}

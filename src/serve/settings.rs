@@ -1,0 +1,96 @@
+//! The daemon's settings: limits, intervals, sizing hints. Loadable from a TOML file.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Size limits checked against every mesh header before anything is allocated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Limits {
+    /// Most vertices a mesh may have.
+    pub max_vertices: u32,
+    /// Most triangles a mesh may have.
+    pub max_triangles: u32,
+    /// Most entries of a mesh's uv table.
+    pub max_uvs: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_vertices: 2_000_000,
+            max_triangles: 4_000_000,
+            max_uvs: 4_000_000,
+        }
+    }
+}
+
+/// Settings of `untangle serve`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServeSettings {
+    /// Mesh size limits.
+    pub limits: Limits,
+    /// How often the daemon wakes without traffic to clean up dead nodes and check for shutdown.
+    pub housekeeping_interval_ms: u64,
+    /// How often the counters are logged (at `info`), while frames arrive.
+    pub log_interval_ms: u64,
+    /// Vertices expected, to size the corrections segment up front (it grows as needed).
+    pub expected_vertices: usize,
+}
+
+impl Default for ServeSettings {
+    fn default() -> Self {
+        ServeSettings {
+            limits: Limits::default(),
+            housekeeping_interval_ms: 200,
+            log_interval_ms: 5000,
+            expected_vertices: 1024,
+        }
+    }
+}
+
+/// Why a settings file could not be used.
+#[derive(Debug, thiserror::Error)]
+pub enum SettingsError {
+    #[error("cannot read settings file {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("settings file {path} is not valid: {message} (see `ServeSettings` for the keys)")]
+    Parse { path: String, message: String },
+}
+
+impl ServeSettings {
+    /// Reads settings from a TOML file; keys left out keep their defaults.
+    pub fn from_toml_file(path: &Path) -> Result<Self, SettingsError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_toml_str(&text).map_err(|message| SettingsError::Parse {
+            path: path.display().to_string(),
+            message,
+        })
+    }
+
+    /// Parses settings from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partial_file_keeps_defaults_and_unknown_keys_are_refused() {
+        let s = ServeSettings::from_toml_str("housekeeping_interval_ms = 50\n[limits]\nmax_vertices = 10\n").unwrap();
+        assert_eq!(s.housekeeping_interval_ms, 50);
+        assert_eq!(s.limits.max_vertices, 10);
+        assert_eq!(s.limits.max_triangles, Limits::default().max_triangles);
+        assert!(ServeSettings::from_toml_str("max_vertexes = 3").is_err());
+    }
+}

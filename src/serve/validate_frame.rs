@@ -1,0 +1,318 @@
+//! Validation of what arrives over IPC: headers, counts against limits (before any allocation),
+//! payload lengths, indices and finiteness. Every failure maps to a wire [`Status`] and a reason.
+
+use super::settings::Limits;
+use crate::mesh::{Mesh, MeshError};
+use untangle_proto::{uv_mode, MeshHeader, StateHeader, Status, MAGIC, PROTOCOL_VERSION};
+
+/// Why a mesh or frame was rejected. The text is what the client reads as the reason.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FrameError {
+    #[error("bad magic {found:#010x}: expected {MAGIC:#010x} (b\"UNTG\"); is this an untangle client?")]
+    BadMagic { found: u32 },
+    #[error("protocol version {found}, this daemon speaks {PROTOCOL_VERSION}: update the client or daemon")]
+    BadVersion { found: u32 },
+    #[error("frame for mesh generation {got} but the daemon holds {}: send the mesh (again) first", have.map_or("none".to_string(), |g| g.to_string()))]
+    UnknownGeneration { got: u64, have: Option<u64> },
+    #[error("frame has {got} vertices but mesh generation {generation} has {expected}")]
+    VertexCountMismatch {
+        got: u32,
+        expected: usize,
+        generation: u64,
+    },
+    #[error("payload has {len} elements but the header implies {expected}")]
+    PayloadSizeMismatch { len: usize, expected: usize },
+    #[error("non-finite {what} {index}: {value}")]
+    NonFinite {
+        what: &'static str,
+        index: usize,
+        value: f32,
+    },
+    #[error("triangle {triangle} refers to {what} {index}, but the mesh has {count}")]
+    IndexOutOfRange {
+        what: &'static str,
+        triangle: usize,
+        index: u32,
+        count: u32,
+    },
+    #[error("mesh too large: {count} {what} exceed the limit of {limit} (raise `limits.max_{what}` in the daemon's settings)")]
+    TooLarge {
+        what: &'static str,
+        count: u32,
+        limit: u32,
+    },
+    #[error("unknown uv mode {0}: 0 is per-vertex, 1 is per-corner")]
+    BadUvMode(u32),
+    #[error("per-vertex uvs: uv_count {uvs} must equal vertex_count {vertices}")]
+    UvCountMismatch { uvs: u32, vertices: u32 },
+    #[error("invalid mesh: {0}")]
+    InvalidMesh(#[from] MeshError),
+    #[error("analysis failed: {0}")]
+    AnalysisFailed(String),
+}
+
+impl FrameError {
+    /// The wire status of this error.
+    pub fn status(&self) -> Status {
+        match self {
+            FrameError::BadMagic { .. } => Status::BadMagic,
+            FrameError::BadVersion { .. } => Status::BadVersion,
+            FrameError::UnknownGeneration { .. } => Status::UnknownGeneration,
+            FrameError::VertexCountMismatch { .. } => Status::VertexCountMismatch,
+            FrameError::PayloadSizeMismatch { .. } | FrameError::UvCountMismatch { .. } => {
+                Status::PayloadSizeMismatch
+            }
+            FrameError::NonFinite { .. } => Status::NonFinite,
+            FrameError::IndexOutOfRange { .. } => Status::IndexOutOfRange,
+            FrameError::TooLarge { .. } => Status::MeshTooLarge,
+            FrameError::BadUvMode(_) => Status::BadUvMode,
+            FrameError::InvalidMesh(MeshError::NonFinite { .. }) => Status::NonFinite,
+            FrameError::InvalidMesh(
+                MeshError::VertexIndexOutOfRange { .. } | MeshError::UvIndexOutOfRange { .. },
+            ) => Status::IndexOutOfRange,
+            FrameError::InvalidMesh(MeshError::TooLarge { .. }) => Status::MeshTooLarge,
+            FrameError::InvalidMesh(_) => Status::InvalidMesh,
+            FrameError::AnalysisFailed(_) => Status::AnalysisFailed,
+        }
+    }
+}
+
+/// Checks magic and version.
+pub fn check_tag(magic: u32, version: u32) -> Result<(), FrameError> {
+    if magic != MAGIC {
+        return Err(FrameError::BadMagic { found: magic });
+    }
+    if version != PROTOCOL_VERSION {
+        return Err(FrameError::BadVersion { found: version });
+    }
+    Ok(())
+}
+
+/// Checks a state header and its payload length (in `f32`s) against the mesh held, if any
+/// (`(generation, vertex count)`).
+pub fn check_state(
+    h: &StateHeader,
+    payload_len: usize,
+    held: Option<(u64, usize)>,
+) -> Result<(), FrameError> {
+    check_tag(h.magic, h.version)?;
+    let (generation, nv) = match held {
+        Some((g, nv)) if g == h.generation => (g, nv),
+        _ => {
+            return Err(FrameError::UnknownGeneration {
+                got: h.generation,
+                have: held.map(|(g, _)| g),
+            })
+        }
+    };
+    if h.vertex_count as usize != nv {
+        return Err(FrameError::VertexCountMismatch {
+            got: h.vertex_count,
+            expected: nv,
+            generation,
+        });
+    }
+    let expected = nv * 3;
+    if payload_len != expected {
+        return Err(FrameError::PayloadSizeMismatch {
+            len: payload_len,
+            expected,
+        });
+    }
+    Ok(())
+}
+
+/// Copies positions (`3 * n` floats) into `mesh.positions` (same length, reused), converting to
+/// f64 exactly and rejecting NaN and infinities.
+pub fn load_positions(flat: &[f32], mesh: &mut Mesh) -> Result<(), FrameError> {
+    debug_assert_eq!(flat.len(), mesh.positions.len() * 3);
+    let mut bad = false;
+    for (p, c) in mesh.positions.iter_mut().zip(flat.chunks_exact(3)) {
+        *p = [c[0] as f64, c[1] as f64, c[2] as f64];
+        bad |= !(c[0].is_finite() & c[1].is_finite() & c[2].is_finite());
+    }
+    if bad {
+        // Only on the error path: find the first offender for the reason.
+        if let Some(i) = flat.iter().position(|x| !x.is_finite()) {
+            return Err(FrameError::NonFinite {
+                what: "position of vertex",
+                index: i / 3,
+                value: flat[i],
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a mesh header against the limits and the payload length (in `u32` words), then decodes
+/// the payload into `mesh` (positions zeroed). Nothing is allocated before the counts pass the
+/// limits and match the payload.
+pub fn decode_mesh(h: &MeshHeader, words: &[u32], limits: &Limits, mesh: &mut Mesh) -> Result<(), FrameError> {
+    check_tag(h.magic, h.version)?;
+    let limit = |what, count: u32, limit: u32| {
+        if count > limit {
+            Err(FrameError::TooLarge { what, count, limit })
+        } else {
+            Ok(())
+        }
+    };
+    limit("vertices", h.vertex_count, limits.max_vertices)?;
+    limit("triangles", h.triangle_count, limits.max_triangles)?;
+    limit("uvs", h.uv_count, limits.max_uvs)?;
+    if h.uv_mode != uv_mode::PER_VERTEX && h.uv_mode != uv_mode::PER_CORNER {
+        return Err(FrameError::BadUvMode(h.uv_mode));
+    }
+    if h.uv_mode == uv_mode::PER_VERTEX && h.uv_count != h.vertex_count {
+        return Err(FrameError::UvCountMismatch {
+            uvs: h.uv_count,
+            vertices: h.vertex_count,
+        });
+    }
+    let expected = h.payload_words().ok_or(FrameError::BadUvMode(h.uv_mode))?;
+    if words.len() != expected {
+        return Err(FrameError::PayloadSizeMismatch {
+            len: words.len(),
+            expected,
+        });
+    }
+    let nt = h.triangle_count as usize;
+    let (tri_words, rest) = words.split_at(nt * 3);
+    let (corner_words, uv_words) = if h.uv_mode == uv_mode::PER_CORNER {
+        rest.split_at(nt * 3)
+    } else {
+        rest.split_at(0)
+    };
+    for (t, tri) in tri_words.chunks_exact(3).enumerate() {
+        for &v in tri {
+            if v >= h.vertex_count {
+                return Err(FrameError::IndexOutOfRange {
+                    what: "vertex",
+                    triangle: t,
+                    index: v,
+                    count: h.vertex_count,
+                });
+            }
+        }
+    }
+    for (t, tri) in corner_words.chunks_exact(3).enumerate() {
+        for &u in tri {
+            if u >= h.uv_count {
+                return Err(FrameError::IndexOutOfRange {
+                    what: "uv",
+                    triangle: t,
+                    index: u,
+                    count: h.uv_count,
+                });
+            }
+        }
+    }
+    for (i, &bits) in uv_words.iter().enumerate() {
+        let x = f32::from_bits(bits);
+        if !x.is_finite() {
+            return Err(FrameError::NonFinite {
+                what: "uv",
+                index: i / 2,
+                value: x,
+            });
+        }
+    }
+    mesh.triangles.clear();
+    mesh.triangles
+        .extend(tri_words.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+    mesh.tri_uvs.clear();
+    if h.uv_mode == uv_mode::PER_CORNER {
+        mesh.tri_uvs
+            .extend(corner_words.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+    } else {
+        mesh.tri_uvs.extend_from_slice(&mesh.triangles);
+    }
+    mesh.uvs.clear();
+    mesh.uvs.extend(
+        uv_words
+            .chunks_exact(2)
+            .map(|c| [f32::from_bits(c[0]) as f64, f32::from_bits(c[1]) as f64]),
+    );
+    mesh.positions.clear();
+    mesh.positions.resize(h.vertex_count as usize, [0.0; 3]);
+    if mesh.triangles.is_empty() || mesh.positions.is_empty() {
+        return Err(FrameError::InvalidMesh(MeshError::Empty));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad_words() -> (MeshHeader, Vec<u32>) {
+        let h = MeshHeader::new(7, 4, 2, 4, uv_mode::PER_VERTEX);
+        let mut w = vec![0, 1, 2, 0, 2, 3];
+        for uv in [[0.0f32, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]] {
+            w.push(uv[0].to_bits());
+            w.push(uv[1].to_bits());
+        }
+        (h, w)
+    }
+
+    #[test]
+    fn a_good_mesh_decodes() {
+        let (h, w) = quad_words();
+        let mut m = Mesh::default();
+        decode_mesh(&h, &w, &Limits::default(), &mut m).unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(m.tri_uvs, m.triangles);
+        assert_eq!(m.uvs[2], [1.0, 1.0]);
+        assert_eq!(m.positions.len(), 4);
+    }
+
+    #[test]
+    fn limits_are_checked_before_the_payload() {
+        let (mut h, w) = quad_words();
+        h.vertex_count = u32::MAX;
+        let mut m = Mesh::default();
+        let e = decode_mesh(&h, &w, &Limits::default(), &mut m).unwrap_err();
+        assert_eq!(e.status(), Status::MeshTooLarge);
+        assert!(m.positions.capacity() == 0);
+    }
+
+    #[test]
+    fn bad_meshes_get_their_status() {
+        let lim = Limits::default();
+        let mut m = Mesh::default();
+        let (h, mut w) = quad_words();
+        w[4] = 9;
+        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::IndexOutOfRange);
+        let (h, mut w) = quad_words();
+        w[6] = f32::NAN.to_bits();
+        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::NonFinite);
+        let (h, w) = quad_words();
+        assert_eq!(decode_mesh(&h, &w[1..], &lim, &mut m).unwrap_err().status(), Status::PayloadSizeMismatch);
+        let (mut h, w) = quad_words();
+        h.magic = 1;
+        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::BadMagic);
+        let (mut h, w) = quad_words();
+        h.version = 99;
+        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::BadVersion);
+        let (mut h, w) = quad_words();
+        h.uv_mode = 5;
+        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::BadUvMode);
+    }
+
+    #[test]
+    fn state_checks() {
+        let h = StateHeader::new(3, 10, 4, 0);
+        assert!(check_state(&h, 12, Some((3, 4))).is_ok());
+        assert_eq!(check_state(&h, 12, None).unwrap_err().status(), Status::UnknownGeneration);
+        assert_eq!(check_state(&h, 12, Some((2, 4))).unwrap_err().status(), Status::UnknownGeneration);
+        assert_eq!(check_state(&h, 15, Some((3, 5))).unwrap_err().status(), Status::VertexCountMismatch);
+        assert_eq!(check_state(&h, 11, Some((3, 4))).unwrap_err().status(), Status::PayloadSizeMismatch);
+        let mut m = Mesh {
+            positions: vec![[0.0; 3]; 2],
+            ..Mesh::default()
+        };
+        let e = load_positions(&[0.0, 1.0, 2.0, 3.0, f32::INFINITY, 5.0], &mut m).unwrap_err();
+        assert_eq!(e, FrameError::NonFinite { what: "position of vertex", index: 1, value: f32::INFINITY });
+        load_positions(&[0.5, 1.0, 2.0, 3.0, 4.0, 5.0], &mut m).unwrap();
+        assert_eq!(m.positions[1], [3.0, 4.0, 5.0]);
+    }
+}
