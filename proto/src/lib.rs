@@ -169,7 +169,13 @@ pub struct MeshHeader {
 
 impl MeshHeader {
     /// A header with magic and version set.
-    pub fn new(generation: u64, vertex_count: u32, triangle_count: u32, uv_count: u32, uv_mode: u32) -> Self {
+    pub fn new(
+        generation: u64,
+        vertex_count: u32,
+        triangle_count: u32,
+        uv_count: u32,
+        uv_mode: u32,
+    ) -> Self {
         MeshHeader {
             magic: MAGIC,
             version: PROTOCOL_VERSION,
@@ -209,22 +215,30 @@ pub struct StateHeader {
     /// Frame number, chosen by the client, increasing.
     pub frame: u64,
     pub vertex_count: u32,
-    /// Reserved, zero.
-    pub flags: u32,
+    /// 1 for the first state sample published after the mesh, +1 for each one after it (wraps
+    /// to 1). The daemon counts the gaps as skipped frames (samples overwritten in its buffer).
+    /// 0: not numbered, gaps are not counted.
+    pub sequence: u32,
     /// The client's clock when it published (any epoch); echoed in the corrections.
     pub client_time_ns: u64,
 }
 
 impl StateHeader {
     /// A header with magic and version set.
-    pub fn new(generation: u64, frame: u64, vertex_count: u32, client_time_ns: u64) -> Self {
+    pub fn new(
+        generation: u64,
+        frame: u64,
+        vertex_count: u32,
+        sequence: u32,
+        client_time_ns: u64,
+    ) -> Self {
         StateHeader {
             magic: MAGIC,
             version: PROTOCOL_VERSION,
             generation,
             frame,
             vertex_count,
-            flags: 0,
+            sequence,
             client_time_ns,
         }
     }

@@ -46,7 +46,11 @@ pub(crate) fn print_line(line: &FrameLine, json: bool, live: bool) {
         let _ = write!(
             out,
             "\rframe {:>6}  intersecting pairs {:>6}  flagged {:>6}  round trip {:>7.3} ms  {:<12}",
-            line.frame, line.intersecting_pairs, line.flagged_vertices, line.round_trip_ms, line.status
+            line.frame,
+            line.intersecting_pairs,
+            line.flagged_vertices,
+            line.round_trip_ms,
+            line.status
         );
         let _ = out.flush();
     }

@@ -26,9 +26,19 @@ pub fn run(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
     };
     let shutdown = Shutdown::new();
     let counters = if args.no_analysis {
-        serve::serve(&args.session, &settings, &mut NullProcessor::default(), &shutdown)?
+        serve::serve(
+            &args.session,
+            &settings,
+            &mut NullProcessor::default(),
+            &shutdown,
+        )?
     } else {
-        serve::serve(&args.session, &settings, &mut GiaProcessor::default(), &shutdown)?
+        serve::serve(
+            &args.session,
+            &settings,
+            &mut GiaProcessor::default(),
+            &shutdown,
+        )?
     };
     eprintln!(
         "untangle serve: {} frames in, {} answered, {} skipped, {} bad",

@@ -72,6 +72,12 @@ pub struct Cloth {
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+/// `p += c * d`, componentwise.
+fn add_scaled(p: &mut [f32; 3], c: f32, d: [f32; 3]) {
+    for (x, y) in p.iter_mut().zip(d) {
+        *x += c * y;
+    }
+}
 fn len(a: [f32; 3]) -> f32 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
@@ -144,16 +150,15 @@ impl Cloth {
                         continue;
                     }
                     let c = 0.5 * (dl - l.rest) / dl;
-                    for k in 0..3 {
-                        self.predicted[a][k] += c * d[k];
-                        self.predicted[b][k] -= c * d[k];
-                    }
+                    add_scaled(&mut self.predicted[a], c, d);
+                    add_scaled(&mut self.predicted[b], -c, d);
                 }
                 self.collide_sphere();
             }
             for i in 0..self.positions.len() {
                 for k in 0..3 {
-                    self.velocities[i][k] = (self.predicted[i][k] - self.positions[i][k]) / h * s.damping;
+                    self.velocities[i][k] =
+                        (self.predicted[i][k] - self.positions[i][k]) / h * s.damping;
                 }
                 self.positions[i] = self.predicted[i];
             }
@@ -168,9 +173,8 @@ impl Cloth {
             let d = sub(*p, c);
             let dl = len(d);
             if dl < r && dl > 1e-12 {
-                for k in 0..3 {
-                    p[k] = c[k] + d[k] * (r / dl);
-                }
+                *p = c;
+                add_scaled(p, r / dl, d);
             }
         }
     }
@@ -184,7 +188,13 @@ impl Cloth {
         for v in self.hash.values_mut() {
             v.clear();
         }
-        let cell = |p: [f32; 3]| ((p[0] / r).floor() as i32, (p[1] / r).floor() as i32, (p[2] / r).floor() as i32);
+        let cell = |p: [f32; 3]| {
+            (
+                (p[0] / r).floor() as i32,
+                (p[1] / r).floor() as i32,
+                (p[2] / r).floor() as i32,
+            )
+        };
         for (i, p) in self.positions.iter().enumerate() {
             self.hash.entry(cell(*p)).or_default().push(i as u32);
         }
@@ -213,10 +223,8 @@ impl Cloth {
                             let dl = len(d);
                             if dl < r && dl > 1e-12 {
                                 let c = 0.5 * (r - dl) / dl;
-                                for k in 0..3 {
-                                    self.positions[i][k] -= c * d[k];
-                                    self.positions[j][k] += c * d[k];
-                                }
+                                add_scaled(&mut self.positions[i], -c, d);
+                                add_scaled(&mut self.positions[j], c, d);
                             }
                         }
                     }

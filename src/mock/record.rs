@@ -22,19 +22,29 @@ pub enum Record {
         uvs: Vec<[f32; 2]>,
     },
     /// The positions of one frame.
-    Frame { frame: u64, positions: Vec<[f32; 3]> },
+    Frame {
+        frame: u64,
+        positions: Vec<[f32; 3]>,
+    },
 }
 
 /// Why a recording could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
     #[error("recording {path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("recording {path} is not valid: {message}")]
     Format { path: String, message: String },
 }
 
-type Cfg = bincode::config::Configuration<bincode::config::LittleEndian, bincode::config::Varint, bincode::config::Limit<MAX_RECORD_BYTES>>;
+type Cfg = bincode::config::Configuration<
+    bincode::config::LittleEndian,
+    bincode::config::Varint,
+    bincode::config::Limit<MAX_RECORD_BYTES>,
+>;
 
 fn config() -> Cfg {
     bincode::config::standard().with_limit::<MAX_RECORD_BYTES>()
@@ -50,7 +60,10 @@ impl Recorder {
     /// Creates `path` and writes the header.
     pub fn create(path: &Path, scene: &str) -> Result<Self, RecordError> {
         let p = path.display().to_string();
-        let file = File::create(path).map_err(|source| RecordError::Io { path: p.clone(), source })?;
+        let file = File::create(path).map_err(|source| RecordError::Io {
+            path: p.clone(),
+            source,
+        })?;
         let mut r = Recorder {
             path: p,
             out: BufWriter::new(file),
@@ -64,9 +77,11 @@ impl Recorder {
 
     /// Appends one record.
     pub fn write(&mut self, record: &Record) -> Result<(), RecordError> {
-        bincode::serde::encode_into_std_write(record, &mut self.out, config()).map_err(|e| RecordError::Format {
-            path: self.path.clone(),
-            message: e.to_string(),
+        bincode::serde::encode_into_std_write(record, &mut self.out, config()).map_err(|e| {
+            RecordError::Format {
+                path: self.path.clone(),
+                message: e.to_string(),
+            }
         })?;
         Ok(())
     }
@@ -83,20 +98,35 @@ impl Recorder {
 /// Reads a whole recording, checking its header.
 pub fn read_recording(path: &Path) -> Result<(String, Vec<Record>), RecordError> {
     let p = path.display().to_string();
-    let file = File::open(path).map_err(|source| RecordError::Io { path: p.clone(), source })?;
+    let file = File::open(path).map_err(|source| RecordError::Io {
+        path: p.clone(),
+        source,
+    })?;
     let mut input = BufReader::new(file);
-    let fmt = |message: String| RecordError::Format { path: p.clone(), message };
-    let first: Record = bincode::serde::decode_from_std_read(&mut input, config()).map_err(|e| fmt(e.to_string()))?;
+    let fmt = |message: String| RecordError::Format {
+        path: p.clone(),
+        message,
+    };
+    let first: Record = bincode::serde::decode_from_std_read(&mut input, config())
+        .map_err(|e| fmt(e.to_string()))?;
     let scene = match first {
         Record::Header { magic, scene } if magic == RECORDING_MAGIC => scene,
-        _ => return Err(fmt("it does not start with an untangle recording header".into())),
+        _ => {
+            return Err(fmt(
+                "it does not start with an untangle recording header".into()
+            ))
+        }
     };
     let mut records = Vec::new();
     loop {
         match bincode::serde::decode_from_std_read::<Record, _, _>(&mut input, config()) {
             Ok(r) => records.push(r),
             Err(bincode::error::DecodeError::UnexpectedEnd { .. }) => break,
-            Err(bincode::error::DecodeError::Io { inner, .. }) if inner.kind() == std::io::ErrorKind::UnexpectedEof => break,
+            Err(bincode::error::DecodeError::Io { inner, .. })
+                if inner.kind() == std::io::ErrorKind::UnexpectedEof =>
+            {
+                break
+            }
             Err(e) => return Err(fmt(e.to_string())),
         }
     }

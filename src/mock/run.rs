@@ -57,7 +57,11 @@ pub enum MockError {
 }
 
 /// Connects to `session`, retrying until `timeout` (the daemon may still be starting).
-pub fn connect_with_retry(session: &str, options: ClientOptions, timeout: Duration) -> Result<Client, ClientError> {
+pub fn connect_with_retry(
+    session: &str,
+    options: ClientOptions,
+    timeout: Duration,
+) -> Result<Client, ClientError> {
     let deadline = Instant::now() + timeout;
     loop {
         match Client::connect(session, options.clone()) {
@@ -71,7 +75,10 @@ pub fn connect_with_retry(session: &str, options: ClientOptions, timeout: Durati
 }
 
 /// Runs the mock; `on_frame` sees every frame's line.
-pub fn run_mock(opts: &MockOptions, mut on_frame: impl FnMut(&FrameLine)) -> Result<Summary, MockError> {
+pub fn run_mock(
+    opts: &MockOptions,
+    mut on_frame: impl FnMut(&FrameLine),
+) -> Result<Summary, MockError> {
     let mut scene = build(&opts.scene, opts.size)?;
     let nv = scene.cloth.positions.len();
     let mut client = connect_with_retry(
@@ -112,7 +119,11 @@ pub fn run_mock(opts: &MockOptions, mut on_frame: impl FnMut(&FrameLine)) -> Res
         let h = *answer.header();
         let ok = answer.is_ok();
         if ok && opts.untangle {
-            for ((f, g), c) in forces.iter_mut().zip(flags.iter_mut()).zip(answer.corrections()) {
+            for ((f, g), c) in forces
+                .iter_mut()
+                .zip(flags.iter_mut())
+                .zip(answer.corrections())
+            {
                 *f = c.force;
                 *g = c.flags;
             }
@@ -131,7 +142,9 @@ pub fn run_mock(opts: &MockOptions, mut on_frame: impl FnMut(&FrameLine)) -> Res
         drop(answer);
         summary.add(&line, h.frames_skipped);
         on_frame(&line);
-        scene.cloth.step(opts.untangle.then_some((&forces[..], &flags[..])));
+        scene
+            .cloth
+            .step(opts.untangle.then_some((&forces[..], &flags[..])));
         if let Some(p) = period {
             let due = start + p * (frame as u32 + 1);
             let now = Instant::now();

@@ -71,7 +71,13 @@ pub fn build(name: &str, size: usize) -> Result<MockScene, MockSceneError> {
             }
         }
     }
-    let cloth = Cloth::new(ClothSettings::default(), positions, &triangles, grid, spacing);
+    let cloth = Cloth::new(
+        ClothSettings::default(),
+        positions,
+        &triangles,
+        grid,
+        spacing,
+    );
     Ok(MockScene {
         name: name.to_string(),
         triangles,

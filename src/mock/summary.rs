@@ -107,6 +107,15 @@ mod tests {
         b.add(&line("non_finite", 0), 1);
         b.add(&line("ok", 2), 1);
         let s = b.finish();
-        assert_eq!((s.frames, s.bad, s.max_intersecting_pairs, s.final_intersecting_pairs, s.skipped), (3, 1, 5, 2, 1));
+        assert_eq!(
+            (
+                s.frames,
+                s.bad,
+                s.max_intersecting_pairs,
+                s.final_intersecting_pairs,
+                s.skipped
+            ),
+            (3, 1, 5, 2, 1)
+        );
     }
 }

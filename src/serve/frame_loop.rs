@@ -13,7 +13,9 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use std::time::{Duration, Instant};
 use tracing::{debug, info, info_span, warn};
-use untangle_proto::{event, CorrectionsHeader, ServiceNames, StateHeader, Status, VertexCorrection, MESH_ACK_FRAME};
+use untangle_proto::{
+    event, CorrectionsHeader, ServiceNames, StateHeader, Status, VertexCorrection, MESH_ACK_FRAME,
+};
 
 /// A running daemon's state (everything but the WaitSet and its listeners).
 struct Daemon<'p> {
@@ -24,6 +26,9 @@ struct Daemon<'p> {
     held: Option<MeshState>,
     counters: Counters,
     last_frame: u64,
+    /// The last sequence number received for the held generation, to count samples that were
+    /// overwritten in the subscriber buffer (never received) as skipped.
+    last_seen: Option<u32>,
     started: Instant,
     last_log: Instant,
     logged: Counters,
@@ -69,6 +74,7 @@ pub fn serve(
             ..Counters::default()
         },
         last_frame: 0,
+        last_seen: None,
         started: Instant::now(),
         last_log: Instant::now(),
         logged: Counters::default(),
@@ -83,9 +89,14 @@ pub fn serve(
         .attach_notification(&listeners.control)
         .map_err(ipc_err("attach control listener"))?;
     let g_tick = waitset
-        .attach_interval(Duration::from_millis(settings.housekeeping_interval_ms.max(1)))
+        .attach_interval(Duration::from_millis(
+            settings.housekeeping_interval_ms.max(1),
+        ))
         .map_err(ipc_err("attach interval"))?;
-    info!(session, "serving untangle/{session}/{{mesh,state,corrections,stats,control}}");
+    info!(
+        session,
+        "serving untangle/{session}/{{mesh,state,corrections,stats,control}}"
+    );
 
     loop {
         let mut woken = Woken::default();
@@ -196,7 +207,8 @@ impl Daemon<'_> {
             self.counters.meshes_in += 1;
             let h = *sample.user_header();
             let _span = info_span!("mesh", generation = h.generation).entered();
-            let result = MeshState::from_sample(&h, sample.payload(), &self.settings.limits, self.processor);
+            let result =
+                MeshState::from_sample(&h, sample.payload(), &self.settings.limits, self.processor);
             drop(sample);
             let (status, reason) = match result {
                 Ok(state) => {
@@ -207,6 +219,7 @@ impl Daemon<'_> {
                         "mesh accepted"
                     );
                     self.held = Some(state);
+                    self.last_seen = None;
                     (Status::Ok, String::new())
                 }
                 Err(e) => {
@@ -238,6 +251,7 @@ impl Daemon<'_> {
                     if newest.is_some() {
                         self.counters.skipped += 1;
                     }
+                    self.count_gap(s.user_header());
                     newest = Some(s);
                 }
                 Ok(None) => break,
@@ -297,6 +311,25 @@ impl Daemon<'_> {
         self.maybe_log();
     }
 
+    /// Samples whose sequence numbers lie between the last one received and this one never
+    /// reached the daemon (overwritten in its buffer while it was busy): they count as skipped.
+    fn count_gap(&mut self, h: &StateHeader) {
+        let held = self.held.as_ref().map(|s| s.generation);
+        let numbered =
+            h.magic == untangle_proto::MAGIC && h.sequence != 0 && held == Some(h.generation);
+        if !numbered {
+            return;
+        }
+        let last = self.last_seen.unwrap_or(0);
+        if h.sequence > last {
+            self.counters.skipped += u64::from(h.sequence - last - 1);
+            self.last_seen = Some(h.sequence);
+        } else if h.sequence < last {
+            // Wrapped, or the client restarted its numbering: start again from here.
+            self.last_seen = Some(h.sequence);
+        }
+    }
+
     fn publish_stats(&mut self) {
         let generation = self.held.as_ref().map_or(0, |s| s.generation);
         let stats = self.counters.to_stats(
@@ -318,7 +351,11 @@ impl Daemon<'_> {
     fn housekeeping(&mut self) {
         let c = self.node.try_cleanup_dead_nodes();
         if c.cleanups > 0 || c.failed_cleanups > 0 {
-            info!(cleaned = c.cleanups, failed = c.failed_cleanups, "dead nodes cleaned up");
+            info!(
+                cleaned = c.cleanups,
+                failed = c.failed_cleanups,
+                "dead nodes cleaned up"
+            );
         }
         self.counters.dead_nodes_cleaned += c.cleanups;
         self.maybe_log();

@@ -25,12 +25,17 @@ static ICEORYX_LOGGER: IceoryxToTracing = IceoryxToTracing;
 /// Installs a stderr tracing subscriber filtered by `RUST_LOG` (default `default_filter`) and
 /// routes iceoryx2's log into it (errors only unless `RUST_LOG` names `iceoryx2`).
 pub fn init_tracing(default_filter: &str) {
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default_filter));
+    let filter =
+        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(default_filter));
     let wants_iceoryx = std::env::var("RUST_LOG").is_ok_and(|v| v.contains("iceoryx2"));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .try_init();
     iceoryx2_log::set_logger(&ICEORYX_LOGGER);
-    iceoryx2_log::set_log_level(if wants_iceoryx { LogLevel::Trace } else { LogLevel::Error });
+    iceoryx2_log::set_log_level(if wants_iceoryx {
+        LogLevel::Trace
+    } else {
+        LogLevel::Error
+    });
 }

@@ -156,13 +156,16 @@ impl DaemonPorts {
             state: state_listen,
             control: control_listen,
         };
-        Ok((listeners, DaemonPorts {
-            mesh_sub,
-            state_sub,
-            corr_pub,
-            corr_notify,
-            stats_pub,
-            stats_notify,
-        }))
+        Ok((
+            listeners,
+            DaemonPorts {
+                mesh_sub,
+                state_sub,
+                corr_pub,
+                corr_notify,
+                stats_pub,
+                stats_notify,
+            },
+        ))
     }
 }

@@ -87,7 +87,10 @@ mod tests {
 
     #[test]
     fn partial_file_keeps_defaults_and_unknown_keys_are_refused() {
-        let s = ServeSettings::from_toml_str("housekeeping_interval_ms = 50\n[limits]\nmax_vertices = 10\n").unwrap();
+        let s = ServeSettings::from_toml_str(
+            "housekeeping_interval_ms = 50\n[limits]\nmax_vertices = 10\n",
+        )
+        .unwrap();
         assert_eq!(s.housekeeping_interval_ms, 50);
         assert_eq!(s.limits.max_vertices, 10);
         assert_eq!(s.limits.max_triangles, Limits::default().max_triangles);

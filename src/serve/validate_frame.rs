@@ -8,7 +8,9 @@ use untangle_proto::{uv_mode, MeshHeader, StateHeader, Status, MAGIC, PROTOCOL_V
 /// Why a mesh or frame was rejected. The text is what the client reads as the reason.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FrameError {
-    #[error("bad magic {found:#010x}: expected {MAGIC:#010x} (b\"UNTG\"); is this an untangle client?")]
+    #[error(
+        "bad magic {found:#010x}: expected {MAGIC:#010x} (b\"UNTG\"); is this an untangle client?"
+    )]
     BadMagic { found: u32 },
     #[error("protocol version {found}, this daemon speaks {PROTOCOL_VERSION}: update the client or daemon")]
     BadVersion { found: u32 },
@@ -147,7 +149,12 @@ pub fn load_positions(flat: &[f32], mesh: &mut Mesh) -> Result<(), FrameError> {
 /// Checks a mesh header against the limits and the payload length (in `u32` words), then decodes
 /// the payload into `mesh` (positions zeroed). Nothing is allocated before the counts pass the
 /// limits and match the payload.
-pub fn decode_mesh(h: &MeshHeader, words: &[u32], limits: &Limits, mesh: &mut Mesh) -> Result<(), FrameError> {
+pub fn decode_mesh(
+    h: &MeshHeader,
+    words: &[u32],
+    limits: &Limits,
+    mesh: &mut Mesh,
+) -> Result<(), FrameError> {
     check_tag(h.magic, h.version)?;
     let limit = |what, count: u32, limit: u32| {
         if count > limit {
@@ -281,37 +288,74 @@ mod tests {
         let mut m = Mesh::default();
         let (h, mut w) = quad_words();
         w[4] = 9;
-        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::IndexOutOfRange);
+        assert_eq!(
+            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            Status::IndexOutOfRange
+        );
         let (h, mut w) = quad_words();
         w[6] = f32::NAN.to_bits();
-        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::NonFinite);
+        assert_eq!(
+            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            Status::NonFinite
+        );
         let (h, w) = quad_words();
-        assert_eq!(decode_mesh(&h, &w[1..], &lim, &mut m).unwrap_err().status(), Status::PayloadSizeMismatch);
+        assert_eq!(
+            decode_mesh(&h, &w[1..], &lim, &mut m).unwrap_err().status(),
+            Status::PayloadSizeMismatch
+        );
         let (mut h, w) = quad_words();
         h.magic = 1;
-        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::BadMagic);
+        assert_eq!(
+            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            Status::BadMagic
+        );
         let (mut h, w) = quad_words();
         h.version = 99;
-        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::BadVersion);
+        assert_eq!(
+            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            Status::BadVersion
+        );
         let (mut h, w) = quad_words();
         h.uv_mode = 5;
-        assert_eq!(decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(), Status::BadUvMode);
+        assert_eq!(
+            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            Status::BadUvMode
+        );
     }
 
     #[test]
     fn state_checks() {
-        let h = StateHeader::new(3, 10, 4, 0);
+        let h = StateHeader::new(3, 10, 4, 1, 0);
         assert!(check_state(&h, 12, Some((3, 4))).is_ok());
-        assert_eq!(check_state(&h, 12, None).unwrap_err().status(), Status::UnknownGeneration);
-        assert_eq!(check_state(&h, 12, Some((2, 4))).unwrap_err().status(), Status::UnknownGeneration);
-        assert_eq!(check_state(&h, 15, Some((3, 5))).unwrap_err().status(), Status::VertexCountMismatch);
-        assert_eq!(check_state(&h, 11, Some((3, 4))).unwrap_err().status(), Status::PayloadSizeMismatch);
+        assert_eq!(
+            check_state(&h, 12, None).unwrap_err().status(),
+            Status::UnknownGeneration
+        );
+        assert_eq!(
+            check_state(&h, 12, Some((2, 4))).unwrap_err().status(),
+            Status::UnknownGeneration
+        );
+        assert_eq!(
+            check_state(&h, 15, Some((3, 5))).unwrap_err().status(),
+            Status::VertexCountMismatch
+        );
+        assert_eq!(
+            check_state(&h, 11, Some((3, 4))).unwrap_err().status(),
+            Status::PayloadSizeMismatch
+        );
         let mut m = Mesh {
             positions: vec![[0.0; 3]; 2],
             ..Mesh::default()
         };
         let e = load_positions(&[0.0, 1.0, 2.0, 3.0, f32::INFINITY, 5.0], &mut m).unwrap_err();
-        assert_eq!(e, FrameError::NonFinite { what: "position of vertex", index: 1, value: f32::INFINITY });
+        assert_eq!(
+            e,
+            FrameError::NonFinite {
+                what: "position of vertex",
+                index: 1,
+                value: f32::INFINITY
+            }
+        );
         load_positions(&[0.5, 1.0, 2.0, 3.0, 4.0, 5.0], &mut m).unwrap();
         assert_eq!(m.positions[1], [3.0, 4.0, 5.0]);
     }

@@ -132,6 +132,8 @@ impl Answer {
 struct MeshInfo {
     generation: u64,
     vertices: usize,
+    /// Sequence number of the last state sample published for this mesh.
+    sequence: u32,
 }
 
 /// A connection to one session's daemon.
@@ -306,7 +308,11 @@ impl Client {
     }
 
     /// Sends a mesh with one uv per vertex and waits for the daemon to accept it.
-    pub fn set_mesh(&mut self, triangles: &[[u32; 3]], uvs: &[[f32; 2]]) -> Result<(), ClientError> {
+    pub fn set_mesh(
+        &mut self,
+        triangles: &[[u32; 3]],
+        uvs: &[[f32; 2]],
+    ) -> Result<(), ClientError> {
         self.send_mesh(uvs.len(), triangles, None, uvs)
     }
 
@@ -339,7 +345,8 @@ impl Client {
             ClientError::BadInput(format!("{what} {n} does not fit the protocol's u32 counts"))
         };
         let nv = u32::try_from(vertex_count).map_err(|_| too_big("vertex count", vertex_count))?;
-        let nt = u32::try_from(triangles.len()).map_err(|_| too_big("triangle count", triangles.len()))?;
+        let nt = u32::try_from(triangles.len())
+            .map_err(|_| too_big("triangle count", triangles.len()))?;
         let nu = u32::try_from(uvs.len()).map_err(|_| too_big("uv count", uvs.len()))?;
         let generation = self.next_generation;
         self.next_generation = self.next_generation.wrapping_add(2).max(1);
@@ -386,8 +393,15 @@ impl Client {
         self.mesh = Some(MeshInfo {
             generation,
             vertices: vertex_count,
+            sequence: 0,
         });
         Ok(())
+    }
+
+    fn next_sequence(&mut self) -> Result<(u64, usize, u32), ClientError> {
+        let m = self.mesh.as_mut().ok_or(ClientError::NoMesh)?;
+        m.sequence = m.sequence.checked_add(1).unwrap_or(1);
+        Ok((m.generation, m.vertices, m.sequence))
     }
 
     fn now_ns(&self) -> u64 {
@@ -396,16 +410,18 @@ impl Client {
 
     /// Publishes frame `frame` with the positions written by `fill` straight into the loaned
     /// shared memory (`fill` gets one `[x, y, z]` per vertex, zeroed), without waiting.
-    pub fn publish_with<F: FnOnce(&mut [[f32; 3]])>(&mut self, frame: u64, fill: F) -> Result<(), ClientError> {
-        let (generation, nv) = match &self.mesh {
-            Some(m) => (m.generation, m.vertices),
-            None => return Err(ClientError::NoMesh),
-        };
+    pub fn publish_with<F: FnOnce(&mut [[f32; 3]])>(
+        &mut self,
+        frame: u64,
+        fill: F,
+    ) -> Result<(), ClientError> {
+        let (generation, nv, seq) = self.next_sequence()?;
         let mut sample = self
             .state_pub
             .loan_slice_uninit(nv * 3)
             .map_err(ipc("loan state sample"))?;
-        *sample.user_header_mut() = StateHeader::new(generation, frame, nv as u32, self.now_ns());
+        *sample.user_header_mut() =
+            StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
         let mut sample = sample.write_from_fn(|_| 0.0);
         let flat: &mut [f32] = sample.payload_mut();
         let (chunks, _) = flat.as_chunks_mut::<3>();
@@ -415,10 +431,7 @@ impl Client {
 
     /// Publishes frame `frame` with `positions` copied into the loaned sample, without waiting.
     pub fn publish(&mut self, frame: u64, positions: &[[f32; 3]]) -> Result<(), ClientError> {
-        let (generation, nv) = match &self.mesh {
-            Some(m) => (m.generation, m.vertices),
-            None => return Err(ClientError::NoMesh),
-        };
+        let (generation, nv, seq) = self.next_sequence()?;
         if positions.len() != nv {
             return Err(ClientError::BadInput(format!(
                 "{} positions for a mesh of {nv} vertices",
@@ -429,7 +442,8 @@ impl Client {
             .state_pub
             .loan_slice_uninit(nv * 3)
             .map_err(ipc("loan state sample"))?;
-        *sample.user_header_mut() = StateHeader::new(generation, frame, nv as u32, self.now_ns());
+        *sample.user_header_mut() =
+            StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
         let flat = positions.as_flattened();
         let sample = sample.write_from_slice(flat);
         self.send_state(sample)
@@ -453,7 +467,11 @@ impl Client {
     }
 
     /// Like [`Client::step`], the positions written in place by `fill`.
-    pub fn step_with<F: FnOnce(&mut [[f32; 3]])>(&mut self, frame: u64, fill: F) -> Result<Answer, ClientError> {
+    pub fn step_with<F: FnOnce(&mut [[f32; 3]])>(
+        &mut self,
+        frame: u64,
+        fill: F,
+    ) -> Result<Answer, ClientError> {
         self.publish_with(frame, fill)?;
         self.wait(frame)
     }
@@ -473,10 +491,17 @@ impl Client {
     fn wait_for(&mut self, generation: u64, frame: u64, what: &str) -> Result<Answer, ClientError> {
         let deadline = Instant::now() + self.options.timeout;
         loop {
-            while let Some(sample) = self.corr_sub.receive().map_err(ipc("receive corrections"))? {
+            while let Some(sample) = self
+                .corr_sub
+                .receive()
+                .map_err(ipc("receive corrections"))?
+            {
                 let h = sample.user_header();
                 let matches = h.generation == generation
-                    && (h.frame == frame || (frame != MESH_ACK_FRAME && h.frame != MESH_ACK_FRAME && h.frame > frame));
+                    && (h.frame == frame
+                        || (frame != MESH_ACK_FRAME
+                            && h.frame != MESH_ACK_FRAME
+                            && h.frame > frame));
                 if matches {
                     return Ok(Answer {
                         sample,

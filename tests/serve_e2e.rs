@@ -1,0 +1,474 @@
+//! End-to-end tests of the daemon: `untangle serve` and the mock simulator run as separate
+//! processes; hostile frames come from a raw iceoryx2 publisher. Each test uses its own session.
+//!
+//! The binary is `CARGO_BIN_EXE_untangle`, or `UNTANGLE_BIN` when set (before the commands are
+//! wired into `src/main.rs`: `UNTANGLE_BIN=$CARGO_TARGET_DIR/debug/examples/untangle_dev`).
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+use untangle_client::{Client, ClientError, ClientOptions};
+use untangle_proto::{
+    event, qos, CorrectionsHeader, ServiceNames, StateHeader, Status, VertexCorrection, MAGIC,
+    PROTOCOL_VERSION,
+};
+
+fn bin() -> PathBuf {
+    std::env::var_os("UNTANGLE_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_untangle")))
+}
+
+fn session(name: &str) -> String {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    format!(
+        "e2e-{}-{}-{name}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::SeqCst)
+    )
+}
+
+fn sigterm(child: &Child) {
+    // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot have been reused).
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+}
+
+/// Waits for a child to exit, at most `timeout`; kills it if it does not.
+fn wait_exit(child: &mut Child, timeout: Duration) -> Option<std::process::ExitStatus> {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if let Ok(Some(s)) = child.try_wait() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+/// A daemon process, stopped with SIGTERM when dropped.
+struct Daemon {
+    child: Option<Child>,
+    session: String,
+}
+
+impl Daemon {
+    fn start(session: &str, config: Option<&str>) -> Daemon {
+        let mut cmd = Command::new(bin());
+        cmd.args(["serve", "--session", session]);
+        if let Some(text) = config {
+            let path = std::env::temp_dir().join(format!("{session}.toml"));
+            std::fs::write(&path, text).unwrap();
+            cmd.arg("--config").arg(path);
+        }
+        let child = cmd
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn untangle serve");
+        let d = Daemon {
+            child: Some(child),
+            session: session.to_string(),
+        };
+        // Ready when a client can open the services.
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            match Client::connect(session, ClientOptions::default()) {
+                Ok(_) => break,
+                Err(_) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(50))
+                }
+                Err(e) => panic!("daemon did not come up: {e}"),
+            }
+        }
+        d
+    }
+
+    fn client(&self) -> Client {
+        Client::connect(
+            &self.session,
+            ClientOptions {
+                timeout: Duration::from_secs(5),
+                expected_vertices: 64,
+            },
+        )
+        .unwrap()
+    }
+
+    fn stop(&mut self) -> Option<std::process::ExitStatus> {
+        let mut child = self.child.take()?;
+        sigterm(&child);
+        wait_exit(&mut child, Duration::from_secs(10))
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// Triangles, uvs and positions of a test mesh.
+type TestMesh = (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>);
+
+/// A 3 x 3 vertex grid: 8 triangles, per-vertex uvs.
+fn grid() -> TestMesh {
+    let mut tris = Vec::new();
+    for j in 0..2u32 {
+        for i in 0..2u32 {
+            let a = j * 3 + i;
+            tris.push([a, a + 1, a + 4]);
+            tris.push([a, a + 4, a + 3]);
+        }
+    }
+    let uvs = (0..9)
+        .map(|k| [(k % 3) as f32 / 2.0, (k / 3) as f32 / 2.0])
+        .collect();
+    let pos = (0..9)
+        .map(|k| [(k % 3) as f32, (k / 3) as f32, 0.0])
+        .collect();
+    (tris, uvs, pos)
+}
+
+/// A raw peer that writes state samples with any header and payload, and reads corrections.
+struct RawPeer {
+    state_pub: Publisher<ipc::Service, [f32], StateHeader>,
+    state_notify: Notifier<ipc::Service>,
+    corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    corr_listen: Listener<ipc::Service>,
+    _node: Node<ipc::Service>,
+}
+
+impl RawPeer {
+    fn open(session: &str) -> RawPeer {
+        let names = ServiceNames::new(session).unwrap();
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .unwrap();
+        let n = |s: &str| -> ServiceName { s.try_into().unwrap() };
+        let state = node
+            .service_builder(&n(&names.state))
+            .publish_subscribe::<[f32]>()
+            .user_header::<StateHeader>()
+            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .open()
+            .unwrap();
+        let corr = node
+            .service_builder(&n(&names.corrections))
+            .publish_subscribe::<[VertexCorrection]>()
+            .user_header::<CorrectionsHeader>()
+            .open()
+            .unwrap();
+        let ev = |s: &str| node.service_builder(&n(s)).event().open().unwrap();
+        RawPeer {
+            state_pub: state
+                .publisher_builder()
+                .initial_max_slice_len(64)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .unwrap(),
+            state_notify: ev(&names.state).notifier_builder().create().unwrap(),
+            corr_sub: corr.subscriber_builder().create().unwrap(),
+            corr_listen: ev(&names.corrections).listener_builder().create().unwrap(),
+            _node: node,
+        }
+    }
+
+    /// Sends a state sample and returns the status code and reason of the answer to its frame.
+    fn send(&self, header: StateHeader, payload: &[f32]) -> (u32, String) {
+        let mut s = self.state_pub.loan_slice_uninit(payload.len()).unwrap();
+        *s.user_header_mut() = header;
+        s.write_from_slice(payload).send().unwrap();
+        self.state_notify
+            .notify_with_custom_event_id(EventId::new(event::STATE_SENT))
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            while let Some(c) = self.corr_sub.receive().unwrap() {
+                let h = c.user_header();
+                if h.frame == header.frame && h.generation == header.generation {
+                    return (h.status, h.reason());
+                }
+            }
+            let now = Instant::now();
+            assert!(now < deadline, "no answer to frame {}", header.frame);
+            let _ = self.corr_listen.timed_wait(|_| {}, deadline - now);
+        }
+    }
+}
+
+fn status_name(code: u32) -> &'static str {
+    Status::from_code(code).map_or("unknown", |s| s.name())
+}
+
+#[test]
+fn mock_frames_are_answered_across_processes() {
+    let s = session("mock");
+    let _d = Daemon::start(&s, None);
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "40",
+            "--size",
+            "10",
+            "--json",
+        ])
+        .env("RUST_LOG", "warn")
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("run mock");
+    assert!(out.status.success(), "mock failed: {:?}", out.status);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 41, "40 frame lines and a summary");
+    for (i, l) in lines[..40].iter().enumerate() {
+        assert_eq!(l["frame"], i as u64);
+        assert_eq!(l["status"], "ok");
+    }
+    let summary = &lines[40];
+    for key in [
+        "frames",
+        "final_intersecting_pairs",
+        "max_intersecting_pairs",
+        "skipped",
+        "bad",
+        "round_trip_ms_p50",
+        "round_trip_ms_p99",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
+    }
+    assert_eq!(summary["frames"], 40);
+    assert_eq!(summary["bad"], 0);
+    assert!(summary["round_trip_ms_p99"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_frames_get_error_statuses_and_the_next_good_frame_is_answered() {
+    let s = session("bad");
+    let d = Daemon::start(&s, None);
+    let mut client = d.client();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    let generation = client.generation().unwrap();
+    let raw = RawPeer::open(&s);
+    let flat: Vec<f32> = pos.iter().flatten().copied().collect();
+    let good = |frame| StateHeader::new(generation, frame, 9, 0, 0);
+
+    let (st, _) = raw.send(good(1), &flat);
+    assert_eq!(status_name(st), "ok");
+
+    let mut nan = flat.clone();
+    nan[7] = f32::NAN;
+    let (st, reason) = raw.send(good(2), &nan);
+    assert_eq!(status_name(st), "non_finite");
+    assert!(reason.contains("vertex 2"), "{reason}");
+    let mut inf = flat.clone();
+    inf[0] = f32::NEG_INFINITY;
+    assert_eq!(status_name(raw.send(good(3), &inf).0), "non_finite");
+
+    let mut h = good(4);
+    h.magic = 0xdead_beef;
+    let (st, reason) = raw.send(h, &flat);
+    assert_eq!(status_name(st), "bad_magic");
+    assert!(reason.contains("magic"), "{reason}");
+
+    let mut h = good(5);
+    h.version = PROTOCOL_VERSION + 1;
+    assert_eq!(status_name(raw.send(h, &flat).0), "bad_version");
+
+    let mut h = good(6);
+    h.generation = generation ^ 0x5555;
+    let (st, reason) = raw.send(h, &flat);
+    assert_eq!(status_name(st), "unknown_generation");
+    assert!(reason.contains("send the mesh"), "{reason}");
+
+    let mut h = good(7);
+    h.vertex_count = 8;
+    assert_eq!(
+        status_name(raw.send(h, &flat[..24]).0),
+        "vertex_count_mismatch"
+    );
+
+    assert_eq!(
+        status_name(raw.send(good(8), &flat[..26]).0),
+        "payload_size_mismatch"
+    );
+
+    // The daemon kept serving: the next good frame is answered with one correction per vertex.
+    let answer = client.step(9, &pos).unwrap();
+    assert!(answer.is_ok(), "{}", answer.reason());
+    assert_eq!(answer.corrections().len(), 9);
+    drop(answer);
+
+    let stats = client.stats().unwrap();
+    assert_eq!(stats.magic, MAGIC);
+    assert_eq!(stats.bad, 7);
+    assert_eq!(stats.answered, 2);
+    assert_eq!(stats.frames_in, stats.answered + stats.bad + stats.skipped);
+}
+
+#[test]
+fn bad_meshes_are_rejected_with_a_reason_and_a_good_one_is_then_accepted() {
+    let s = session("mesh");
+    let d = Daemon::start(&s, Some("[limits]\nmax_vertices = 100\n"));
+    let mut client = d.client();
+    let (tris, uvs, pos) = grid();
+
+    let mut bad = tris.clone();
+    bad[3][1] = 99;
+    match client.set_mesh(&bad, &uvs) {
+        Err(ClientError::MeshRejected { status, reason }) => {
+            assert_eq!(status, "index_out_of_range");
+            assert!(reason.contains("99"), "{reason}");
+        }
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    // Three triangles on one edge.
+    let mut nonmanifold = tris.clone();
+    nonmanifold.push([0, 1, 7]);
+    nonmanifold.push([0, 1, 8]);
+    match client.set_mesh(&nonmanifold, &uvs) {
+        Err(ClientError::MeshRejected { status, reason }) => {
+            assert_eq!(status, "invalid_mesh");
+            assert!(reason.contains("non-manifold"), "{reason}");
+        }
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    let big_uvs = vec![[0.5f32, 0.5]; 101];
+    match client.set_mesh(&tris, &big_uvs) {
+        Err(ClientError::MeshRejected { status, reason }) => {
+            assert_eq!(status, "mesh_too_large");
+            assert!(reason.contains("limit of 100"), "{reason}");
+        }
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    let mut nan_uvs = uvs.clone();
+    nan_uvs[4][0] = f32::NAN;
+    match client.set_mesh(&tris, &nan_uvs) {
+        Err(ClientError::MeshRejected { status, .. }) => assert_eq!(status, "non_finite"),
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    client.set_mesh(&tris, &uvs).unwrap();
+    let answer = client.step(0, &pos).unwrap();
+    assert!(answer.is_ok(), "{}", answer.reason());
+    drop(answer);
+    let stats = client.stats().unwrap();
+    assert_eq!((stats.meshes_in, stats.meshes_bad), (5, 4));
+}
+
+#[test]
+fn the_daemon_stops_cleanly_on_sigterm() {
+    let s = session("term");
+    let mut d = Daemon::start(&s, None);
+    let mut client = d.client();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    assert!(client.step(0, &pos).unwrap().is_ok());
+    drop(client);
+    let status = d.stop().expect("the daemon exits within 10 s of SIGTERM");
+    assert!(status.success(), "exit status {status}");
+    // Its services are gone with it.
+    match Client::connect(&s, ClientOptions::default()) {
+        Err(ClientError::NoDaemon { .. }) => {}
+        other => panic!("expected NoDaemon after shutdown, got {:?}", other.err()),
+    }
+}
+
+#[test]
+fn a_client_times_out_instead_of_hanging_when_the_daemon_dies() {
+    let s = session("kill");
+    let mut d = Daemon::start(&s, None);
+    let mut client = Client::connect(
+        &s,
+        ClientOptions {
+            timeout: Duration::from_millis(500),
+            expected_vertices: 9,
+        },
+    )
+    .unwrap();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    let mut child = d.child.take().unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let t0 = Instant::now();
+    match client.step(1, &pos) {
+        Err(ClientError::Timeout { .. }) => {}
+        other => panic!(
+            "expected a timeout, got {:?}",
+            other.err().map(|e| e.to_string())
+        ),
+    }
+    assert!(t0.elapsed() < Duration::from_secs(3));
+}
+
+#[test]
+fn connecting_to_a_session_nobody_serves_fails_at_once() {
+    match Client::connect(&session("nobody"), ClientOptions::default()) {
+        Err(ClientError::NoDaemon { session, .. }) => assert!(session.contains("nobody")),
+        other => panic!("expected NoDaemon, got {:?}", other.err()),
+    }
+}
+
+#[test]
+fn the_in_process_daemon_stops_on_its_shutdown_flag_and_counts_frames() {
+    use untangle::serve::{serve, NullProcessor, ServeSettings, Shutdown};
+    let s = session("inproc");
+    let shutdown = Shutdown::new();
+    let flag = shutdown.clone();
+    let name = s.clone();
+    let daemon = std::thread::spawn(move || {
+        let settings = ServeSettings {
+            housekeeping_interval_ms: 20,
+            ..ServeSettings::default()
+        };
+        serve(&name, &settings, &mut NullProcessor::default(), &flag)
+    });
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut client = loop {
+        match Client::connect(&s, ClientOptions::default()) {
+            Ok(c) => break c,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => panic!("{e}"),
+        }
+    };
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    // Publish several frames without waiting: the newest wins, the others may be skipped.
+    for f in 0..5 {
+        client.publish(f, &pos).unwrap();
+    }
+    let last = client.wait(4).unwrap();
+    assert_eq!(last.header().frame, 4);
+    drop(last);
+    drop(client);
+    shutdown.trigger();
+    let counters = daemon.join().unwrap().unwrap();
+    eprintln!("{counters:?}");
+    // Frames overwritten in the daemon's buffer are never received but still count as skipped.
+    assert!(counters.frames_in <= 5 && counters.frames_in >= 1);
+    assert_eq!(counters.answered + counters.skipped, 5);
+    assert_eq!(counters.bad, 0);
+}
