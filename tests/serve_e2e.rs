@@ -472,3 +472,74 @@ fn the_in_process_daemon_stops_on_its_shutdown_flag_and_counts_frames() {
     assert_eq!(counters.answered + counters.skipped, 5);
     assert_eq!(counters.bad, 0);
 }
+
+/// Puts a force on one vertex per frame (vertex `frame % V`), sparsely, like a response would.
+struct OneVertexProcessor {
+    out: untangle::serve::FrameOutput,
+    frame: usize,
+}
+
+impl untangle::serve::FrameProcessor for OneVertexProcessor {
+    fn set_mesh(&mut self, _: &untangle::mesh::Mesh, _: &untangle::mesh::Topology) {}
+    fn process(
+        &mut self,
+        mesh: &untangle::mesh::Mesh,
+        _: &untangle::mesh::Topology,
+    ) -> Result<&untangle::serve::FrameOutput, untangle::serve::FrameError> {
+        let n = mesh.vertex_count();
+        self.out.reset_touched(n);
+        let v = self.frame % n;
+        self.out.forces[v] = [1.0, 2.0, self.frame as f32];
+        self.out.flags[v] = untangle_proto::flags::CCD_OFF;
+        self.out.touched.push(v as u32);
+        self.frame += 1;
+        Ok(&self.out)
+    }
+}
+
+#[test]
+fn sparse_corrections_in_recycled_samples_hold_exactly_this_frames_values() {
+    use untangle::serve::{serve, ServeSettings, Shutdown};
+    let s = session("sparse");
+    let shutdown = Shutdown::new();
+    let flag = shutdown.clone();
+    let name = s.clone();
+    let daemon = std::thread::spawn(move || {
+        let mut p = OneVertexProcessor {
+            out: Default::default(),
+            frame: 0,
+        };
+        serve(&name, &ServeSettings::default(), &mut p, &flag)
+    });
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut client = loop {
+        match Client::connect(&s, ClientOptions::default()) {
+            Ok(c) => break c,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => panic!("{e}"),
+        }
+    };
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    // More frames than the publisher has samples, so samples are recycled many times.
+    for f in 0..60u64 {
+        let a = client.step(f, &pos).unwrap();
+        assert!(a.is_ok());
+        assert_eq!(a.header().flagged_vertices, 1);
+        for (i, c) in a.corrections().iter().enumerate() {
+            if i == f as usize % 9 {
+                assert_eq!(c.force, [1.0, 2.0, f as f32]);
+                assert_eq!(c.flags, untangle_proto::flags::CCD_OFF);
+            } else {
+                assert_eq!(
+                    *c,
+                    VertexCorrection::default(),
+                    "frame {f}: stale entry at vertex {i}"
+                );
+            }
+        }
+    }
+    drop(client);
+    shutdown.trigger();
+    daemon.join().unwrap().unwrap();
+}

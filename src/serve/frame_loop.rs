@@ -8,14 +8,13 @@ use super::session::MeshState;
 use super::settings::ServeSettings;
 use super::shutdown::Shutdown;
 use super::validate_frame::{check_state, FrameError};
+use super::write_corrections::CorrectionsWriter;
 use super::ServeError;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use std::time::{Duration, Instant};
 use tracing::{debug, info, info_span, warn};
-use untangle_proto::{
-    event, CorrectionsHeader, ServiceNames, StateHeader, Status, VertexCorrection, MESH_ACK_FRAME,
-};
+use untangle_proto::{event, CorrectionsHeader, ServiceNames, StateHeader, Status, MESH_ACK_FRAME};
 
 /// A running daemon's state (everything but the WaitSet and its listeners).
 struct Daemon<'p> {
@@ -23,6 +22,7 @@ struct Daemon<'p> {
     ports: DaemonPorts,
     node: Node<ipc::Service>,
     processor: &'p mut dyn FrameProcessor,
+    writer: CorrectionsWriter,
     held: Option<MeshState>,
     counters: Counters,
     last_frame: u64,
@@ -68,6 +68,7 @@ pub fn serve(
         ports,
         node,
         processor,
+        writer: CorrectionsWriter::default(),
         held: None,
         counters: Counters {
             dead_nodes_cleaned: cleaned.cleanups,
@@ -160,7 +161,12 @@ pub fn serve(
 
 /// Loans a corrections sample, writes `header` and (when given) one correction per vertex of
 /// `out`, sends it and wakes the clients. Failures are logged: the daemon keeps serving.
-fn publish_corrections(ports: &DaemonPorts, header: &CorrectionsHeader, out: Option<&FrameOutput>) {
+fn publish_corrections(
+    ports: &DaemonPorts,
+    writer: &mut CorrectionsWriter,
+    header: &CorrectionsHeader,
+    out: Option<&FrameOutput>,
+) {
     let n = out.map_or(0, |o| o.forces.len());
     let sample = match ports.corr_pub.loan_slice_uninit(n) {
         Ok(s) => s,
@@ -172,14 +178,7 @@ fn publish_corrections(ports: &DaemonPorts, header: &CorrectionsHeader, out: Opt
     let mut sample = sample;
     *sample.user_header_mut() = *header;
     sample.user_header_mut().vertex_count = n as u32;
-    let sample = match out {
-        Some(o) => sample.write_from_fn(|i| VertexCorrection {
-            force: o.forces[i],
-            displacement: o.displacements[i],
-            flags: o.flags[i],
-        }),
-        None => sample.write_from_fn(|_| VertexCorrection::default()),
-    };
+    let sample = writer.write(sample, out);
     if let Err(e) = sample.send() {
         warn!("sending corrections failed: {e:?}");
         return;
@@ -238,7 +237,7 @@ impl Daemon<'_> {
             };
             header.set_reason(&reason);
             header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
-            publish_corrections(&self.ports, &header, None);
+            publish_corrections(&self.ports, &mut self.writer, &header, None);
         }
     }
 
@@ -288,14 +287,21 @@ impl Daemon<'_> {
                 header.intersecting_pairs = out.intersecting_pairs;
                 header.segments = out.segments;
                 header.path_counts[..7].copy_from_slice(&out.path_counts);
-                header.flagged_vertices = out.flags.iter().filter(|&&f| f != 0).count() as u32;
+                header.flagged_vertices = if out.sparse {
+                    out.touched
+                        .iter()
+                        .filter(|&&i| out.flags.get(i as usize).is_some_and(|&f| f != 0))
+                        .count()
+                } else {
+                    out.flags.iter().filter(|&&f| f != 0).count()
+                } as u32;
                 header.timings_ms[..7].copy_from_slice(&out.timings_ms);
                 self.counters.answered += 1;
                 self.last_frame = h.frame;
                 header.frames_skipped = self.counters.skipped;
                 header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
                 debug!(pairs = out.intersecting_pairs, "answered");
-                publish_corrections(&self.ports, &header, Some(out));
+                publish_corrections(&self.ports, &mut self.writer, &header, Some(out));
             }
             Err(e) => {
                 drop(sample);
@@ -305,7 +311,7 @@ impl Daemon<'_> {
                 header.frames_skipped = self.counters.skipped;
                 header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
                 warn!("bad frame: {e}");
-                publish_corrections(&self.ports, &header, None);
+                publish_corrections(&self.ports, &mut self.writer, &header, None);
             }
         }
         self.maybe_log();

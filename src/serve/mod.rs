@@ -11,6 +11,7 @@
 //! - `validate_frame`: header, limit, payload and finiteness checks, each mapped to a status.
 //! - `counters`: frames in, answered, skipped, bad.
 //! - `process`: the analysis + response seam.
+//! - `write_corrections`: corrections into recycled shared-memory samples, sparsely.
 //! - `shutdown`: a shutdown flag passed in (signals stop it too).
 //! - `logging`: `RUST_LOG`-driven tracing, with iceoryx2's log routed into it.
 
@@ -23,6 +24,7 @@ mod session;
 pub mod settings;
 mod shutdown;
 mod validate_frame;
+mod write_corrections;
 
 pub use counters::Counters;
 pub use frame_loop::serve;

@@ -28,6 +28,12 @@ pub struct FrameOutput {
     pub path_counts: [u32; 7],
     /// Milliseconds: validate, broad, narrow, paths, regions, response, total.
     pub timings_ms: [f32; 7],
+    /// When `sparse`: the only vertices whose force, displacement or flags may be nonzero (all
+    /// others are zero). The daemon then writes only these (and clears last time's) into a reused
+    /// shared-memory sample instead of all V corrections.
+    pub touched: Vec<u32>,
+    /// Whether `touched` is complete.
+    pub sparse: bool,
 }
 
 impl FrameOutput {
@@ -39,6 +45,45 @@ impl FrameOutput {
         self.displacements.resize(n, [0.0; 3]);
         self.flags.clear();
         self.flags.resize(n, 0);
+        self.touched.clear();
+        self.sparse = true;
+        self.reset_report();
+    }
+
+    /// Zeroes the entries listed in `touched` (and the report), keeping the buffers: O(touched)
+    /// when the buffers already have `n` entries, a full [`FrameOutput::reset`] otherwise.
+    pub fn reset_touched(&mut self, n: usize) {
+        if !self.sparse
+            || self.forces.len() != n
+            || self.displacements.len() != n
+            || self.flags.len() != n
+        {
+            self.reset(n);
+            return;
+        }
+        for &i in &self.touched {
+            let i = i as usize;
+            self.forces[i] = [0.0; 3];
+            self.displacements[i] = [0.0; 3];
+            self.flags[i] = 0;
+        }
+        self.touched.clear();
+        self.reset_report();
+    }
+
+    /// Rebuilds `touched` by scanning every vertex (for a response that writes densely).
+    pub fn collect_touched(&mut self) {
+        self.touched.clear();
+        for i in 0..self.forces.len() {
+            if self.forces[i] != [0.0; 3] || self.displacements[i] != [0.0; 3] || self.flags[i] != 0
+            {
+                self.touched.push(i as u32);
+            }
+        }
+        self.sparse = true;
+    }
+
+    fn reset_report(&mut self) {
         self.intersecting_pairs = 0;
         self.segments = 0;
         self.path_counts = [0; 7];
@@ -77,7 +122,7 @@ pub struct NullProcessor {
 impl FrameProcessor for NullProcessor {
     fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {}
     fn process(&mut self, mesh: &Mesh, _topo: &Topology) -> Result<&FrameOutput, FrameError> {
-        self.out.reset(mesh.vertex_count());
+        self.out.reset_touched(mesh.vertex_count());
         Ok(&self.out)
     }
 }
@@ -99,13 +144,14 @@ impl FrameProcessor for GiaProcessor {
 
     fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError> {
         let t0 = Instant::now();
-        self.out.reset(mesh.vertex_count());
+        self.out.reset_touched(mesh.vertex_count());
         validate(mesh)?;
         let t1 = Instant::now();
         let analysis = self.analyzer.run(mesh, topo);
         self.out.set_report(&analysis);
         let t2 = Instant::now();
-        // Response: pending issue 3 (zero corrections until it lands).
+        // Response: pending issue 3 (zero corrections until it lands). It will fill forces,
+        // displacements and flags, then `collect_touched` (or list what it touched itself).
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
         self.out.timings_ms[0] = ms(t0, t1);

@@ -128,12 +128,14 @@ pub fn check_state(
 /// f64 exactly and rejecting NaN and infinities.
 pub fn load_positions(flat: &[f32], mesh: &mut Mesh) -> Result<(), FrameError> {
     debug_assert_eq!(flat.len(), mesh.positions.len() * 3);
-    let mut bad = false;
+    // Finite iff the exponent bits are not all ones; a branch-free scan the compiler vectorizes.
+    let bad = flat.iter().fold(0u32, |acc, x| {
+        acc | u32::from(x.to_bits() & 0x7f80_0000 == 0x7f80_0000)
+    });
     for (p, c) in mesh.positions.iter_mut().zip(flat.chunks_exact(3)) {
         *p = [c[0] as f64, c[1] as f64, c[2] as f64];
-        bad |= !(c[0].is_finite() & c[1].is_finite() & c[2].is_finite());
     }
-    if bad {
+    if bad != 0 {
         // Only on the error path: find the first offender for the reason.
         if let Some(i) = flat.iter().position(|x| !x.is_finite()) {
             return Err(FrameError::NonFinite {
