@@ -202,6 +202,12 @@ pub fn decode_mesh(
                 });
             }
         }
+        if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
+            return Err(FrameError::InvalidMesh(MeshError::ZeroArea {
+                triangle: t,
+                vertices: [tri[0], tri[1], tri[2]],
+            }));
+        }
     }
     for (t, tri) in corner_words.chunks_exact(3).enumerate() {
         for &u in tri {
@@ -323,6 +329,37 @@ mod tests {
             decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
             Status::BadUvMode
         );
+    }
+
+    #[test]
+    fn repeated_corners_are_rejected_when_the_mesh_arrives() {
+        let (h, mut w) = quad_words();
+        w[1] = 0;
+        let e = decode_mesh(&h, &w, &Limits::default(), &mut Mesh::default()).unwrap_err();
+        assert_eq!(e.status(), Status::InvalidMesh);
+        assert!(e.to_string().contains("triangle 0"), "{e}");
+    }
+
+    proptest::proptest! {
+        /// Any header and payload: an error or a mesh whose topology builds, never a panic.
+        #[test]
+        fn arbitrary_mesh_samples_never_panic(
+            nv in 0u32..12, nt in 0u32..12, nu in 0u32..14, mode in 0u32..3,
+            magic_ok in proptest::bool::weighted(0.9),
+            words in proptest::collection::vec(proptest::prelude::any::<u32>(), 0..80),
+            small in proptest::collection::vec(0u32..14, 0..80),
+            use_small in proptest::bool::ANY,
+        ) {
+            let mut h = MeshHeader::new(1, nv, nt, nu, mode);
+            if !magic_ok {
+                h.magic = 0;
+            }
+            let w = if use_small { small } else { words };
+            let mut m = Mesh::default();
+            if decode_mesh(&h, &w, &Limits { max_vertices: 10, max_triangles: 10, max_uvs: 12 }, &mut m).is_ok() {
+                let _ = crate::mesh::Topology::build(&m);
+            }
+        }
     }
 
     #[test]
