@@ -490,7 +490,7 @@ impl untangle::serve::FrameProcessor for OneVertexProcessor {
         self.out.reset_touched(n);
         let v = self.frame % n;
         self.out.forces[v] = [1.0, 2.0, self.frame as f32];
-        self.out.flags[v] = untangle_proto::flags::CCD_OFF;
+        self.out.flags[v] = untangle_proto::flags::INSIDE;
         self.out.touched.push(v as u32);
         self.frame += 1;
         Ok(&self.out)
@@ -529,7 +529,7 @@ fn sparse_corrections_in_recycled_samples_hold_exactly_this_frames_values() {
         for (i, c) in a.corrections().iter().enumerate() {
             if i == f as usize % 9 {
                 assert_eq!(c.force, [1.0, 2.0, f as f32]);
-                assert_eq!(c.flags, untangle_proto::flags::CCD_OFF);
+                assert_eq!(c.flags, untangle_proto::flags::INSIDE);
             } else {
                 assert_eq!(
                     *c,

@@ -58,15 +58,20 @@ pub mod event {
     pub const MAX: usize = 7;
 }
 
-/// Per-vertex flag bits of [`VertexCorrection::flags`].
+/// Per-vertex flag bits of [`VertexCorrection::flags`]. **Any nonzero value means: switch
+/// continuous collision detection off for this vertex this step**, so wrong-side cloth can pass
+/// back through the cloth it is tangled with. The bits say why.
 pub mod flags {
-    /// Switch continuous collision detection off for this vertex this step, so the cloth can pass
-    /// back through itself. Any nonzero `flags` implies it.
-    pub const CCD_OFF: u32 = 1 << 0;
-    /// The vertex lies in an inside region (the part of the cloth on the wrong side).
-    pub const INSIDE_REGION: u32 = 1 << 1;
-    /// The vertex belongs to a triangle an intersection path crosses.
-    pub const ON_PATH: u32 = 1 << 2;
+    /// The vertex lies in an inside region (the wrong-side cloth).
+    pub const INSIDE: u32 = 1 << 0;
+    /// The vertex is in the band around an intersection line.
+    pub const NEAR_PATH: u32 = 1 << 1;
+    /// The vertex receives a boundary-push force (a BI/BI pair).
+    pub const BOUNDARY_PUSH: u32 = 1 << 2;
+    /// Whether `flags` asks for CCD to be switched off.
+    pub fn ccd_off(flags: u32) -> bool {
+        flags != 0
+    }
 }
 
 /// Status of a corrections sample ([`CorrectionsHeader::status`]).

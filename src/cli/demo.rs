@@ -1,8 +1,9 @@
 //! `untangle demo`: a daemon and the mock simulator as two processes, the run shown live, the
 //! summary at the end.
 
+use super::{fail, EXIT_FAILURE};
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitCode, Stdio};
 
 /// Start `untangle serve` and `untangle mock` as two processes and show the cloth tangling and
 /// being untangled.
@@ -57,8 +58,15 @@ impl Drop for DaemonGuard {
     }
 }
 
-/// Runs the demo.
-pub fn run(args: DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
+/// Runs the demo. Exit 0 when the mock ran to the end and the daemon stopped cleanly.
+pub fn run(args: &DemoArgs) -> ExitCode {
+    match demo(args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => fail(e, EXIT_FAILURE),
+    }
+}
+
+fn demo(args: &DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
     let exe = std::env::current_exe()?;
     let session = args
         .session

@@ -1,9 +1,11 @@
 //! `untangle mock`: the bundled cloth simulator, coupled to a daemon like an external simulator.
 
+use super::{fail, EXIT_BAD_INPUT, EXIT_FAILURE};
+use crate::mock::{run_mock, FrameLine, MockError, MockOptions, Summary};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::Duration;
-use untangle::mock::{run_mock, FrameLine, MockOptions, Summary};
 
 /// Run the bundled mock simulator against `untangle serve --session NAME`.
 #[derive(clap::Args, Debug, Clone)]
@@ -82,23 +84,34 @@ pub(crate) fn print_summary(s: &Summary, json: bool, live: bool) {
     );
 }
 
-/// Runs the mock.
-pub fn run(args: MockArgs) -> Result<(), Box<dyn std::error::Error>> {
-    untangle::serve::init_tracing("warn");
+/// Runs the mock. Exit 0 when every frame was answered, 2 on a bad scene or size, 1 when the
+/// daemon cannot be reached or stops answering (a timeout, never a hang).
+pub fn run(args: &MockArgs) -> ExitCode {
+    crate::serve::init_tracing("warn");
     let timeout = Duration::from_secs_f64(args.timeout.max(0.001));
     let opts = MockOptions {
-        session: args.session,
-        scene: args.scene,
+        session: args.session.clone(),
+        scene: args.scene.clone(),
         size: args.size,
         frames: args.frames,
         rate_hz: args.rate,
         untangle: !args.no_untangle,
-        record: args.record,
+        record: args.record.clone(),
         connect_timeout: timeout.max(Duration::from_secs(10)),
         answer_timeout: timeout,
     };
     let live = !args.json && std::io::stdout().is_terminal();
-    let summary = run_mock(&opts, |line| print_line(line, args.json, live))?;
-    print_summary(&summary, args.json, live);
-    Ok(())
+    match run_mock(&opts, |line| print_line(line, args.json, live)) {
+        Ok(summary) => {
+            print_summary(&summary, args.json, live);
+            ExitCode::SUCCESS
+        }
+        Err(e @ MockError::Scene(_)) => fail(e, EXIT_BAD_INPUT),
+        Err(e) => {
+            if live {
+                println!();
+            }
+            fail(e, EXIT_FAILURE)
+        }
+    }
 }

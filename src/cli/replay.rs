@@ -1,11 +1,13 @@
 //! `untangle replay FILE --session NAME`: plays a recording into a daemon.
 
 use super::mock::{print_line, print_summary};
+use super::{fail, EXIT_BAD_INPUT, EXIT_FAILURE};
+use crate::mock::{connect_with_retry, read_recording, FrameLine, Record, SummaryBuilder};
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use untangle::mock::{connect_with_retry, read_recording, FrameLine, Record, SummaryBuilder};
-use untangle_client::ClientOptions;
+use untangle_client::{Client, ClientError, ClientOptions};
 
 /// Play a recording (from `untangle demo --record` or `untangle mock --record`) into a daemon.
 #[derive(clap::Args, Debug, Clone)]
@@ -26,29 +28,51 @@ pub struct ReplayArgs {
     pub timeout: f64,
 }
 
-/// Replays the recording.
-pub fn run(args: ReplayArgs) -> Result<(), Box<dyn std::error::Error>> {
-    untangle::serve::init_tracing("warn");
-    let (scene, records) = read_recording(&args.file)?;
+/// Replays the recording. Exit 0 when every frame was answered, 2 on an unreadable recording,
+/// 1 when the daemon cannot be reached or stops answering.
+pub fn run(args: &ReplayArgs) -> ExitCode {
+    crate::serve::init_tracing("warn");
+    let (scene, records) = match read_recording(&args.file) {
+        Ok(r) => r,
+        Err(e) => return fail(e, EXIT_BAD_INPUT),
+    };
     let timeout = Duration::from_secs_f64(args.timeout.max(0.001));
     let vertices = records.iter().find_map(|r| match r {
         Record::Frame { positions, .. } => Some(positions.len()),
         _ => None,
     });
-    let mut client = connect_with_retry(
-        &args.session,
-        ClientOptions {
-            timeout,
-            expected_vertices: vertices.unwrap_or(1024),
-        },
-        timeout.max(Duration::from_secs(10)),
-    )?;
+    let options = ClientOptions {
+        timeout,
+        expected_vertices: vertices.unwrap_or(1024),
+    };
+    let mut client =
+        match connect_with_retry(&args.session, options, timeout.max(Duration::from_secs(10))) {
+            Ok(c) => c,
+            Err(e) => return fail(e, EXIT_FAILURE),
+        };
     let live = !args.json && std::io::stdout().is_terminal();
     let mut summary = SummaryBuilder::new(&scene, vertices.unwrap_or(0), false);
+    if let Err(e) = play(&mut client, &records, args, live, &mut summary) {
+        if live {
+            println!();
+        }
+        return fail(e, EXIT_FAILURE);
+    }
+    print_summary(&summary.finish(), args.json, live);
+    ExitCode::SUCCESS
+}
+
+fn play(
+    client: &mut Client,
+    records: &[Record],
+    args: &ReplayArgs,
+    live: bool,
+    summary: &mut SummaryBuilder,
+) -> Result<(), ClientError> {
     let period = (args.rate > 0.0).then(|| Duration::from_secs_f64(1.0 / args.rate));
     let start = Instant::now();
     let mut played = 0u32;
-    for record in &records {
+    for record in records {
         match record {
             Record::Header { .. } => {}
             Record::Mesh { triangles, uvs } => client.set_mesh(triangles, uvs)?,
@@ -77,6 +101,5 @@ pub fn run(args: ReplayArgs) -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
-    print_summary(&summary.finish(), args.json, live);
     Ok(())
 }

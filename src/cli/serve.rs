@@ -1,7 +1,9 @@
 //! `untangle serve --session NAME [--config FILE]`: the sidecar daemon.
 
+use super::{fail, EXIT_BAD_INPUT, EXIT_FAILURE};
+use crate::serve::{self, GiaProcessor, NullProcessor, ServeError, ServeSettings, Shutdown};
 use std::path::PathBuf;
-use untangle::serve::{self, GiaProcessor, NullProcessor, ServeSettings, Shutdown};
+use std::process::ExitCode;
 
 /// Serve one session over iceoryx2 until SIGINT or SIGTERM.
 #[derive(clap::Args, Debug, Clone)]
@@ -17,32 +19,43 @@ pub struct ServeArgs {
     pub no_analysis: bool,
 }
 
-/// Runs the daemon.
-pub fn run(args: ServeArgs) -> Result<(), Box<dyn std::error::Error>> {
+/// Runs the daemon until SIGINT/SIGTERM. Exit 0 after a clean shutdown, 2 on a bad session name
+/// or settings file, 1 when the services cannot be created (another daemon serves the session)
+/// or iceoryx2 fails.
+pub fn run(args: &ServeArgs) -> ExitCode {
     serve::init_tracing("info");
     let settings = match &args.config {
-        Some(path) => ServeSettings::from_toml_file(path)?,
+        Some(path) => match ServeSettings::from_toml_file(path) {
+            Ok(s) => s,
+            Err(e) => return fail(e, EXIT_BAD_INPUT),
+        },
         None => ServeSettings::default(),
     };
     let shutdown = Shutdown::new();
-    let counters = if args.no_analysis {
+    let result = if args.no_analysis {
         serve::serve(
             &args.session,
             &settings,
             &mut NullProcessor::default(),
             &shutdown,
-        )?
+        )
     } else {
         serve::serve(
             &args.session,
             &settings,
             &mut GiaProcessor::default(),
             &shutdown,
-        )?
+        )
     };
-    eprintln!(
-        "untangle serve: {} frames in, {} answered, {} skipped, {} bad",
-        counters.frames_in, counters.answered, counters.skipped, counters.bad
-    );
-    Ok(())
+    match result {
+        Ok(c) => {
+            eprintln!(
+                "untangle serve: {} frames in, {} answered, {} skipped, {} bad",
+                c.frames_in, c.answered, c.skipped, c.bad
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e @ (ServeError::BadSession(_) | ServeError::Settings(_))) => fail(e, EXIT_BAD_INPUT),
+        Err(e) => fail(e, EXIT_FAILURE),
+    }
 }

@@ -5,7 +5,7 @@
 //! Its only self-interaction is a weak vertex/vertex proximity repulsion (vertices closer than a
 //! fraction of the grid spacing are pushed apart). It is not a collision handler: triangles pass
 //! through each other between vertices. It stands in for a simulator's CCD: on vertices the daemon
-//! flags (`CCD_OFF`), the repulsion is switched off for that step so the cloth can cross back.
+//! flags (any nonzero flags: CCD off), the repulsion is switched off for that step so the cloth can cross back.
 
 use rustc_hash::FxHashMap;
 

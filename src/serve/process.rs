@@ -7,7 +7,7 @@
 //! [`NullProcessor`].
 
 use super::validate_frame::FrameError;
-use crate::gia::{Analysis, Analyzer};
+use crate::gia::{Analysis, Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, Topology};
 use std::time::Instant;
 
@@ -139,7 +139,7 @@ pub struct GiaProcessor {
 
 impl FrameProcessor for GiaProcessor {
     fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {
-        self.analyzer = Analyzer::default();
+        self.analyzer.reset();
     }
 
     fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError> {
@@ -147,7 +147,10 @@ impl FrameProcessor for GiaProcessor {
         self.out.reset_touched(mesh.vertex_count());
         validate(mesh)?;
         let t1 = Instant::now();
-        let analysis = self.analyzer.run(mesh, topo);
+        let analysis = self.analyzer.run(mesh, topo).map_err(|e| match e {
+            GiaError::Mesh(m) => FrameError::InvalidMesh(m),
+            other => FrameError::AnalysisFailed(other.to_string()),
+        })?;
         self.out.set_report(&analysis);
         let t2 = Instant::now();
         // Response: pending issue 3 (zero corrections until it lands). It will fill forces,
