@@ -35,7 +35,7 @@ fn event_wakeup_us(rounds: usize) -> (f64, f64) {
     let pong = node.service_builder(&pong_name).event().create().unwrap();
     let ping_notify = ping.notifier_builder().create().unwrap();
     let pong_listen = pong.listener_builder().create().unwrap();
-    let (pn, qn) = (ping_name.clone(), pong_name.clone());
+    let (pn, qn) = (ping_name, pong_name);
     let echo = std::thread::spawn(move || {
         let node = NodeBuilder::new()
             .signal_handling_mode(SignalHandlingMode::Disabled)
