@@ -543,3 +543,75 @@ fn sparse_corrections_in_recycled_samples_hold_exactly_this_frames_values() {
     shutdown.trigger();
     daemon.join().unwrap().unwrap();
 }
+
+#[test]
+fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
+    let s = session("sigkill");
+    let d = Daemon::start(&s, Some("housekeeping_interval_ms = 50\n"));
+    // Three simulators killed mid-stream: more than the state service's publisher slots (2), so
+    // the third and fourth can only connect if the dead ones were cleaned up.
+    for _ in 0..3 {
+        let mut mock = Command::new(bin())
+            .args([
+                "mock",
+                "--session",
+                &s,
+                "--frames",
+                "100000",
+                "--size",
+                "8",
+                "--json",
+            ])
+            .env("RUST_LOG", "error")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // Let it get going (its first line means its mesh was accepted and a frame answered).
+        let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
+        let mut first = String::new();
+        std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+        assert!(first.contains("\"status\":\"ok\""), "{first}");
+        mock.kill().unwrap();
+        mock.wait().unwrap();
+    }
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "20",
+            "--size",
+            "8",
+            "--json",
+        ])
+        .env("RUST_LOG", "error")
+        .stderr(Stdio::inherit())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(summary["frames"], 20);
+    assert_eq!(summary["bad"], 0);
+    let stats = d.client().stats().unwrap();
+    assert!(stats.dead_nodes_cleaned >= 3, "{stats:?}");
+}
+
+#[test]
+fn two_sessions_side_by_side_do_not_see_each_others_frames() {
+    let (a, b) = (session("side-a"), session("side-b"));
+    let (da, db) = (Daemon::start(&a, None), Daemon::start(&b, None));
+    let (mut ca, mut cb) = (da.client(), db.client());
+    let (tris, uvs, pos) = grid();
+    ca.set_mesh(&tris, &uvs).unwrap();
+    cb.set_mesh(&tris, &uvs).unwrap();
+    for f in 0..10 {
+        assert!(ca.step(f, &pos).unwrap().is_ok());
+    }
+    assert!(cb.step(0, &pos).unwrap().is_ok());
+    let (sa, sb) = (ca.stats().unwrap(), cb.stats().unwrap());
+    assert_eq!((sa.frames_in, sa.meshes_in), (10, 1));
+    assert_eq!((sb.frames_in, sb.meshes_in), (1, 1));
+}
