@@ -615,3 +615,66 @@ fn two_sessions_side_by_side_do_not_see_each_others_frames() {
     assert_eq!((sa.frames_in, sa.meshes_in), (10, 1));
     assert_eq!((sb.frames_in, sb.meshes_in), (1, 1));
 }
+
+/// Runs the mock against a fresh daemon and returns its per-frame pair counts and summary.
+fn mock_run(name: &str, extra: &[&str]) -> (Vec<u64>, serde_json::Value) {
+    let s = session(name);
+    let _d = Daemon::start(&s, None);
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--scene",
+            "drape",
+            "--size",
+            "24",
+            "--frames",
+            "600",
+            "--json",
+        ])
+        .args(extra)
+        .env("RUST_LOG", "error")
+        .stderr(Stdio::inherit())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let (summary, frames) = lines.split_last().unwrap();
+    let pairs = frames
+        .iter()
+        .map(|l| l["intersecting_pairs"].as_u64().unwrap())
+        .collect();
+    (pairs, summary.clone())
+}
+
+#[test]
+#[ignore = "needs the response (issue 3, crate::response) in GiaProcessor: run with --ignored once merged"]
+fn with_the_daemon_the_mock_cloth_untangles_and_stays_so_and_without_it_stays_tangled() {
+    let (pairs, summary) = mock_run("untangle", &[]);
+    assert_eq!(summary["bad"], 0);
+    assert!(
+        summary["max_intersecting_pairs"].as_u64().unwrap() > 20,
+        "{summary}"
+    );
+    assert_eq!(summary["final_intersecting_pairs"], 0, "{summary}");
+    assert!(
+        pairs[450..].iter().all(|&p| p == 0),
+        "tangles came back: {:?}",
+        &pairs[450..]
+    );
+
+    let (pairs, summary) = mock_run("baseline", &["--no-untangle"]);
+    assert!(
+        summary["final_intersecting_pairs"].as_u64().unwrap() > 20,
+        "{summary}"
+    );
+    assert!(
+        pairs[450..].iter().all(|&p| p > 0),
+        "the baseline untangled by itself"
+    );
+}
