@@ -596,7 +596,45 @@ fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
     assert_eq!(summary["frames"], 20);
     assert_eq!(summary["bad"], 0);
     let stats = d.client().stats().unwrap();
-    assert!(stats.dead_nodes_cleaned >= 3, "{stats:?}");
+    assert_eq!((stats.meshes_in, stats.bad), (4, 0), "{stats:?}");
+    // A last simulator killed with nobody else starting: the daemon's periodic cleanup (every
+    // 50 ms here) removes its node. (A node being created also cleans up dead nodes, so the
+    // watcher's node exists before the kill and no other node is created until the check.)
+    let mut watcher = d.client();
+    let mut mock = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "100000",
+            "--size",
+            "8",
+            "--json",
+        ])
+        .env("RUST_LOG", "error")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+    let before = watcher.stats().unwrap().dead_nodes_cleaned;
+    mock.kill().unwrap();
+    mock.wait().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let cleaned = watcher.stats().unwrap().dead_nodes_cleaned;
+        if cleaned > before {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the daemon did not clean up the dead simulator"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }
 
 #[test]

@@ -27,13 +27,14 @@ pub mod state {
     pub const ENABLE_SAFE_OVERFLOW: bool = true;
 }
 
-/// `untangle/S/corrections`: one answer per frame answered, and one per mesh.
+/// `untangle/S/corrections`: one answer per frame answered, and one per mesh. A client may hold
+/// one answer while it receives the next (two borrowed samples).
 pub mod corrections {
     pub const MAX_PUBLISHERS: usize = 1;
     pub const MAX_SUBSCRIBERS: usize = 4;
     pub const HISTORY_SIZE: usize = 0;
     pub const SUBSCRIBER_MAX_BUFFER_SIZE: usize = 4;
-    pub const SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
+    pub const SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 2;
     pub const ENABLE_SAFE_OVERFLOW: bool = true;
 }
 

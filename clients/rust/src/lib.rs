@@ -91,7 +91,9 @@ impl Default for ClientOptions {
 
 type CorrectionsSample = Sample<ipc::Service, [VertexCorrection], CorrectionsHeader>;
 
-/// The daemon's answer to one frame (or to a mesh): a borrowed shared-memory sample.
+/// The daemon's answer to one frame (or to a mesh): a borrowed shared-memory sample, read in
+/// place. Hold at most one `Answer` while asking for the next (the subscriber may borrow two
+/// samples at a time); drop it when done.
 pub struct Answer {
     sample: CorrectionsSample,
     received: Instant,
