@@ -7,9 +7,13 @@
 //! stderr starting with `error: `.
 
 pub mod analyze;
+pub mod demo;
+pub mod mock;
 pub mod render;
+pub mod replay;
 pub mod resolve;
 pub mod scene;
+pub mod serve;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -30,6 +34,14 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// The demo: a daemon and the bundled mock publisher as two processes, shown live.
+    Demo(demo::DemoArgs),
+    /// The sidecar daemon: analyse every frame a simulator publishes, answer with corrections.
+    Serve(serve::ServeArgs),
+    /// The bundled mock publisher: a small cloth simulator coupled to a daemon.
+    Mock(mock::MockArgs),
+    /// Play a recorded stream (`demo --record`) into a daemon.
+    Replay(replay::ReplayArgs),
     /// Find and classify every intersection path of a mesh (OBJ or PLY).
     Analyze(analyze::AnalyzeArgs),
     /// Untangle a modelled garment offline: analyse, correct, relax, until intersection-free.
@@ -43,6 +55,10 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> ExitCode {
     match cli.command {
+        Command::Demo(a) => demo::run(&a),
+        Command::Serve(a) => serve::run(&a),
+        Command::Mock(a) => mock::run(&a),
+        Command::Replay(a) => replay::run(&a),
         Command::Analyze(a) => analyze::run(&a),
         Command::Resolve(a) => resolve::run(&a),
         Command::Render(a) => render::run(&a),

@@ -1,0 +1,186 @@
+//! The one call per frame that the daemon makes into the engine: analysis + response.
+//!
+//! [`FrameProcessor`] is the seam: the daemon owns the ports, the validation and the mesh state,
+//! and hands each validated frame to a processor that returns per-vertex forces, displacements
+//! and flags with the report numbers. [`GiaProcessor`] is the real one (the incremental
+//! [`Analyzer`](crate::gia::Analyzer), then the response); tests and the overhead benchmark use
+//! [`NullProcessor`].
+
+use super::validate_frame::FrameError;
+use crate::gia::{Analysis, Analyzer, GiaError};
+use crate::mesh::{validate, Mesh, Topology};
+use crate::response::{Responder, ResponseSettings};
+use std::time::Instant;
+
+/// What the engine computed for one frame. Buffers are reused between frames.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FrameOutput {
+    /// Force per vertex.
+    pub forces: Vec<[f32; 3]>,
+    /// Displacement per vertex.
+    pub displacements: Vec<[f32; 3]>,
+    /// Flag bits per vertex (`untangle_proto::flags`).
+    pub flags: Vec<u32>,
+    /// Intersecting triangle pairs.
+    pub intersecting_pairs: u32,
+    /// Intersection segments.
+    pub segments: u32,
+    /// Paths per kind, in `PathKind::ALL` order.
+    pub path_counts: [u32; 7],
+    /// Milliseconds: validate, broad, narrow, paths, regions, response, total.
+    pub timings_ms: [f32; 7],
+    /// When `sparse`: the only vertices whose force, displacement or flags may be nonzero (all
+    /// others are zero). The daemon then writes only these (and clears last time's) into a reused
+    /// shared-memory sample instead of all V corrections.
+    pub touched: Vec<u32>,
+    /// Whether `touched` is complete.
+    pub sparse: bool,
+}
+
+impl FrameOutput {
+    /// Zeroes the per-vertex buffers, sized for `n` vertices (no allocation once grown).
+    pub fn reset(&mut self, n: usize) {
+        self.forces.clear();
+        self.forces.resize(n, [0.0; 3]);
+        self.displacements.clear();
+        self.displacements.resize(n, [0.0; 3]);
+        self.flags.clear();
+        self.flags.resize(n, 0);
+        self.touched.clear();
+        self.sparse = true;
+        self.reset_report();
+    }
+
+    /// Zeroes the entries listed in `touched` (and the report), keeping the buffers: O(touched)
+    /// when the buffers already have `n` entries, a full [`FrameOutput::reset`] otherwise.
+    pub fn reset_touched(&mut self, n: usize) {
+        if !self.sparse
+            || self.forces.len() != n
+            || self.displacements.len() != n
+            || self.flags.len() != n
+        {
+            self.reset(n);
+            return;
+        }
+        for &i in &self.touched {
+            let i = i as usize;
+            self.forces[i] = [0.0; 3];
+            self.displacements[i] = [0.0; 3];
+            self.flags[i] = 0;
+        }
+        self.touched.clear();
+        self.reset_report();
+    }
+
+    /// Rebuilds `touched` by scanning every vertex (for a response that writes densely).
+    pub fn collect_touched(&mut self) {
+        self.touched.clear();
+        for i in 0..self.forces.len() {
+            if self.forces[i] != [0.0; 3] || self.displacements[i] != [0.0; 3] || self.flags[i] != 0
+            {
+                self.touched.push(i as u32);
+            }
+        }
+        self.sparse = true;
+    }
+
+    fn reset_report(&mut self) {
+        self.intersecting_pairs = 0;
+        self.segments = 0;
+        self.path_counts = [0; 7];
+        self.timings_ms = [0.0; 7];
+    }
+
+    /// Fills the report numbers from an analysis.
+    pub fn set_report(&mut self, a: &Analysis) {
+        self.intersecting_pairs = a.intersecting_pairs.len().min(u32::MAX as usize) as u32;
+        self.segments = a.segments.len().min(u32::MAX as usize) as u32;
+        for (c, n) in self.path_counts.iter_mut().zip(a.kind_counts()) {
+            *c = n.min(u32::MAX as usize) as u32;
+        }
+        let t = &a.timings;
+        self.timings_ms[1] = t.broad as f32;
+        self.timings_ms[2] = t.narrow as f32;
+        self.timings_ms[3] = t.paths as f32;
+        self.timings_ms[4] = t.regions as f32;
+    }
+}
+
+/// Analysis and response of one frame, with state kept across the frames of one mesh generation.
+pub trait FrameProcessor {
+    /// A new mesh generation begins: drop per-mesh state (the BVH, caches).
+    fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology);
+    /// Processes the current positions of `mesh` (validated counts, finite).
+    fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError>;
+}
+
+/// No analysis: zero corrections. For measuring the daemon's own overhead.
+#[derive(Default)]
+pub struct NullProcessor {
+    out: FrameOutput,
+}
+
+impl FrameProcessor for NullProcessor {
+    fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {}
+    fn process(&mut self, mesh: &Mesh, _topo: &Topology) -> Result<&FrameOutput, FrameError> {
+        self.out.reset_touched(mesh.vertex_count());
+        Ok(&self.out)
+    }
+}
+
+/// The engine: exact validation, the incremental GIA, then the response (RBF correspondence,
+/// forces, boundary push, CCD masks, displacements).
+#[derive(Default)]
+pub struct GiaProcessor {
+    analyzer: Analyzer,
+    responder: Responder,
+    settings: ResponseSettings,
+    out: FrameOutput,
+}
+
+impl GiaProcessor {
+    /// A processor with the given response gains (the `[response]` table of the daemon's
+    /// settings).
+    pub fn with_settings(settings: ResponseSettings) -> Self {
+        GiaProcessor {
+            settings,
+            ..Default::default()
+        }
+    }
+}
+
+impl FrameProcessor for GiaProcessor {
+    fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology) {
+        self.analyzer.reset();
+        self.responder.set_mesh(mesh, topo);
+    }
+
+    fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError> {
+        let t0 = Instant::now();
+        self.out.reset_touched(mesh.vertex_count());
+        validate(mesh)?;
+        let t1 = Instant::now();
+        let analysis = self.analyzer.run(mesh, topo).map_err(|e| match e {
+            GiaError::Mesh(m) => FrameError::InvalidMesh(m),
+            other => FrameError::AnalysisFailed(other.to_string()),
+        })?;
+        self.out.set_report(&analysis);
+        let t2 = Instant::now();
+        let response = self
+            .responder
+            .run(mesh, topo, &analysis, &self.settings)
+            .map_err(|e| FrameError::AnalysisFailed(e.to_string()))?;
+        self.out.forces.copy_from_slice(&response.forces);
+        self.out
+            .displacements
+            .copy_from_slice(&response.displacements);
+        self.out.flags.copy_from_slice(&response.flags);
+        self.out.collect_touched();
+        let t3 = Instant::now();
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
+        self.out.timings_ms[0] = ms(t0, t1);
+        self.out.timings_ms[5] = ms(t2, t3);
+        self.out.timings_ms[6] = ms(t0, t3);
+        Ok(&self.out)
+    }
+}

@@ -1,0 +1,715 @@
+//! End-to-end tests of the daemon: `untangle serve` and the mock simulator run as separate
+//! processes; hostile frames come from a raw iceoryx2 publisher. Each test uses its own session.
+//! The binary is `CARGO_BIN_EXE_untangle`, or `UNTANGLE_BIN` when set.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+use untangle_client::{Client, ClientError, ClientOptions};
+use untangle_proto::{
+    event, qos, CorrectionsHeader, ServiceNames, StateHeader, Status, VertexCorrection, MAGIC,
+    PROTOCOL_VERSION,
+};
+
+fn bin() -> PathBuf {
+    std::env::var_os("UNTANGLE_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_untangle")))
+}
+
+fn session(name: &str) -> String {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    format!(
+        "e2e-{}-{}-{name}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::SeqCst)
+    )
+}
+
+fn sigterm(child: &Child) {
+    // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot have been reused).
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+}
+
+/// Waits for a child to exit, at most `timeout`; kills it if it does not.
+fn wait_exit(child: &mut Child, timeout: Duration) -> Option<std::process::ExitStatus> {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if let Ok(Some(s)) = child.try_wait() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+/// A daemon process, stopped with SIGTERM when dropped.
+struct Daemon {
+    child: Option<Child>,
+    session: String,
+}
+
+impl Daemon {
+    fn start(session: &str, config: Option<&str>) -> Daemon {
+        let mut cmd = Command::new(bin());
+        cmd.args(["serve", "--session", session]);
+        if let Some(text) = config {
+            let path = std::env::temp_dir().join(format!("{session}.toml"));
+            std::fs::write(&path, text).unwrap();
+            cmd.arg("--config").arg(path);
+        }
+        let child = cmd
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn untangle serve");
+        let d = Daemon {
+            child: Some(child),
+            session: session.to_string(),
+        };
+        // Ready when a client can open the services.
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            match Client::connect(session, ClientOptions::default()) {
+                Ok(_) => break,
+                Err(_) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(50))
+                }
+                Err(e) => panic!("daemon did not come up: {e}"),
+            }
+        }
+        d
+    }
+
+    fn client(&self) -> Client {
+        Client::connect(
+            &self.session,
+            ClientOptions {
+                timeout: Duration::from_secs(5),
+                expected_vertices: 64,
+            },
+        )
+        .unwrap()
+    }
+
+    fn stop(&mut self) -> Option<std::process::ExitStatus> {
+        let mut child = self.child.take()?;
+        sigterm(&child);
+        wait_exit(&mut child, Duration::from_secs(10))
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// Triangles, uvs and positions of a test mesh.
+type TestMesh = (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>);
+
+/// A 3 x 3 vertex grid: 8 triangles, per-vertex uvs.
+fn grid() -> TestMesh {
+    let mut tris = Vec::new();
+    for j in 0..2u32 {
+        for i in 0..2u32 {
+            let a = j * 3 + i;
+            tris.push([a, a + 1, a + 4]);
+            tris.push([a, a + 4, a + 3]);
+        }
+    }
+    let uvs = (0..9)
+        .map(|k| [(k % 3) as f32 / 2.0, (k / 3) as f32 / 2.0])
+        .collect();
+    let pos = (0..9)
+        .map(|k| [(k % 3) as f32, (k / 3) as f32, 0.0])
+        .collect();
+    (tris, uvs, pos)
+}
+
+/// A raw peer that writes state samples with any header and payload, and reads corrections.
+struct RawPeer {
+    state_pub: Publisher<ipc::Service, [f32], StateHeader>,
+    state_notify: Notifier<ipc::Service>,
+    corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    corr_listen: Listener<ipc::Service>,
+    _node: Node<ipc::Service>,
+}
+
+impl RawPeer {
+    fn open(session: &str) -> RawPeer {
+        let names = ServiceNames::new(session).unwrap();
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .unwrap();
+        let n = |s: &str| -> ServiceName { s.try_into().unwrap() };
+        let state = node
+            .service_builder(&n(&names.state))
+            .publish_subscribe::<[f32]>()
+            .user_header::<StateHeader>()
+            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .open()
+            .unwrap();
+        let corr = node
+            .service_builder(&n(&names.corrections))
+            .publish_subscribe::<[VertexCorrection]>()
+            .user_header::<CorrectionsHeader>()
+            .open()
+            .unwrap();
+        let ev = |s: &str| node.service_builder(&n(s)).event().open().unwrap();
+        RawPeer {
+            state_pub: state
+                .publisher_builder()
+                .initial_max_slice_len(64)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .unwrap(),
+            state_notify: ev(&names.state).notifier_builder().create().unwrap(),
+            corr_sub: corr.subscriber_builder().create().unwrap(),
+            corr_listen: ev(&names.corrections).listener_builder().create().unwrap(),
+            _node: node,
+        }
+    }
+
+    /// Sends a state sample and returns the status code and reason of the answer to its frame.
+    fn send(&self, header: StateHeader, payload: &[f32]) -> (u32, String) {
+        let mut s = self.state_pub.loan_slice_uninit(payload.len()).unwrap();
+        *s.user_header_mut() = header;
+        s.write_from_slice(payload).send().unwrap();
+        self.state_notify
+            .notify_with_custom_event_id(EventId::new(event::STATE_SENT))
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            while let Some(c) = self.corr_sub.receive().unwrap() {
+                let h = c.user_header();
+                if h.frame == header.frame && h.generation == header.generation {
+                    return (h.status, h.reason());
+                }
+            }
+            let now = Instant::now();
+            assert!(now < deadline, "no answer to frame {}", header.frame);
+            let _ = self.corr_listen.timed_wait(|_| {}, deadline - now);
+        }
+    }
+}
+
+fn status_name(code: u32) -> &'static str {
+    Status::from_code(code).map_or("unknown", |s| s.name())
+}
+
+#[test]
+fn mock_frames_are_answered_across_processes() {
+    let s = session("mock");
+    let _d = Daemon::start(&s, None);
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "40",
+            "--size",
+            "10",
+            "--json",
+        ])
+        .env("RUST_LOG", "warn")
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("run mock");
+    assert!(out.status.success(), "mock failed: {:?}", out.status);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 41, "40 frame lines and a summary");
+    for (i, l) in lines[..40].iter().enumerate() {
+        assert_eq!(l["frame"], i as u64);
+        assert_eq!(l["status"], "ok");
+    }
+    let summary = &lines[40];
+    for key in [
+        "frames",
+        "final_intersecting_pairs",
+        "max_intersecting_pairs",
+        "skipped",
+        "bad",
+        "round_trip_ms_p50",
+        "round_trip_ms_p99",
+    ] {
+        assert!(summary.get(key).is_some(), "summary lacks {key}: {summary}");
+    }
+    assert_eq!(summary["frames"], 40);
+    assert_eq!(summary["bad"], 0);
+    assert!(summary["round_trip_ms_p99"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_frames_get_error_statuses_and_the_next_good_frame_is_answered() {
+    let s = session("bad");
+    let d = Daemon::start(&s, None);
+    let mut client = d.client();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    let generation = client.generation().unwrap();
+    let raw = RawPeer::open(&s);
+    let flat: Vec<f32> = pos.iter().flatten().copied().collect();
+    let good = |frame| StateHeader::new(generation, frame, 9, 0, 0);
+
+    let (st, _) = raw.send(good(1), &flat);
+    assert_eq!(status_name(st), "ok");
+
+    let mut nan = flat.clone();
+    nan[7] = f32::NAN;
+    let (st, reason) = raw.send(good(2), &nan);
+    assert_eq!(status_name(st), "non_finite");
+    assert!(reason.contains("vertex 2"), "{reason}");
+    let mut inf = flat.clone();
+    inf[0] = f32::NEG_INFINITY;
+    assert_eq!(status_name(raw.send(good(3), &inf).0), "non_finite");
+
+    let mut h = good(4);
+    h.magic = 0xdead_beef;
+    let (st, reason) = raw.send(h, &flat);
+    assert_eq!(status_name(st), "bad_magic");
+    assert!(reason.contains("magic"), "{reason}");
+
+    let mut h = good(5);
+    h.version = PROTOCOL_VERSION + 1;
+    assert_eq!(status_name(raw.send(h, &flat).0), "bad_version");
+
+    let mut h = good(6);
+    h.generation = generation ^ 0x5555;
+    let (st, reason) = raw.send(h, &flat);
+    assert_eq!(status_name(st), "unknown_generation");
+    assert!(reason.contains("send the mesh"), "{reason}");
+
+    let mut h = good(7);
+    h.vertex_count = 8;
+    assert_eq!(
+        status_name(raw.send(h, &flat[..24]).0),
+        "vertex_count_mismatch"
+    );
+
+    assert_eq!(
+        status_name(raw.send(good(8), &flat[..26]).0),
+        "payload_size_mismatch"
+    );
+
+    // The daemon kept serving: the next good frame is answered with one correction per vertex.
+    let answer = client.step(9, &pos).unwrap();
+    assert!(answer.is_ok(), "{}", answer.reason());
+    assert_eq!(answer.corrections().len(), 9);
+    drop(answer);
+
+    let stats = client.stats().unwrap();
+    assert_eq!(stats.magic, MAGIC);
+    assert_eq!(stats.bad, 7);
+    assert_eq!(stats.answered, 2);
+    assert_eq!(stats.frames_in, stats.answered + stats.bad + stats.skipped);
+}
+
+#[test]
+fn bad_meshes_are_rejected_with_a_reason_and_a_good_one_is_then_accepted() {
+    let s = session("mesh");
+    let d = Daemon::start(&s, Some("[limits]\nmax_vertices = 100\n"));
+    let mut client = d.client();
+    let (tris, uvs, pos) = grid();
+
+    let mut bad = tris.clone();
+    bad[3][1] = 99;
+    match client.set_mesh(&bad, &uvs) {
+        Err(ClientError::MeshRejected { status, reason }) => {
+            assert_eq!(status, "index_out_of_range");
+            assert!(reason.contains("99"), "{reason}");
+        }
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    // Three triangles on one edge.
+    let mut nonmanifold = tris.clone();
+    nonmanifold.push([0, 1, 7]);
+    nonmanifold.push([0, 1, 8]);
+    match client.set_mesh(&nonmanifold, &uvs) {
+        Err(ClientError::MeshRejected { status, reason }) => {
+            assert_eq!(status, "invalid_mesh");
+            assert!(reason.contains("non-manifold"), "{reason}");
+        }
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    let big_uvs = vec![[0.5f32, 0.5]; 101];
+    match client.set_mesh(&tris, &big_uvs) {
+        Err(ClientError::MeshRejected { status, reason }) => {
+            assert_eq!(status, "mesh_too_large");
+            assert!(reason.contains("limit of 100"), "{reason}");
+        }
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    let mut nan_uvs = uvs.clone();
+    nan_uvs[4][0] = f32::NAN;
+    match client.set_mesh(&tris, &nan_uvs) {
+        Err(ClientError::MeshRejected { status, .. }) => assert_eq!(status, "non_finite"),
+        other => panic!("expected a rejection, got {:?}", other.err()),
+    }
+
+    client.set_mesh(&tris, &uvs).unwrap();
+    let answer = client.step(0, &pos).unwrap();
+    assert!(answer.is_ok(), "{}", answer.reason());
+    drop(answer);
+    let stats = client.stats().unwrap();
+    assert_eq!((stats.meshes_in, stats.meshes_bad), (5, 4));
+}
+
+#[test]
+fn the_daemon_stops_cleanly_on_sigterm() {
+    let s = session("term");
+    let mut d = Daemon::start(&s, None);
+    let mut client = d.client();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    assert!(client.step(0, &pos).unwrap().is_ok());
+    drop(client);
+    let status = d.stop().expect("the daemon exits within 10 s of SIGTERM");
+    assert!(status.success(), "exit status {status}");
+    // Its services are gone with it.
+    match Client::connect(&s, ClientOptions::default()) {
+        Err(ClientError::NoDaemon { .. }) => {}
+        other => panic!("expected NoDaemon after shutdown, got {:?}", other.err()),
+    }
+}
+
+#[test]
+fn a_client_times_out_instead_of_hanging_when_the_daemon_dies() {
+    let s = session("kill");
+    let mut d = Daemon::start(&s, None);
+    let mut client = Client::connect(
+        &s,
+        ClientOptions {
+            timeout: Duration::from_millis(500),
+            expected_vertices: 9,
+        },
+    )
+    .unwrap();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    let mut child = d.child.take().unwrap();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let t0 = Instant::now();
+    match client.step(1, &pos) {
+        Err(ClientError::Timeout { .. }) => {}
+        other => panic!(
+            "expected a timeout, got {:?}",
+            other.err().map(|e| e.to_string())
+        ),
+    }
+    assert!(t0.elapsed() < Duration::from_secs(3));
+}
+
+#[test]
+fn connecting_to_a_session_nobody_serves_fails_at_once() {
+    match Client::connect(&session("nobody"), ClientOptions::default()) {
+        Err(ClientError::NoDaemon { session, .. }) => assert!(session.contains("nobody")),
+        other => panic!("expected NoDaemon, got {:?}", other.err()),
+    }
+}
+
+#[test]
+fn the_in_process_daemon_stops_on_its_shutdown_flag_and_counts_frames() {
+    use untangle::serve::{serve, NullProcessor, ServeSettings, Shutdown};
+    let s = session("inproc");
+    let shutdown = Shutdown::new();
+    let flag = shutdown.clone();
+    let name = s.clone();
+    let daemon = std::thread::spawn(move || {
+        let settings = ServeSettings {
+            housekeeping_interval_ms: 20,
+            ..ServeSettings::default()
+        };
+        serve(&name, &settings, &mut NullProcessor::default(), &flag)
+    });
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut client = loop {
+        match Client::connect(&s, ClientOptions::default()) {
+            Ok(c) => break c,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => panic!("{e}"),
+        }
+    };
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    // Publish several frames without waiting: the newest wins, the others may be skipped.
+    for f in 0..5 {
+        client.publish(f, &pos).unwrap();
+    }
+    let last = client.wait(4).unwrap();
+    assert_eq!(last.header().frame, 4);
+    drop(last);
+    drop(client);
+    shutdown.trigger();
+    let counters = daemon.join().unwrap().unwrap();
+    eprintln!("{counters:?}");
+    // Frames overwritten in the daemon's buffer are never received but still count as skipped.
+    assert!(counters.frames_in <= 5 && counters.frames_in >= 1);
+    assert_eq!(counters.answered + counters.skipped, 5);
+    assert_eq!(counters.bad, 0);
+}
+
+/// Puts a force on one vertex per frame (vertex `frame % V`), sparsely, like a response would.
+struct OneVertexProcessor {
+    out: untangle::serve::FrameOutput,
+    frame: usize,
+}
+
+impl untangle::serve::FrameProcessor for OneVertexProcessor {
+    fn set_mesh(&mut self, _: &untangle::mesh::Mesh, _: &untangle::mesh::Topology) {}
+    fn process(
+        &mut self,
+        mesh: &untangle::mesh::Mesh,
+        _: &untangle::mesh::Topology,
+    ) -> Result<&untangle::serve::FrameOutput, untangle::serve::FrameError> {
+        let n = mesh.vertex_count();
+        self.out.reset_touched(n);
+        let v = self.frame % n;
+        self.out.forces[v] = [1.0, 2.0, self.frame as f32];
+        self.out.flags[v] = untangle_proto::flags::INSIDE;
+        self.out.touched.push(v as u32);
+        self.frame += 1;
+        Ok(&self.out)
+    }
+}
+
+#[test]
+fn sparse_corrections_in_recycled_samples_hold_exactly_this_frames_values() {
+    use untangle::serve::{serve, ServeSettings, Shutdown};
+    let s = session("sparse");
+    let shutdown = Shutdown::new();
+    let flag = shutdown.clone();
+    let name = s.clone();
+    let daemon = std::thread::spawn(move || {
+        let mut p = OneVertexProcessor {
+            out: Default::default(),
+            frame: 0,
+        };
+        serve(&name, &ServeSettings::default(), &mut p, &flag)
+    });
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut client = loop {
+        match Client::connect(&s, ClientOptions::default()) {
+            Ok(c) => break c,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(20)),
+            Err(e) => panic!("{e}"),
+        }
+    };
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    // More frames than the publisher has samples, so samples are recycled many times.
+    for f in 0..60u64 {
+        let a = client.step(f, &pos).unwrap();
+        assert!(a.is_ok());
+        assert_eq!(a.header().flagged_vertices, 1);
+        for (i, c) in a.corrections().iter().enumerate() {
+            if i == f as usize % 9 {
+                assert_eq!(c.force, [1.0, 2.0, f as f32]);
+                assert_eq!(c.flags, untangle_proto::flags::INSIDE);
+            } else {
+                assert_eq!(
+                    *c,
+                    VertexCorrection::default(),
+                    "frame {f}: stale entry at vertex {i}"
+                );
+            }
+        }
+    }
+    drop(client);
+    shutdown.trigger();
+    daemon.join().unwrap().unwrap();
+}
+
+#[test]
+fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
+    let s = session("sigkill");
+    let d = Daemon::start(&s, Some("housekeeping_interval_ms = 50\n"));
+    // Three simulators killed mid-stream: more than the state service's publisher slots (2), so
+    // the third and fourth can only connect if the dead ones were cleaned up.
+    for _ in 0..3 {
+        let mut mock = Command::new(bin())
+            .args([
+                "mock",
+                "--session",
+                &s,
+                "--frames",
+                "100000",
+                "--size",
+                "8",
+                "--json",
+            ])
+            .env("RUST_LOG", "error")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // Let it get going (its first line means its mesh was accepted and a frame answered).
+        let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
+        let mut first = String::new();
+        std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+        assert!(first.contains("\"status\":\"ok\""), "{first}");
+        mock.kill().unwrap();
+        mock.wait().unwrap();
+    }
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "20",
+            "--size",
+            "8",
+            "--json",
+        ])
+        .env("RUST_LOG", "error")
+        .stderr(Stdio::inherit())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(summary["frames"], 20);
+    assert_eq!(summary["bad"], 0);
+    let stats = d.client().stats().unwrap();
+    assert_eq!((stats.meshes_in, stats.bad), (4, 0), "{stats:?}");
+    // A last simulator killed with nobody else starting: the daemon's periodic cleanup (every
+    // 50 ms here) removes its node. (A node being created also cleans up dead nodes, so the
+    // watcher's node exists before the kill and no other node is created until the check.)
+    let mut watcher = d.client();
+    let mut mock = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "100000",
+            "--size",
+            "8",
+            "--json",
+        ])
+        .env("RUST_LOG", "error")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+    let before = watcher.stats().unwrap().dead_nodes_cleaned;
+    mock.kill().unwrap();
+    mock.wait().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let cleaned = watcher.stats().unwrap().dead_nodes_cleaned;
+        if cleaned > before {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the daemon did not clean up the dead simulator"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn two_sessions_side_by_side_do_not_see_each_others_frames() {
+    let (a, b) = (session("side-a"), session("side-b"));
+    let (da, db) = (Daemon::start(&a, None), Daemon::start(&b, None));
+    let (mut ca, mut cb) = (da.client(), db.client());
+    let (tris, uvs, pos) = grid();
+    ca.set_mesh(&tris, &uvs).unwrap();
+    cb.set_mesh(&tris, &uvs).unwrap();
+    for f in 0..10 {
+        assert!(ca.step(f, &pos).unwrap().is_ok());
+    }
+    assert!(cb.step(0, &pos).unwrap().is_ok());
+    let (sa, sb) = (ca.stats().unwrap(), cb.stats().unwrap());
+    assert_eq!((sa.frames_in, sa.meshes_in), (10, 1));
+    assert_eq!((sb.frames_in, sb.meshes_in), (1, 1));
+}
+
+/// Runs the mock against a fresh daemon and returns its per-frame pair counts and summary.
+fn mock_run(name: &str, extra: &[&str]) -> (Vec<u64>, serde_json::Value) {
+    let s = session(name);
+    let _d = Daemon::start(&s, None);
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--scene",
+            "drape",
+            "--size",
+            "24",
+            "--frames",
+            "600",
+            "--json",
+        ])
+        .args(extra)
+        .env("RUST_LOG", "error")
+        .stderr(Stdio::inherit())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let (summary, frames) = lines.split_last().unwrap();
+    let pairs = frames
+        .iter()
+        .map(|l| l["intersecting_pairs"].as_u64().unwrap())
+        .collect();
+    (pairs, summary.clone())
+}
+
+#[test]
+fn with_the_daemon_the_mock_cloth_untangles_and_stays_so_and_without_it_stays_tangled() {
+    let (pairs, summary) = mock_run("untangle", &[]);
+    assert_eq!(summary["bad"], 0);
+    assert!(
+        summary["max_intersecting_pairs"].as_u64().unwrap() > 20,
+        "{summary}"
+    );
+    assert_eq!(summary["final_intersecting_pairs"], 0, "{summary}");
+    assert!(
+        pairs[450..].iter().all(|&p| p == 0),
+        "tangles came back: {:?}",
+        &pairs[450..]
+    );
+
+    let (pairs, summary) = mock_run("baseline", &["--no-untangle"]);
+    assert!(
+        summary["final_intersecting_pairs"].as_u64().unwrap() > 20,
+        "{summary}"
+    );
+    assert!(
+        pairs[450..].iter().all(|&p| p > 0),
+        "the baseline untangled by itself"
+    );
+}
