@@ -3,10 +3,13 @@
 //!
 //! Exit codes: 0 when the command did its job (`analyze` exits 0 on a tangled mesh too),
 //! [`EXIT_BAD_INPUT`] (2) on bad input (an unreadable or invalid mesh, an unknown scene),
-//! [`EXIT_FAILURE`] (1) when something else failed (e.g. stdout closed). Errors are one line on
-//! stderr starting with `error: `.
+//! [`EXIT_FAILURE`] (1) when something else failed (e.g. stdout closed; for `resolve`: the
+//! iterations ran out, the best mesh was still written). Errors are one line on stderr starting
+//! with `error: `.
 
 pub mod analyze;
+pub mod render;
+pub mod resolve;
 pub mod scene;
 
 use clap::{Parser, Subcommand};
@@ -32,6 +35,10 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Write a built-in scene as OBJ (or list the scenes).
     Scene(scene::SceneArgs),
+    /// Untangle a mesh offline: analyse, correct, relax until intersection-free; write OBJ.
+    Resolve(resolve::ResolveArgs),
+    /// Draw a mesh's analysis (parameter domain and world) as PNG.
+    Render(render::RenderArgs),
 }
 
 /// Runs a parsed command line.
@@ -39,6 +46,8 @@ pub fn run(cli: Cli) -> ExitCode {
     match cli.command {
         Command::Analyze(a) => analyze::run(&a),
         Command::Scene(a) => scene::run(&a),
+        Command::Resolve(a) => resolve::run(&a),
+        Command::Render(a) => render::run(&a),
     }
 }
 
