@@ -83,7 +83,7 @@ fn every_scene_is_resolved_in_force_mode() {
         // KNOWN SHORTFALL: the double-wound cone (a BLI) cannot be untangled without bending
         // its straight generatrices near the apex, and the paper's BLI correspondence (the RBF
         // swaps the path's two halves, a reflection) gets there only by crumpling the apex
-        // region: it is intersection-free but its edges change by ~22% RMS and it moves ~6.5%
+        // region: it is intersection-free but its edges change by ~19% RMS and it moves ~5%
         // of the diagonal. Every other scene meets the 5% bounds.
         let (edge_limit, disp_limit) = if name == "cone" {
             (0.3, 0.08)
