@@ -47,6 +47,9 @@ fi
 if [ -f scripts/meshlib_contours.py ]; then
     run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle --random 40
 fi
+if [ -f scripts/meshlab_resolve_check.py ]; then
+    run_check "MeshLab finds no self-intersection after resolve" python3 scripts/meshlab_resolve_check.py target/release/untangle
+fi
 
 echo
 echo "tests: $passed passed, $failed failed"
