@@ -689,7 +689,6 @@ fn mock_run(name: &str, extra: &[&str]) -> (Vec<u64>, serde_json::Value) {
 }
 
 #[test]
-#[ignore = "the mock cloth does not yet reach zero tangles within 600 frames with the response's default gains (issue 4 open)"]
 fn with_the_daemon_the_mock_cloth_untangles_and_stays_so_and_without_it_stays_tangled() {
     let (pairs, summary) = mock_run("untangle", &[]);
     assert_eq!(summary["bad"], 0);
