@@ -3,12 +3,13 @@
 //!
 //! One file a stage, in the order a frame flows through them:
 //! - [`predicates`]: exact orientation tests with symbolic perturbation (simulation of simplicity).
-//! - [`broad_phase`]: candidate triangle pairs from parry's BVH over triangle boxes.
-//! - [`flat_fans`]: vertices whose fan provably cannot self-intersect (most of the cloth).
-//! - [`tri_tri`]: exact triangle/triangle intersection segments with labelled end points.
-//! - [`chains`]: path assembly: segments joined by their end point labels (one hash lookup each).
-//! - [`classify`]: the parameter-domain paths of each chain, their kinds, splits and partners.
-//! - [`regions`]: inside regions by parallel flood fill (and the BLI disc).
+//! - `flat_fans`: vertices whose fan provably cannot self-intersect (most of the cloth).
+//! - `broad_phase`: candidate triangle pairs from parry's BVH over clusters of triangles.
+//! - `tri_tri`: exact triangle/triangle intersection segments with labelled end points.
+//! - `chains`: path assembly: segments joined by their end point labels (one hash lookup each).
+//! - `classify`: the parameter-domain paths of each chain, their kinds, splits and partners.
+//! - `regions`: inside regions by parallel flood fill (and the BLI disc).
+//! - `analyze`: the [`Analyzer`] that runs them, incrementally between frames.
 
 pub(crate) mod broad_phase;
 pub(crate) mod chains;
