@@ -597,10 +597,9 @@ fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
     assert_eq!(summary["bad"], 0);
     let stats = d.client().stats().unwrap();
     assert_eq!((stats.meshes_in, stats.bad), (4, 0), "{stats:?}");
-    // A last simulator killed with nobody else starting: the daemon's periodic cleanup (every
-    // 50 ms here) removes its node. (A node being created also cleans up dead nodes, so the
-    // watcher's node exists before the kill and no other node is created until the check.)
-    let mut watcher = d.client();
+    // A last simulator killed: the daemon's periodic cleanup (every 50 ms here) removes its dead
+    // node. Any node being created cleans up dead nodes too, and other tests run alongside, so
+    // what is checked is that no dead node is left, not who removed it.
     let mut mock = Command::new(bin())
         .args([
             "mock",
@@ -620,21 +619,27 @@ fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
     let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
     let mut first = String::new();
     std::io::BufRead::read_line(&mut out, &mut first).unwrap();
-    let before = watcher.stats().unwrap().dead_nodes_cleaned;
     mock.kill().unwrap();
     mock.wait().unwrap();
     let deadline = Instant::now() + Duration::from_secs(5);
-    loop {
-        let cleaned = watcher.stats().unwrap().dead_nodes_cleaned;
-        if cleaned > before {
-            break;
-        }
-        assert!(
-            Instant::now() < deadline,
-            "the daemon did not clean up the dead simulator"
-        );
+    while dead_nodes() > 0 {
+        assert!(Instant::now() < deadline, "dead nodes were not cleaned up");
         std::thread::sleep(Duration::from_millis(50));
     }
+    drop(d);
+}
+
+/// Dead iceoryx2 nodes on this machine.
+fn dead_nodes() -> usize {
+    let mut n = 0;
+    Node::<ipc::Service>::list(Config::global_config(), |state| {
+        if let NodeState::Dead(_) = state {
+            n += 1;
+        }
+        CallbackProgression::Continue
+    })
+    .unwrap();
+    n
 }
 
 #[test]
