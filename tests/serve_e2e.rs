@@ -721,3 +721,57 @@ fn with_the_daemon_the_mock_cloth_untangles_and_stays_so_and_without_it_stays_ta
         "the baseline untangled by itself"
     );
 }
+
+#[test]
+fn a_recorded_stream_replays_to_the_same_answers() {
+    let s = session("record");
+    let d = Daemon::start(&s, None);
+    let file = std::env::temp_dir().join(format!("{s}.bin"));
+    let run = |args: &[&str]| -> Vec<serde_json::Value> {
+        let out = Command::new(bin())
+            .args(args)
+            .env("RUST_LOG", "error")
+            .stderr(Stdio::inherit())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}");
+        String::from_utf8(out.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect()
+    };
+    let f = file.to_str().unwrap();
+    let recorded = run(&[
+        "mock",
+        "--session",
+        &s,
+        "--size",
+        "12",
+        "--frames",
+        "120",
+        "--json",
+        "--record",
+        f,
+    ]);
+    drop(d);
+    let s2 = session("replay");
+    let _d2 = Daemon::start(&s2, None);
+    let replayed = run(&["replay", f, "--session", &s2, "--json"]);
+    let _ = std::fs::remove_file(&file);
+    assert_eq!(recorded.len(), 121);
+    assert_eq!(replayed.len(), 121);
+    let pairs = |v: &[serde_json::Value]| -> Vec<u64> {
+        v[..120]
+            .iter()
+            .map(|l| l["intersecting_pairs"].as_u64().unwrap())
+            .collect()
+    };
+    assert_eq!(pairs(&recorded), pairs(&replayed));
+    assert!(
+        pairs(&recorded).iter().any(|&p| p > 0),
+        "the stream should tangle"
+    );
+    assert_eq!(replayed[120]["frames"], 120);
+    assert_eq!(replayed[120]["bad"], 0);
+}
