@@ -17,5 +17,8 @@ pub mod gia;
 pub mod io;
 pub mod mesh;
 pub mod mock;
+pub mod render;
+pub mod resolve;
+pub mod response;
 pub mod scenes;
 pub mod serve;

@@ -86,6 +86,11 @@ fn play(
                     flagged_vertices: answer.header().flagged_vertices,
                     round_trip_ms: (answer.received_at() - t0).as_secs_f64() * 1e3,
                     analysis_ms: answer.header().timings_ms[6],
+                    max_force: answer
+                        .corrections()
+                        .iter()
+                        .map(|c| c.force.iter().map(|x| x * x).sum::<f32>().sqrt())
+                        .fold(0.0f32, f32::max),
                 };
                 summary.add(&line, answer.header().frames_skipped);
                 drop(answer);

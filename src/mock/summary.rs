@@ -11,6 +11,8 @@ pub struct FrameLine {
     pub flagged_vertices: u32,
     pub round_trip_ms: f64,
     pub analysis_ms: f32,
+    /// Largest correction force magnitude in the answer.
+    pub max_force: f32,
 }
 
 /// The summary printed at the end (and as the last `--json` line).
@@ -102,6 +104,7 @@ mod tests {
             flagged_vertices: 0,
             round_trip_ms: 1.0,
             analysis_ms: 0.0,
+            max_force: 0.0,
         };
         b.add(&line("ok", 5), 0);
         b.add(&line("non_finite", 0), 1);
