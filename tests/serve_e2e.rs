@@ -1,8 +1,6 @@
 //! End-to-end tests of the daemon: `untangle serve` and the mock simulator run as separate
 //! processes; hostile frames come from a raw iceoryx2 publisher. Each test uses its own session.
-//!
-//! The binary is `CARGO_BIN_EXE_untangle`, or `UNTANGLE_BIN` when set (before the commands are
-//! wired into `src/main.rs`: `UNTANGLE_BIN=$CARGO_TARGET_DIR/debug/examples/untangle_dev`).
+//! The binary is `CARGO_BIN_EXE_untangle`, or `UNTANGLE_BIN` when set.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;

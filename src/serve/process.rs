@@ -128,8 +128,8 @@ impl FrameProcessor for NullProcessor {
     }
 }
 
-/// The engine: exact validation, the incremental GIA, then the response (forces, displacements
-/// and CCD flags, `crate::response`).
+/// The engine: exact validation, the incremental GIA, then the response (RBF correspondence,
+/// forces, boundary push, CCD masks, displacements).
 #[derive(Default)]
 pub struct GiaProcessor {
     analyzer: Analyzer,
@@ -139,11 +139,12 @@ pub struct GiaProcessor {
 }
 
 impl GiaProcessor {
-    /// A processor with these response gains.
-    pub fn new(settings: ResponseSettings) -> Self {
+    /// A processor with the given response gains (the `[response]` table of the daemon's
+    /// settings).
+    pub fn with_settings(settings: ResponseSettings) -> Self {
         GiaProcessor {
             settings,
-            ..GiaProcessor::default()
+            ..Default::default()
         }
     }
 }
@@ -156,8 +157,7 @@ impl FrameProcessor for GiaProcessor {
 
     fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError> {
         let t0 = Instant::now();
-        let n = mesh.vertex_count();
-        self.out.reset_touched(n);
+        self.out.reset_touched(mesh.vertex_count());
         validate(mesh)?;
         let t1 = Instant::now();
         let analysis = self.analyzer.run(mesh, topo).map_err(|e| match e {
@@ -166,15 +166,18 @@ impl FrameProcessor for GiaProcessor {
         })?;
         self.out.set_report(&analysis);
         let t2 = Instant::now();
-        // A clean frame has nothing to correct: the outputs stay zero (and sparse).
+        // A clean frame has nothing to correct: the outputs stay zero (and sparse), and neither
+        // the response nor the O(V) copy runs.
         if !analysis.paths.is_empty() {
-            let r = self
+            let response = self
                 .responder
                 .run(mesh, topo, &analysis, &self.settings)
-                .map_err(|e| FrameError::AnalysisFailed(format!("response: {e}")))?;
-            self.out.forces.copy_from_slice(&r.forces);
-            self.out.displacements.copy_from_slice(&r.displacements);
-            self.out.flags.copy_from_slice(&r.flags);
+                .map_err(|e| FrameError::AnalysisFailed(e.to_string()))?;
+            self.out.forces.copy_from_slice(&response.forces);
+            self.out
+                .displacements
+                .copy_from_slice(&response.displacements);
+            self.out.flags.copy_from_slice(&response.flags);
             self.out.collect_touched();
         }
         let t3 = Instant::now();

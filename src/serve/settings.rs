@@ -37,7 +37,7 @@ pub struct ServeSettings {
     pub log_interval_ms: u64,
     /// Vertices expected, to size the corrections segment up front (it grows as needed).
     pub expected_vertices: usize,
-    /// Gains of the response (section `[response]`).
+    /// Gains of the response (the `[response]` table; see `ResponseSettings`).
     pub response: crate::response::ResponseSettings,
 }
 
@@ -48,7 +48,7 @@ impl Default for ServeSettings {
             housekeeping_interval_ms: 200,
             log_interval_ms: 5000,
             expected_vertices: 1024,
-            response: crate::response::ResponseSettings::default(),
+            response: Default::default(),
         }
     }
 }
