@@ -33,6 +33,12 @@ pub struct DemoArgs {
     /// Save the whole stream (mesh and frames, bincode 2) for `untangle replay`.
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Where to draw the first tangled frame (PNG).
+    #[arg(long, default_value = "out/demo-first-tangle.png")]
+    pub picture: PathBuf,
+    /// Draw no picture.
+    #[arg(long)]
+    pub no_picture: bool,
 }
 
 /// Stops the daemon (SIGTERM, then waits) however the demo ends.
@@ -102,6 +108,10 @@ fn demo(args: &DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(r) = &args.record {
         mock.arg("--record").arg(r);
     }
+    if !args.no_picture {
+        let _ = std::fs::remove_file(&args.picture);
+        mock.arg("--picture").arg(&args.picture);
+    }
     let status = mock.stdin(Stdio::null()).status()?;
     let daemon_status = guard.stop();
     if !status.success() {
@@ -113,6 +123,9 @@ fn demo(args: &DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     if !args.json {
+        if !args.no_picture && args.picture.exists() {
+            println!("first tangled frame drawn to {}", args.picture.display());
+        }
         if let Some(r) = &args.record {
             println!(
                 "recorded to {}: replay with `untangle replay {} --session NAME`",

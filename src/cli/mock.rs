@@ -34,6 +34,9 @@ pub struct MockArgs {
     /// Record the stream (mesh and frames, bincode 2) to this file.
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Draw the first tangled frame (paths, inside regions) to this PNG.
+    #[arg(long)]
+    pub picture: Option<PathBuf>,
     /// Seconds to wait for each answer (and for the daemon at start).
     #[arg(long, default_value_t = 5.0)]
     pub timeout: f64,
@@ -97,6 +100,7 @@ pub fn run(args: &MockArgs) -> ExitCode {
         rate_hz: args.rate,
         untangle: !args.no_untangle,
         record: args.record.clone(),
+        picture: args.picture.clone(),
         connect_timeout: timeout.max(Duration::from_secs(10)),
         answer_timeout: timeout,
     };

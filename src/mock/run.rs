@@ -3,8 +3,10 @@
 //! the corrections, apply the forces and honour the CCD flags, step.
 
 use super::record::{Record, RecordError, Recorder};
-use super::scene::{build, MockSceneError};
+use super::scene::{build, MockScene, MockSceneError};
 use super::summary::{FrameLine, Summary, SummaryBuilder};
+use crate::mesh::Mesh;
+use std::path::Path;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use untangle_client::{Client, ClientError, ClientOptions};
@@ -23,6 +25,8 @@ pub struct MockOptions {
     pub untangle: bool,
     /// Record the stream here.
     pub record: Option<PathBuf>,
+    /// Draw the first tangled frame (paths and inside regions, `crate::render`) to this PNG.
+    pub picture: Option<PathBuf>,
     /// How long to keep trying to reach the daemon at start.
     pub connect_timeout: Duration,
     /// How long to wait for each answer.
@@ -39,6 +43,7 @@ impl Default for MockOptions {
             rate_hz: 0.0,
             untangle: true,
             record: None,
+            picture: None,
             connect_timeout: Duration::from_secs(10),
             answer_timeout: Duration::from_secs(5),
         }
@@ -54,6 +59,38 @@ pub enum MockError {
     Client(#[from] ClientError),
     #[error(transparent)]
     Record(#[from] RecordError),
+    #[error("cannot draw the first tangled frame to {path}: {message}")]
+    Picture { path: String, message: String },
+}
+
+/// Analyses the cloth as it is and draws it to `path` (PNG).
+fn draw_picture(scene: &MockScene, path: &Path) -> Result<(), MockError> {
+    let err = |message: String| MockError::Picture {
+        path: path.display().to_string(),
+        message,
+    };
+    let mesh = Mesh {
+        positions: scene
+            .cloth
+            .positions
+            .iter()
+            .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+            .collect(),
+        uvs: scene
+            .uvs
+            .iter()
+            .map(|u| [u[0] as f64, u[1] as f64])
+            .collect(),
+        triangles: scene.triangles.clone(),
+        tri_uvs: scene.triangles.clone(),
+    };
+    let analysis = crate::gia::analyze(&mesh).map_err(|e| err(e.to_string()))?;
+    let png = crate::render::render_png(&mesh, &analysis, &crate::render::RenderOptions::default())
+        .map_err(|e| err(e.to_string()))?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| err(e.to_string()))?;
+    }
+    std::fs::write(path, png).map_err(|e| err(e.to_string()))
 }
 
 /// Connects to `session`, retrying until `timeout` (the daemon may still be starting).
@@ -104,6 +141,7 @@ pub fn run_mock(
     let mut summary = SummaryBuilder::new(&scene.name, nv, opts.untangle);
     let mut forces = vec![[0.0f32; 3]; nv];
     let mut flags = vec![0u32; nv];
+    let mut picture = opts.picture.clone();
     let period = (opts.rate_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / opts.rate_hz));
     let start = Instant::now();
     for frame in 0..opts.frames {
@@ -148,6 +186,11 @@ pub fn run_mock(
             max_force,
         };
         drop(answer);
+        if ok && h.intersecting_pairs > 0 {
+            if let Some(path) = picture.take() {
+                draw_picture(&scene, &path)?;
+            }
+        }
         summary.add(&line, h.frames_skipped);
         on_frame(&line);
         scene
