@@ -746,6 +746,7 @@ fn a_recorded_stream_replays_to_the_same_answers() {
             .collect()
     };
     let f = file.to_str().unwrap();
+    let picture = std::env::temp_dir().join(format!("{s}.png"));
     let recorded = run(&[
         "mock",
         "--session",
@@ -757,7 +758,13 @@ fn a_recorded_stream_replays_to_the_same_answers() {
         "--json",
         "--record",
         f,
+        "--picture",
+        picture.to_str().unwrap(),
     ]);
+    // The first tangled frame was drawn.
+    let png = std::fs::read(&picture).expect("the picture of the first tangled frame");
+    let _ = std::fs::remove_file(&picture);
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     drop(d);
     let s2 = session("replay");
     let _d2 = Daemon::start(&s2, None);
