@@ -166,16 +166,20 @@ impl FrameProcessor for GiaProcessor {
         })?;
         self.out.set_report(&analysis);
         let t2 = Instant::now();
-        let response = self
-            .responder
-            .run(mesh, topo, &analysis, &self.settings)
-            .map_err(|e| FrameError::AnalysisFailed(e.to_string()))?;
-        self.out.forces.copy_from_slice(&response.forces);
-        self.out
-            .displacements
-            .copy_from_slice(&response.displacements);
-        self.out.flags.copy_from_slice(&response.flags);
-        self.out.collect_touched();
+        // A clean frame has nothing to correct: the outputs stay zero (and sparse), and neither
+        // the response nor the O(V) copy runs.
+        if !analysis.paths.is_empty() {
+            let response = self
+                .responder
+                .run(mesh, topo, &analysis, &self.settings)
+                .map_err(|e| FrameError::AnalysisFailed(e.to_string()))?;
+            self.out.forces.copy_from_slice(&response.forces);
+            self.out
+                .displacements
+                .copy_from_slice(&response.displacements);
+            self.out.flags.copy_from_slice(&response.flags);
+            self.out.collect_touched();
+        }
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
         self.out.timings_ms[0] = ms(t0, t1);
