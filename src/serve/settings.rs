@@ -38,9 +38,8 @@ pub struct ServeSettings {
     /// Vertices expected, to size the corrections segment up front (it grows as needed).
     pub expected_vertices: usize,
     /// Gains of the response (the `[response]` table; see `ResponseSettings`). Forces are in the
-    /// simulator's units: the daemon's defaults (`stiffness` 1000, `max_force` 80, as for the
-    /// boundary push) suit the bundled mock (unit vertex mass, gravity 9.81, a 1-unit sheet);
-    /// set your simulator's in `[response]`.
+    /// simulator's units; set your simulator's in `[response]` (the bundled mock scales what it
+    /// receives by its own `force_gain`).
     pub response: crate::response::ResponseSettings,
 }
 
@@ -51,13 +50,7 @@ impl Default for ServeSettings {
             housekeeping_interval_ms: 200,
             log_interval_ms: 5000,
             expected_vertices: 1024,
-            response: crate::response::ResponseSettings {
-                stiffness: 1000.0,
-                max_force: 80.0,
-                boundary_stiffness: 1000.0,
-                boundary_max_force: 80.0,
-                ..Default::default()
-            },
+            response: Default::default(),
         }
     }
 }
