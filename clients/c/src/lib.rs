@@ -1,0 +1,673 @@
+//! C API of the untangle client (`include/untangle.h`, generated from this file by cbindgen).
+//!
+//! Every function returns an `int` result code (`UNTANGLE_OK` or one of the `UNTANGLE_ERR_*`
+//! codes) and, on failure, leaves a message for [`untangle_last_error`] (per thread). No panic
+//! crosses the boundary: each entry point runs under `catch_unwind` and turns a panic into
+//! `UNTANGLE_ERR_PANIC`.
+//!
+//! ```c
+//! untangle_client *c = NULL;
+//! if (untangle_connect("demo", 2.0, 0, &c) != UNTANGLE_OK) { puts(untangle_last_error()); return 1; }
+//! untangle_set_mesh(c, triangles, triangle_count, uvs, vertex_count);
+//! for (uint64_t frame = 0; frame < 600; frame++) {
+//!     if (untangle_step(c, frame, positions, vertex_count) == UNTANGLE_OK) {
+//!         untangle_copy_corrections(c, forces, NULL, flags, vertex_count);
+//!     }
+//! }
+//! untangle_free(c);
+//! ```
+//!
+//! A client is not thread-safe: use it from one thread at a time.
+
+use std::cell::RefCell;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::{Duration, Instant};
+use untangle_client::{Answer, Client, ClientError, ClientOptions};
+use untangle_proto::{Status, VertexCorrection};
+
+/// Success.
+pub const UNTANGLE_OK: i32 = 0;
+/// A null pointer, a misaligned array, a bad session name or counts that do not fit.
+pub const UNTANGLE_ERR_BAD_ARGUMENT: i32 = 1;
+/// No daemon serves the session (within the timeout).
+pub const UNTANGLE_ERR_NO_DAEMON: i32 = 2;
+/// No answer within the timeout. The client lets its ports go (so a restarted daemon can
+/// create the session again); the next call reconnects, then send the mesh again.
+pub const UNTANGLE_ERR_TIMEOUT: i32 = 3;
+/// The daemon rejected the mesh (the message says why).
+pub const UNTANGLE_ERR_MESH_REJECTED: i32 = 4;
+/// No mesh accepted yet (or the client reconnected after a timeout): call `untangle_set_mesh`.
+pub const UNTANGLE_ERR_NO_MESH: i32 = 5;
+/// The daemon answered the frame with an error status (see `untangle_get_report`'s `status`).
+pub const UNTANGLE_ERR_FRAME_REJECTED: i32 = 6;
+/// An iceoryx2 operation failed.
+pub const UNTANGLE_ERR_IPC: i32 = 7;
+/// No answer is held (no successful step yet).
+pub const UNTANGLE_ERR_NO_ANSWER: i32 = 8;
+/// A bug in the library: it panicked (the message says where). The client should be freed.
+pub const UNTANGLE_ERR_PANIC: i32 = 99;
+
+/// Any nonzero correction `flags` means: switch CCD off for this vertex this step. Bits:
+/// the vertex lies in an inside region.
+pub const UNTANGLE_FLAG_INSIDE: u32 = 1;
+/// The vertex is in the band around an intersection line.
+pub const UNTANGLE_FLAG_NEAR_PATH: u32 = 2;
+/// The vertex receives a boundary-push force.
+pub const UNTANGLE_FLAG_BOUNDARY_PUSH: u32 = 4;
+
+/// A connection to the daemon of one session (opaque).
+pub struct UntangleClient {
+    session: String,
+    options: ClientOptions,
+    /// `None` after a timeout (ports let go) until the next call reconnects.
+    client: Option<Client>,
+    /// The last answer: a borrowed shared-memory sample, released before the next exchange.
+    answer: Option<Answer>,
+    reason: CString,
+    /// When the last exchange began (for the round-trip time).
+    sent_at: Instant,
+}
+
+/// The correction of one vertex: the protocol's `VertexCorrection` (28 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UntangleCorrection {
+    /// Force to apply to the vertex this step (simulation units).
+    pub force: [f32; 3],
+    /// Suggested position change, for position-based simulators.
+    pub displacement: [f32; 3],
+    /// Nonzero: switch continuous collision detection off for this vertex (`UNTANGLE_FLAG_*`).
+    pub flags: u32,
+}
+
+// The corrections are handed out in place: both layouts must be the same.
+const _: () = {
+    use std::mem::{align_of, offset_of, size_of};
+    assert!(size_of::<UntangleCorrection>() == size_of::<VertexCorrection>());
+    assert!(align_of::<UntangleCorrection>() == align_of::<VertexCorrection>());
+    assert!(
+        offset_of!(UntangleCorrection, displacement) == offset_of!(VertexCorrection, displacement)
+    );
+    assert!(offset_of!(UntangleCorrection, flags) == offset_of!(VertexCorrection, flags));
+};
+
+/// The numbers of the last answer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UntangleReport {
+    /// Mesh generation answered.
+    pub generation: u64,
+    /// Frame answered (the one stepped, or a newer one if the daemon skipped it).
+    pub frame: u64,
+    /// Status code: 0 ok, else see `untangle_status_name`.
+    pub status: u32,
+    /// Corrections held (the vertex count when ok, else 0).
+    pub vertex_count: u32,
+    /// Intersecting triangle pairs.
+    pub intersecting_pairs: u32,
+    /// Intersection segments.
+    pub segments: u32,
+    /// Paths per kind: CLOSED, LL, BLI, BLB, BB, BI, II, reserved.
+    pub path_counts: [u32; 8],
+    /// Vertices with nonzero flags.
+    pub flagged_vertices: u32,
+    /// Reserved (zero).
+    pub reserved: u32,
+    /// Frames the daemon has skipped so far.
+    pub frames_skipped: u64,
+    /// Milliseconds: validate, broad phase, narrow phase, paths, regions, response, analysis
+    /// total, daemon total.
+    pub timings_ms: [f32; 8],
+    /// Milliseconds from publishing the frame to receiving its answer, on this client's clock.
+    pub roundtrip_ms: f64,
+}
+
+/// Called by `untangle_step_with` to write the positions (3 floats per vertex, zeroed) straight
+/// into the shared-memory sample. Must not unwind (no C++ exception may leave it).
+pub type UntangleFillFn =
+    Option<unsafe extern "C" fn(user: *mut c_void, positions: *mut f32, vertex_count: usize)>;
+
+struct FfiError {
+    code: i32,
+    message: String,
+}
+
+impl FfiError {
+    fn bad(message: impl Into<String>) -> Self {
+        FfiError {
+            code: UNTANGLE_ERR_BAD_ARGUMENT,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<ClientError> for FfiError {
+    fn from(e: ClientError) -> Self {
+        let code = match &e {
+            ClientError::BadSession(_) | ClientError::BadInput(_) => UNTANGLE_ERR_BAD_ARGUMENT,
+            ClientError::NoDaemon { .. } => UNTANGLE_ERR_NO_DAEMON,
+            ClientError::Timeout { .. } => UNTANGLE_ERR_TIMEOUT,
+            ClientError::MeshRejected { .. } => UNTANGLE_ERR_MESH_REJECTED,
+            ClientError::NoMesh => UNTANGLE_ERR_NO_MESH,
+            ClientError::Ipc(_) => UNTANGLE_ERR_IPC,
+        };
+        FfiError {
+            code,
+            message: e.to_string(),
+        }
+    }
+}
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn set_last_error(message: &str) {
+    let text = CString::new(message.replace('\0', " ")).unwrap_or_default();
+    LAST_ERROR.with(|l| *l.borrow_mut() = text);
+}
+
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+/// Runs `f`, turning its error or panic into a result code and the last-error message.
+fn guard<F: FnOnce() -> Result<(), FfiError>>(f: F) -> i32 {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(())) => UNTANGLE_OK,
+        Ok(Err(e)) => {
+            set_last_error(&e.message);
+            e.code
+        }
+        Err(p) => {
+            set_last_error(&format!(
+                "untangle: internal error (panic): {}",
+                panic_text(&*p)
+            ));
+            UNTANGLE_ERR_PANIC
+        }
+    }
+}
+
+/// A slice over `count * N` elements at `ptr`, or an error naming `what`.
+///
+/// # Safety
+/// When `count > 0`, `ptr` must point to `count * N` initialized `T`s, valid and not written
+/// for the lifetime `'a`.
+unsafe fn chunks<'a, T, const N: usize>(
+    ptr: *const T,
+    count: usize,
+    what: &str,
+) -> Result<&'a [[T; N]], FfiError> {
+    if count == 0 {
+        return Ok(&[]);
+    }
+    if ptr.is_null() {
+        return Err(FfiError::bad(format!(
+            "{what} is NULL with a count of {count}"
+        )));
+    }
+    if !ptr.is_aligned() {
+        return Err(FfiError::bad(format!(
+            "{what} is not aligned for its element type"
+        )));
+    }
+    let bytes = count
+        .checked_mul(N * std::mem::size_of::<T>())
+        .filter(|&b| b <= isize::MAX as usize)
+        .ok_or_else(|| FfiError::bad(format!("{what}: count {count} is too large")))?;
+    debug_assert!(bytes > 0);
+    // SAFETY: `ptr` is non-null and aligned, and the caller guarantees `count * N` initialized
+    // elements live for 'a; the byte size fits isize (checked). `[T; N]` has T's alignment.
+    Ok(unsafe { std::slice::from_raw_parts(ptr.cast::<[T; N]>(), count) })
+}
+
+/// # Safety
+/// `c` must be null or a pointer returned by `untangle_connect` and not yet freed, not used by
+/// another thread meanwhile.
+unsafe fn client_mut<'a>(c: *mut UntangleClient) -> Result<&'a mut UntangleClient, FfiError> {
+    // SAFETY: per the caller's contract, a non-null `c` is a live, exclusively used client.
+    unsafe { c.as_mut() }.ok_or_else(|| FfiError::bad("the client is NULL"))
+}
+
+/// # Safety
+/// As [`client_mut`], shared.
+unsafe fn client_ref<'a>(c: *const UntangleClient) -> Result<&'a UntangleClient, FfiError> {
+    // SAFETY: per the caller's contract, a non-null `c` is a live client.
+    unsafe { c.as_ref() }.ok_or_else(|| FfiError::bad("the client is NULL"))
+}
+
+fn connect_until(
+    session: &str,
+    options: &ClientOptions,
+    deadline: Instant,
+) -> Result<Client, FfiError> {
+    loop {
+        match Client::connect(session, options.clone()) {
+            Ok(c) => return Ok(c),
+            Err(ClientError::NoDaemon { .. }) if Instant::now() < deadline => {
+                // The services' existence has no event to wait on: retry at a coarse interval.
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+}
+
+impl UntangleClient {
+    /// The connected client, reconnecting after a timeout let the ports go.
+    fn live(&mut self) -> Result<&mut Client, FfiError> {
+        if self.client.is_none() {
+            let deadline = Instant::now() + self.options.timeout;
+            self.client = Some(connect_until(&self.session, &self.options, deadline)?);
+        }
+        Ok(self.client.as_mut().expect("connected just above"))
+    }
+
+    /// Records a failed exchange: a timeout lets the ports go.
+    fn failed(&mut self, e: ClientError) -> FfiError {
+        if matches!(e, ClientError::Timeout { .. }) {
+            self.client = None;
+        }
+        e.into()
+    }
+
+    fn set_answer(&mut self, answer: Answer) -> Result<(), FfiError> {
+        let ok = answer.is_ok();
+        let status = answer.header().status;
+        self.reason = CString::new(answer.reason().replace('\0', " ")).unwrap_or_default();
+        self.answer = Some(answer);
+        if ok {
+            Ok(())
+        } else {
+            Err(FfiError {
+                code: UNTANGLE_ERR_FRAME_REJECTED,
+                message: format!(
+                    "the daemon answered the frame with {}: {}",
+                    status_text(status),
+                    self.reason.to_string_lossy()
+                ),
+            })
+        }
+    }
+}
+
+fn status_text(code: u32) -> String {
+    Status::from_code(code).map_or_else(|| code.to_string(), |s| s.name().to_string())
+}
+
+/// Connects to the daemon serving `session` (`untangle serve --session NAME`), waiting up to
+/// `timeout_s` seconds for it to appear; `timeout_s` is also how long each later call waits for
+/// an answer. `expected_vertices` sizes the first shared-memory segments (0: a default; they
+/// grow as needed). On success `*out` holds the client (free it with `untangle_free`).
+///
+/// # Safety
+/// `session` must be a NUL-terminated string; `out` a valid pointer to write to.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_connect(
+    session: *const c_char,
+    timeout_s: f64,
+    expected_vertices: usize,
+    out: *mut *mut UntangleClient,
+) -> i32 {
+    guard(|| {
+        if out.is_null() {
+            return Err(FfiError::bad("out is NULL"));
+        }
+        if session.is_null() {
+            return Err(FfiError::bad("session is NULL"));
+        }
+        // SAFETY: non-null, and the caller guarantees a NUL-terminated string.
+        let session = unsafe { CStr::from_ptr(session) }
+            .to_str()
+            .map_err(|_| FfiError::bad("session is not UTF-8"))?
+            .to_string();
+        if !(timeout_s.is_finite() && timeout_s > 0.0 && timeout_s < 1e9) {
+            return Err(FfiError::bad(format!(
+                "timeout_s must be a positive number of seconds, not {timeout_s}"
+            )));
+        }
+        let options = ClientOptions {
+            timeout: Duration::from_secs_f64(timeout_s),
+            expected_vertices: if expected_vertices == 0 {
+                ClientOptions::default().expected_vertices
+            } else {
+                expected_vertices
+            },
+        };
+        let client = connect_until(&session, &options, Instant::now() + options.timeout)?;
+        let boxed = Box::new(UntangleClient {
+            session,
+            options,
+            client: Some(client),
+            answer: None,
+            reason: CString::default(),
+            sent_at: Instant::now(),
+        });
+        // SAFETY: `out` is non-null and the caller guarantees it is valid for a write.
+        unsafe { out.write(Box::into_raw(boxed)) };
+        Ok(())
+    })
+}
+
+/// Sends the mesh (per-vertex uvs) and waits until the daemon accepts it. `triangles` holds
+/// `3 * triangle_count` vertex indices (counter-clockwise from the front), `uvs` holds
+/// `2 * vertex_count` floats. Call it again after a daemon restart (after `UNTANGLE_ERR_TIMEOUT`
+/// or `UNTANGLE_ERR_NO_MESH`) to resume.
+///
+/// # Safety
+/// `c` from `untangle_connect`; the arrays valid for the given counts (NULL allowed for 0).
+#[no_mangle]
+pub unsafe extern "C" fn untangle_set_mesh(
+    c: *mut UntangleClient,
+    triangles: *const u32,
+    triangle_count: usize,
+    uvs: *const f32,
+    vertex_count: usize,
+) -> i32 {
+    guard(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
+        let c = unsafe { client_mut(c)? };
+        // SAFETY: the caller guarantees 3 * triangle_count indices at `triangles`.
+        let tris = unsafe { chunks::<u32, 3>(triangles, triangle_count, "triangles")? };
+        // SAFETY: the caller guarantees 2 * vertex_count floats at `uvs`.
+        let uvs = unsafe { chunks::<f32, 2>(uvs, vertex_count, "uvs")? };
+        c.answer = None;
+        let r = c.live()?.set_mesh(tris, uvs);
+        r.map_err(|e| c.failed(e))
+    })
+}
+
+/// Sends a mesh with per-corner uvs, which keeps uv seams: `uv_indices` holds 3 indices into
+/// the `uv_count` entries of `uvs` (2 floats each) per triangle.
+///
+/// # Safety
+/// As `untangle_set_mesh`; `uv_indices` holds `3 * triangle_count` indices, `uvs`
+/// `2 * uv_count` floats.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_set_mesh_per_corner(
+    c: *mut UntangleClient,
+    vertex_count: usize,
+    triangles: *const u32,
+    uv_indices: *const u32,
+    triangle_count: usize,
+    uvs: *const f32,
+    uv_count: usize,
+) -> i32 {
+    guard(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
+        let c = unsafe { client_mut(c)? };
+        // SAFETY: the caller guarantees 3 * triangle_count indices at each array.
+        let tris = unsafe { chunks::<u32, 3>(triangles, triangle_count, "triangles")? };
+        // SAFETY: as above.
+        let corners = unsafe { chunks::<u32, 3>(uv_indices, triangle_count, "uv_indices")? };
+        // SAFETY: the caller guarantees 2 * uv_count floats at `uvs`.
+        let uvs = unsafe { chunks::<f32, 2>(uvs, uv_count, "uvs")? };
+        c.answer = None;
+        let r = c
+            .live()?
+            .set_mesh_per_corner(vertex_count, tris, corners, uvs);
+        r.map_err(|e| c.failed(e))
+    })
+}
+
+/// Publishes frame `frame` (`positions`: `3 * vertex_count` floats, x y z per vertex, copied
+/// into the shared-memory sample) and waits for its answer. `UNTANGLE_OK`: the corrections are
+/// held until the next call on this client (`untangle_corrections`, `untangle_copy_corrections`,
+/// `untangle_get_report`). `UNTANGLE_ERR_FRAME_REJECTED`: the daemon answered with an error status
+/// (`untangle_get_report` still works, `untangle_result_reason` says why).
+///
+/// # Safety
+/// `c` from `untangle_connect`; `positions` valid for `3 * vertex_count` floats.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_step(
+    c: *mut UntangleClient,
+    frame: u64,
+    positions: *const f32,
+    vertex_count: usize,
+) -> i32 {
+    guard(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
+        let c = unsafe { client_mut(c)? };
+        // SAFETY: the caller guarantees 3 * vertex_count floats at `positions`.
+        let pos = unsafe { chunks::<f32, 3>(positions, vertex_count, "positions")? };
+        c.answer = None;
+        c.sent_at = Instant::now();
+        let r = c.live()?.step(frame, pos);
+        let answer = r.map_err(|e| c.failed(e))?;
+        c.set_answer(answer)
+    })
+}
+
+/// Like `untangle_step`, but `fill(user, positions, vertex_count)` writes the positions
+/// straight into the loaned shared-memory sample (3 floats per vertex, zeroed before the call):
+/// no copy at all.
+///
+/// # Safety
+/// `c` from `untangle_connect`; `fill` must write at most `3 * vertex_count` floats and must not
+/// unwind.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_step_with(
+    c: *mut UntangleClient,
+    frame: u64,
+    fill: UntangleFillFn,
+    user: *mut c_void,
+) -> i32 {
+    guard(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
+        let c = unsafe { client_mut(c)? };
+        let fill = fill.ok_or_else(|| FfiError::bad("fill is NULL"))?;
+        c.answer = None;
+        c.sent_at = Instant::now();
+        let r = c.live()?.step_with(frame, |p| {
+            let flat = p.as_flattened_mut();
+            // SAFETY: `flat` is the loaned sample, 3 * V initialized floats; the caller's
+            // callback writes within it and does not unwind.
+            unsafe { fill(user, flat.as_mut_ptr(), p.len()) }
+        });
+        let answer = r.map_err(|e| c.failed(e))?;
+        c.set_answer(answer)
+    })
+}
+
+/// Writes the numbers of the last answer to `*out`.
+///
+/// # Safety
+/// `c` from `untangle_connect`; `out` valid for a write.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_get_report(
+    c: *const UntangleClient,
+    out: *mut UntangleReport,
+) -> i32 {
+    guard(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
+        let c = unsafe { client_ref(c)? };
+        if out.is_null() {
+            return Err(FfiError::bad("out is NULL"));
+        }
+        let a = c.answer.as_ref().ok_or(FfiError {
+            code: UNTANGLE_ERR_NO_ANSWER,
+            message: "no answer held: step first".into(),
+        })?;
+        let h = a.header();
+        let report = UntangleReport {
+            generation: h.generation,
+            frame: h.frame,
+            status: h.status,
+            vertex_count: a.corrections().len() as u32,
+            intersecting_pairs: h.intersecting_pairs,
+            segments: h.segments,
+            path_counts: h.path_counts,
+            flagged_vertices: h.flagged_vertices,
+            reserved: 0,
+            frames_skipped: h.frames_skipped,
+            timings_ms: h.timings_ms,
+            roundtrip_ms: a
+                .received_at()
+                .saturating_duration_since(c.sent_at)
+                .as_secs_f64()
+                * 1e3,
+        };
+        // SAFETY: `out` is non-null and the caller guarantees it is valid for a write.
+        unsafe { out.write(report) };
+        Ok(())
+    })
+}
+
+/// The corrections of the last answer, in place in shared memory (one per vertex; `*count`
+/// receives how many). Valid until the next call on this client; NULL when none is held.
+///
+/// # Safety
+/// `c` from `untangle_connect`; `count` null or valid for a write.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_corrections(
+    c: *const UntangleClient,
+    count: *mut usize,
+) -> *const UntangleCorrection {
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL).
+        let c = unsafe { c.as_ref() }?;
+        let corr = c.answer.as_ref()?.corrections();
+        Some((corr.as_ptr().cast::<UntangleCorrection>(), corr.len()))
+    }));
+    let (ptr, n) = match r {
+        Ok(Some(x)) => x,
+        _ => (std::ptr::null(), 0),
+    };
+    if !count.is_null() {
+        // SAFETY: non-null, and the caller guarantees it is valid for a write.
+        unsafe { count.write(n) };
+    }
+    ptr
+}
+
+/// Copies the last answer's corrections into the caller's arrays, each optional (NULL: skip):
+/// `forces` and `displacements` get `3 * vertex_count` floats, `flags` `vertex_count` values.
+/// `vertex_count` must be the mesh's.
+///
+/// # Safety
+/// `c` from `untangle_connect`; each non-null array valid for the writes above.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_copy_corrections(
+    c: *const UntangleClient,
+    forces: *mut f32,
+    displacements: *mut f32,
+    flags: *mut u32,
+    vertex_count: usize,
+) -> i32 {
+    guard(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
+        let c = unsafe { client_ref(c)? };
+        let a = c.answer.as_ref().ok_or(FfiError {
+            code: UNTANGLE_ERR_NO_ANSWER,
+            message: "no answer held: step first".into(),
+        })?;
+        let corr = a.corrections();
+        if corr.len() != vertex_count {
+            return Err(FfiError::bad(format!(
+                "the answer holds {} corrections, not {vertex_count}",
+                corr.len()
+            )));
+        }
+        for (ptr, what) in [(forces, "forces"), (displacements, "displacements")] {
+            if ptr.is_null() {
+                continue;
+            }
+            if !ptr.is_aligned() {
+                return Err(FfiError::bad(format!("{what} is not aligned")));
+            }
+            // SAFETY: non-null, aligned, and the caller guarantees 3 * vertex_count floats;
+            // the output does not alias the shared-memory sample (it is read-only to us).
+            let out =
+                unsafe { std::slice::from_raw_parts_mut(ptr.cast::<[f32; 3]>(), vertex_count) };
+            for (o, k) in out.iter_mut().zip(corr) {
+                *o = if what == "forces" {
+                    k.force
+                } else {
+                    k.displacement
+                };
+            }
+        }
+        if !flags.is_null() {
+            if !flags.is_aligned() {
+                return Err(FfiError::bad("flags is not aligned"));
+            }
+            // SAFETY: non-null, aligned, and the caller guarantees vertex_count u32s.
+            let out = unsafe { std::slice::from_raw_parts_mut(flags, vertex_count) };
+            for (o, k) in out.iter_mut().zip(corr) {
+                *o = k.flags;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Why the last answer's status is not ok (empty when it is, or none is held). Valid until the
+/// next call on this client.
+///
+/// # Safety
+/// `c` from `untangle_connect` or NULL.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_result_reason(c: *const UntangleClient) -> *const c_char {
+    // SAFETY: the caller passes a client from untangle_connect (or NULL).
+    match unsafe { c.as_ref() } {
+        Some(c) if c.answer.is_some() => c.reason.as_ptr(),
+        _ => c"".as_ptr(),
+    }
+}
+
+/// The protocol's name of status `code` (`"ok"`, `"non_finite"`, ...); `"unknown"` for a code
+/// from a newer daemon. A static string.
+#[no_mangle]
+pub extern "C" fn untangle_status_name(code: u32) -> *const c_char {
+    const NAMES: [&CStr; 12] = [
+        c"ok",
+        c"bad_magic",
+        c"bad_version",
+        c"unknown_generation",
+        c"vertex_count_mismatch",
+        c"payload_size_mismatch",
+        c"non_finite",
+        c"index_out_of_range",
+        c"mesh_too_large",
+        c"invalid_mesh",
+        c"analysis_failed",
+        c"bad_uv_mode",
+    ];
+    NAMES
+        .get(code as usize)
+        .copied()
+        .unwrap_or(c"unknown")
+        .as_ptr()
+}
+
+/// The message of the last failed call on this thread (empty if none). Valid until the next
+/// failing call on this thread.
+#[no_mangle]
+pub extern "C" fn untangle_last_error() -> *const c_char {
+    LAST_ERROR
+        .try_with(|l| l.borrow().as_ptr())
+        .unwrap_or(c"".as_ptr())
+}
+
+/// Frees a client (NULL is fine), releasing its shared-memory ports.
+///
+/// # Safety
+/// `c` from `untangle_connect`, not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_free(c: *mut UntangleClient) {
+    if c.is_null() {
+        return;
+    }
+    // SAFETY: `c` came from Box::into_raw in untangle_connect and is freed once (caller's contract).
+    let boxed = unsafe { Box::from_raw(c) };
+    // Dropping the ports must not unwind into C.
+    let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+}
