@@ -114,7 +114,7 @@ def run(
     untangle: bool,
     timeout: float = 5.0,
     report_every: int = 50,
-    force_scale: float = 1.0,
+    force_scale: float = 0.03,
     quiet: bool = False,
     model: Optional[mujoco.MjModel] = None,
 ) -> List[Tuple[int, int]]:
@@ -161,7 +161,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--no-untangle", action="store_true", help="do not apply the forces (baseline)")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for each answer")
     p.add_argument("--every", type=int, default=50, help="print every N steps")
-    p.add_argument("--force-scale", type=float, default=1.0, help="multiply the forces by this")
+    p.add_argument(
+        "--force-scale",
+        type=float,
+        default=0.03,
+        help="multiply the daemon's forces by this before applying them (default 0.03: a cloth "
+        "vertex here weighs 0.75 g, while the daemon's default gains give up to 10 force units)",
+    )
     args = p.parse_args(argv)
     if args.steps <= 0:
         p.error("--steps must be positive")
