@@ -15,6 +15,10 @@ from . import wire
 
 _CONNECT_RETRY_S = 0.05
 
+# iceoryx2 warns on stderr that it found no config file (it uses its defaults, as the daemon
+# does); keep its log to errors unless the user chose a level (IOX2_LOG_LEVEL).
+iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
+
 
 class UntangleError(Exception):
     """Base class of the errors this client raises besides ``TimeoutError`` and ``ValueError``."""
