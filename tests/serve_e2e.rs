@@ -543,3 +543,176 @@ fn sparse_corrections_in_recycled_samples_hold_exactly_this_frames_values() {
     shutdown.trigger();
     daemon.join().unwrap().unwrap();
 }
+
+#[test]
+fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
+    let s = session("sigkill");
+    let d = Daemon::start(&s, Some("housekeeping_interval_ms = 50\n"));
+    // Three simulators killed mid-stream: more than the state service's publisher slots (2), so
+    // the third and fourth can only connect if the dead ones were cleaned up.
+    for _ in 0..3 {
+        let mut mock = Command::new(bin())
+            .args([
+                "mock",
+                "--session",
+                &s,
+                "--frames",
+                "100000",
+                "--size",
+                "8",
+                "--json",
+            ])
+            .env("RUST_LOG", "error")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // Let it get going (its first line means its mesh was accepted and a frame answered).
+        let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
+        let mut first = String::new();
+        std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+        assert!(first.contains("\"status\":\"ok\""), "{first}");
+        mock.kill().unwrap();
+        mock.wait().unwrap();
+    }
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "20",
+            "--size",
+            "8",
+            "--json",
+        ])
+        .env("RUST_LOG", "error")
+        .stderr(Stdio::inherit())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
+    assert_eq!(summary["frames"], 20);
+    assert_eq!(summary["bad"], 0);
+    let stats = d.client().stats().unwrap();
+    assert_eq!((stats.meshes_in, stats.bad), (4, 0), "{stats:?}");
+    // A last simulator killed with nobody else starting: the daemon's periodic cleanup (every
+    // 50 ms here) removes its node. (A node being created also cleans up dead nodes, so the
+    // watcher's node exists before the kill and no other node is created until the check.)
+    let mut watcher = d.client();
+    let mut mock = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--frames",
+            "100000",
+            "--size",
+            "8",
+            "--json",
+        ])
+        .env("RUST_LOG", "error")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+    let before = watcher.stats().unwrap().dead_nodes_cleaned;
+    mock.kill().unwrap();
+    mock.wait().unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        let cleaned = watcher.stats().unwrap().dead_nodes_cleaned;
+        if cleaned > before {
+            break;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "the daemon did not clean up the dead simulator"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn two_sessions_side_by_side_do_not_see_each_others_frames() {
+    let (a, b) = (session("side-a"), session("side-b"));
+    let (da, db) = (Daemon::start(&a, None), Daemon::start(&b, None));
+    let (mut ca, mut cb) = (da.client(), db.client());
+    let (tris, uvs, pos) = grid();
+    ca.set_mesh(&tris, &uvs).unwrap();
+    cb.set_mesh(&tris, &uvs).unwrap();
+    for f in 0..10 {
+        assert!(ca.step(f, &pos).unwrap().is_ok());
+    }
+    assert!(cb.step(0, &pos).unwrap().is_ok());
+    let (sa, sb) = (ca.stats().unwrap(), cb.stats().unwrap());
+    assert_eq!((sa.frames_in, sa.meshes_in), (10, 1));
+    assert_eq!((sb.frames_in, sb.meshes_in), (1, 1));
+}
+
+/// Runs the mock against a fresh daemon and returns its per-frame pair counts and summary.
+fn mock_run(name: &str, extra: &[&str]) -> (Vec<u64>, serde_json::Value) {
+    let s = session(name);
+    let _d = Daemon::start(&s, None);
+    let out = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            &s,
+            "--scene",
+            "drape",
+            "--size",
+            "24",
+            "--frames",
+            "600",
+            "--json",
+        ])
+        .args(extra)
+        .env("RUST_LOG", "error")
+        .stderr(Stdio::inherit())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let (summary, frames) = lines.split_last().unwrap();
+    let pairs = frames
+        .iter()
+        .map(|l| l["intersecting_pairs"].as_u64().unwrap())
+        .collect();
+    (pairs, summary.clone())
+}
+
+#[test]
+#[ignore = "needs the response (issue 3, crate::response) in GiaProcessor: run with --ignored once merged"]
+fn with_the_daemon_the_mock_cloth_untangles_and_stays_so_and_without_it_stays_tangled() {
+    let (pairs, summary) = mock_run("untangle", &[]);
+    assert_eq!(summary["bad"], 0);
+    assert!(
+        summary["max_intersecting_pairs"].as_u64().unwrap() > 20,
+        "{summary}"
+    );
+    assert_eq!(summary["final_intersecting_pairs"], 0, "{summary}");
+    assert!(
+        pairs[450..].iter().all(|&p| p == 0),
+        "tangles came back: {:?}",
+        &pairs[450..]
+    );
+
+    let (pairs, summary) = mock_run("baseline", &["--no-untangle"]);
+    assert!(
+        summary["final_intersecting_pairs"].as_u64().unwrap() > 20,
+        "{summary}"
+    );
+    assert!(
+        pairs[450..].iter().all(|&p| p > 0),
+        "the baseline untangled by itself"
+    );
+}
