@@ -384,6 +384,9 @@ class Client:
         # A zero-triangle, zero-uv mesh still needs a one-word sample; the header says 0 words
         # and the daemon answers invalid_mesh (empty) or payload_size_mismatch.
         sample.assume_init().send()
+        # No iceoryx2 object may outlive the exchange in this frame: an exception's traceback
+        # keeps frames alive, and a lingering sample would keep the service from being removed.
+        del sample
         ports.mesh_notify.notify_with_custom_event_id(iox2.EventId.new(wire.MESH_SENT))
         got = self._wait_for(ports, generation, wire.MESH_ACK_FRAME, deadline, "the mesh")
         h, _ = got
@@ -446,6 +449,7 @@ class Client:
         np.copyto(view, pos, casting="same_kind")
         del view
         sample.assume_init().send()
+        del sample  # see set_mesh
         ports.state_notify.notify_with_custom_event_id(iox2.EventId.new(wire.STATE_SENT))
         h, payload = self._wait_for(ports, self._generation, frame, deadline, f"frame {frame}")
         roundtrip_ms = (time.monotonic_ns() - sent_ns) / 1e6

@@ -196,7 +196,7 @@ class QoS:
     # (max_publishers, max_subscribers, history, subscriber buffer, borrowed per subscriber)
     MESH = (2, 2, 0, 2, 1)
     STATE = (2, 2, 0, 2, 2)
-    CORRECTIONS = (1, 4, 0, 4, 1)
+    CORRECTIONS = (1, 4, 0, 4, 2)
     STATS = (1, 4, 1, 2, 1)
     SAFE_OVERFLOW = True
     EVENT_MAX_NOTIFIERS = 8
