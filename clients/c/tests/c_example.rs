@@ -55,11 +55,12 @@ fn session(tag: &str) -> String {
     format!("c-{}-{tag}", std::process::id())
 }
 
-struct Daemon(Child);
+struct Daemon(Option<Child>);
 
 impl Daemon {
     fn start(session: &str) -> Daemon {
-        let child = Command::new(daemon_bin())
+        let bin = daemon_bin();
+        let child = Command::new(&bin)
             .args(["serve", "--session", session])
             .env("RUST_LOG", "warn")
             .stdin(Stdio::null())
@@ -67,23 +68,40 @@ impl Daemon {
             .stderr(Stdio::null())
             .spawn()
             .expect("spawn untangle serve");
+        let mut d = Daemon(Some(child));
         let deadline = Instant::now() + Duration::from_secs(20);
         let opts = untangle_client::ClientOptions::default();
-        while untangle_client::Client::connect(session, opts.clone()).is_err() {
-            assert!(Instant::now() < deadline, "daemon did not come up");
+        while let Err(e) = untangle_client::Client::connect(session, opts.clone()) {
+            if let Some(Ok(Some(status))) = d.0.as_mut().map(|c| c.try_wait()) {
+                panic!("{} exited with {status}", bin.display());
+            }
+            assert!(
+                Instant::now() < deadline,
+                "{} did not open its services: {e} (a binary older than the protocol crate? rebuild it)",
+                bin.display()
+            );
             std::thread::sleep(Duration::from_millis(50));
         }
-        Daemon(child)
+        d
+    }
+}
+
+impl Daemon {
+    fn stop(&mut self) {
+        let Some(mut child) = self.0.take() else {
+            return;
+        };
+        // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot be reused).
+        unsafe {
+            libc::kill(child.id() as i32, libc::SIGTERM);
+        }
+        let _ = child.wait();
     }
 }
 
 impl Drop for Daemon {
     fn drop(&mut self) {
-        // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot be reused).
-        unsafe {
-            libc::kill(self.0.id() as i32, libc::SIGTERM);
-        }
-        let _ = self.0.wait();
+        self.stop();
     }
 }
 
@@ -188,4 +206,136 @@ fn the_header_works_from_cpp_with_the_shared_library() {
         String::from_utf8_lossy(&out.stdout)
     );
     let _ = std::fs::remove_file(&exe);
+}
+
+/// A small grid: (triangles, uvs, positions), flat arrays as the C API takes them.
+fn grid(n: u32) -> (Vec<u32>, Vec<f32>, Vec<f32>) {
+    let (mut tris, mut uvs, mut pos) = (vec![], vec![], vec![]);
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
+            uvs.extend([u, v]);
+            pos.extend([u, v, 0.0]);
+            if i + 1 < n && j + 1 < n {
+                let a = j * n + i;
+                tris.extend([a, a + 1, a + n + 1, a, a + n + 1, a + n]);
+            }
+        }
+    }
+    (tris, uvs, pos)
+}
+
+fn last_error() -> String {
+    // SAFETY: untangle_last_error returns a NUL-terminated string valid until the next failing
+    // call on this thread; it is copied at once.
+    unsafe { std::ffi::CStr::from_ptr(untangle_c::untangle_last_error()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn after_a_daemon_restart_set_mesh_resumes() {
+    use untangle_c::*;
+    let s = session("restart");
+    let (tris, uvs, pos) = grid(6);
+    let (nt, nv) = (tris.len() / 3, uvs.len() / 2);
+    let name = std::ffi::CString::new(s.clone()).unwrap();
+    let mut first = Daemon::start(&s);
+    let mut c: *mut UntangleClient = std::ptr::null_mut();
+    // SAFETY: `name` is NUL-terminated, `c` a valid out pointer; the arrays hold the counts
+    // passed; `c` is used from this thread only and freed once at the end.
+    unsafe {
+        assert_eq!(
+            untangle_connect(name.as_ptr(), 1.0, 0, &mut c),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            untangle_set_mesh(c, tris.as_ptr(), nt, uvs.as_ptr(), nv),
+            UNTANGLE_OK
+        );
+        assert_eq!(
+            untangle_step(c, 1, pos.as_ptr(), nv),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let mut n = 0usize;
+        assert!(!untangle_corrections(c, &mut n).is_null());
+        assert_eq!(n, nv);
+    }
+    first.stop();
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(untangle_step(c, 2, pos.as_ptr(), nv), UNTANGLE_ERR_TIMEOUT);
+        assert!(last_error().contains("no answer"), "{}", last_error());
+    }
+    let _second = Daemon::start(&s);
+    // SAFETY: as above.
+    unsafe {
+        // Reconnected, but the new daemon has no mesh: the client says to send it again.
+        assert_eq!(
+            untangle_step(c, 3, pos.as_ptr(), nv),
+            UNTANGLE_ERR_NO_MESH,
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            untangle_set_mesh(c, tris.as_ptr(), nt, uvs.as_ptr(), nv),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            untangle_step(c, 4, pos.as_ptr(), nv),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let mut report = UntangleReport::default();
+        assert_eq!(untangle_get_report(c, &mut report), UNTANGLE_OK);
+        assert_eq!(
+            (report.frame, report.status, report.vertex_count as usize),
+            (4, 0, nv)
+        );
+        untangle_free(c);
+    }
+}
+
+#[test]
+fn bad_arguments_are_errors_not_crashes() {
+    use untangle_c::*;
+    // SAFETY: every pointer passed is null or valid; the functions must reject the nulls.
+    unsafe {
+        let mut c: *mut UntangleClient = std::ptr::null_mut();
+        assert_eq!(
+            untangle_connect(std::ptr::null(), 1.0, 0, &mut c),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert_eq!(
+            untangle_connect(c"bad/name".as_ptr(), 1.0, 0, &mut c),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert_eq!(
+            untangle_connect(c"x".as_ptr(), f64::NAN, 0, &mut c),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert!(c.is_null());
+        assert_eq!(
+            untangle_step(std::ptr::null_mut(), 0, std::ptr::null(), 0),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert!(last_error().contains("NULL"));
+        assert!(untangle_corrections(std::ptr::null(), std::ptr::null_mut()).is_null());
+        untangle_free(std::ptr::null_mut());
+        let name = std::ffi::CStr::from_ptr(untangle_status_name(6))
+            .to_str()
+            .unwrap();
+        assert_eq!(name, "non_finite");
+        let unknown = std::ffi::CStr::from_ptr(untangle_status_name(4000))
+            .to_str()
+            .unwrap();
+        assert_eq!(unknown, "unknown");
+    }
 }
