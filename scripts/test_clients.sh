@@ -22,6 +22,6 @@ if [[ -z "${UNTANGLE_BIN:-}" ]]; then
 fi
 export UNTANGLE_BIN
 
-python3 -m pip install --quiet --disable-pip-version-check ./clients/python pytest mujoco
+python3 -m pip install --quiet --disable-pip-version-check --root-user-action=ignore ./clients/python pytest mujoco
 cd clients/python
 python3 -m pytest -q tests "$@"

@@ -33,10 +33,10 @@ MODEL_XML = """
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>
     <geom name="floor" type="plane" size="2 2 0.1" rgba="0.6 0.6 0.6 1"/>
-    <geom name="ball" type="sphere" size="{ball}" pos="0 0 {ball}" rgba="0.3 0.5 0.8 1"/>
+    <geom name="ball" type="sphere" size="{ball}" pos="0 0 {ball_z}" rgba="0.3 0.5 0.8 1"/>
     <flexcomp name="cloth" type="grid" count="{n} {n} 1" spacing="{h} {h} {h}"
               pos="{x0} {y0} {height}" euler="0 0 {yaw}" radius="0.004" dim="2" mass="{mass}">
-      <edge equality="true" damping="0.002"/>
+      <edge equality="true" damping="{damping}"/>
       <contact selfcollide="none" condim="3" solref="0.004 1" friction="0.6"/>
     </flexcomp>
   </worldbody>
@@ -52,16 +52,22 @@ def build_model(
     timestep: float = 0.002,
     offset: Tuple[float, float] = (0.12, 0.05),
     yaw: float = 20.0,
+    ball_z: Optional[float] = None,
+    damping: float = 0.002,
 ) -> mujoco.MjModel:
     """The scene: an n x n cloth of side ``size`` at ``height`` above a ball on the floor.
 
     The cloth is off-centre and turned, so it slides off the ball and folds onto itself.
+    ``ball_z`` lifts the ball's centre (default: the ball rests on the floor); ``damping`` is
+    the flex edges' damping.
     """
     xml = MODEL_XML.format(
         n=n,
         h=size / (n - 1),
         height=height,
         ball=ball,
+        ball_z=ball if ball_z is None else ball_z,
+        damping=damping,
         timestep=timestep,
         x0=offset[0],
         y0=offset[1],

@@ -25,13 +25,38 @@ def test_without_untangle_the_dropped_cloth_tangles_and_stays_tangled(daemon: Da
 
 @pytest.mark.xfail(
     strict=True,
-    reason="not reached yet: on the serve branch the daemon's GiaProcessor returns zero forces "
-    "(the response of issue 3 is not wired in); with the response branch merged and wired in, "
-    "the forces lower the pairs in this scene but MuJoCo's selfcollide='none' cloth re-tangles "
-    "(nothing keeps untangled layers apart), so the pairs do not stay at zero",
+    reason="not reached: on the serve branch the daemon returns zero forces (the response of "
+    "issue 3 is not wired into its GiaProcessor). With the response branch merged and wired in "
+    "locally, forces scaled 0.03-0.3 (and displacements applied to qpos) lower the final pairs "
+    "from ~65 to 13-58 in 3000 steps but never to zero: a selfcollide='none' cloth resting in "
+    "layers has nothing that keeps untangled layers apart, so they pass through again",
 )
 def test_with_untangle_the_intersections_go_down_to_zero(daemon: Daemon) -> None:
     history = mujoco_drape.run(daemon.session, 2500, untangle=True, quiet=True)
     pairs = [p for _, p in history]
     assert max(pairs) > 0, "the drop never tangled the cloth: the scene does not test anything"
     assert all(p == 0 for p in pairs[-100:]), f"last pairs: {pairs[-10:]}"
+
+
+def test_the_flex_mesh_and_force_coupling() -> None:
+    import mujoco
+    import numpy as np
+
+    model = mujoco_drape.build_model(n=6)
+    data = mujoco.MjData(model)
+    cloth = mujoco_drape.FlexCloth(model, data)
+    assert cloth.triangles.shape == (2 * 5 * 5, 3) and cloth.uv.shape == (36, 2)
+    # Counter-clockwise in uv, every one.
+    a, b, c = (cloth.uv[cloth.triangles[:, k]] for k in range(3))
+    cross = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
+    assert (cross > 0).all()
+    # The positions are the flex vertices; a force on one vertex body moves that vertex.
+    before = cloth.positions().copy()
+    forces = np.zeros((36, 3), dtype=np.float32)
+    forces[7] = [0.0, 0.0, 1.0]  # far more than its weight
+    cloth.apply_forces(forces)
+    np.testing.assert_array_equal(data.xfrc_applied[cloth.bodies[7], :3], forces[7])
+    for _ in range(20):
+        mujoco.mj_step(model, data)
+    moved = cloth.positions() - before
+    assert moved[7, 2] > 0 > moved[20, 2], "the pushed vertex rises while the others fall"

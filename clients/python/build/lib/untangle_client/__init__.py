@@ -1,0 +1,37 @@
+"""Python client of the ``untangle`` sidecar, which keeps simulated cloth untangled.
+
+Start the daemon (``untangle serve --session demo``), then::
+
+    import untangle_client as uc
+    with uc.Client(session="demo", timeout=2.0) as c:
+        c.set_mesh(triangles, uv)          # (T, 3) integers, (V, 2) floats
+        r = c.step(positions, frame=i)     # (V, 3) floats; waits for this frame's answer
+        r.forces, r.displacements          # (V, 3) float32
+        r.flags                            # (V,) uint32; nonzero = switch CCD off here
+        r.status                           # "ok", or the name of the error
+        r.report                           # path counts, intersecting_pairs, timings_ms
+
+The wire protocol is ``proto/PROTOCOL.md`` of the untangle repository; :mod:`untangle_client.wire`
+holds its types.
+"""
+
+from . import wire
+from .client import (
+    Client,
+    MeshRejectedError,
+    NoDaemonError,
+    ProtocolError,
+    StepResult,
+    UntangleError,
+)
+
+__all__ = [
+    "Client",
+    "MeshRejectedError",
+    "NoDaemonError",
+    "ProtocolError",
+    "StepResult",
+    "UntangleError",
+    "wire",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,225 @@
+"""Wire types of the untangle protocol, version 1 (``proto/PROTOCOL.md``), as ``ctypes`` layouts.
+
+Every structure has the ``#[repr(C)]`` layout of its Rust twin in ``untangle-proto`` and the
+same iceoryx2 type name (``type_name()``), so the services the daemon creates can be opened from
+Python. Sizes are checked at import time.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from typing import Dict, List
+
+import numpy as np
+
+MAGIC: int = 0x47544E55
+"""``b"UNTG"`` read as a little-endian u32: the first four bytes of every header."""
+PROTOCOL_VERSION: int = 1
+MESH_ACK_FRAME: int = 0xFFFF_FFFF_FFFF_FFFF
+"""``frame`` of the corrections sample that answers a mesh."""
+REASON_LEN: int = 128
+PATH_KINDS: List[str] = ["CLOSED", "LL", "BLI", "BLB", "BB", "BI", "II"]
+TIMINGS: List[str] = [
+    "validate",
+    "broad_phase",
+    "narrow_phase",
+    "paths",
+    "regions",
+    "response",
+    "analysis_total",
+    "daemon_total",
+]
+
+UV_PER_VERTEX: int = 0
+UV_PER_CORNER: int = 1
+
+# Event ids (each on one event service).
+MESH_SENT: int = 1
+STATE_SENT: int = 2
+CORRECTIONS_SENT: int = 3
+STATS_REQUEST: int = 4
+STATS_SENT: int = 5
+EVENT_ID_MAX: int = 7
+
+# Flag bits of a vertex correction: any nonzero value means "switch CCD off here".
+FLAG_INSIDE: int = 1 << 0
+FLAG_NEAR_PATH: int = 1 << 1
+FLAG_BOUNDARY_PUSH: int = 1 << 2
+
+STATUS_NAMES: Dict[int, str] = {
+    0: "ok",
+    1: "bad_magic",
+    2: "bad_version",
+    3: "unknown_generation",
+    4: "vertex_count_mismatch",
+    5: "payload_size_mismatch",
+    6: "non_finite",
+    7: "index_out_of_range",
+    8: "mesh_too_large",
+    9: "invalid_mesh",
+    10: "analysis_failed",
+    11: "bad_uv_mode",
+}
+
+
+def status_name(code: int) -> str:
+    """The protocol's name of status ``code``; an unknown code (newer daemon) as its number."""
+    return STATUS_NAMES.get(code, str(code))
+
+
+class MeshHeader(ctypes.Structure):
+    """User header of ``untangle/S/mesh`` (40 bytes)."""
+
+    _fields_ = [
+        ("magic", ctypes.c_uint32),
+        ("version", ctypes.c_uint32),
+        ("generation", ctypes.c_uint64),
+        ("frame", ctypes.c_uint64),
+        ("vertex_count", ctypes.c_uint32),
+        ("triangle_count", ctypes.c_uint32),
+        ("uv_count", ctypes.c_uint32),
+        ("uv_mode", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the daemon registered."""
+        return "untangle::MeshHeader"
+
+
+class StateHeader(ctypes.Structure):
+    """User header of ``untangle/S/state`` (40 bytes)."""
+
+    _fields_ = [
+        ("magic", ctypes.c_uint32),
+        ("version", ctypes.c_uint32),
+        ("generation", ctypes.c_uint64),
+        ("frame", ctypes.c_uint64),
+        ("vertex_count", ctypes.c_uint32),
+        ("sequence", ctypes.c_uint32),
+        ("client_time_ns", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the daemon registered."""
+        return "untangle::StateHeader"
+
+
+class VertexCorrection(ctypes.Structure):
+    """One element of the corrections payload (28 bytes, alignment 4)."""
+
+    _fields_ = [
+        ("force", ctypes.c_float * 3),
+        ("displacement", ctypes.c_float * 3),
+        ("flags", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the daemon registered."""
+        return "untangle::VertexCorrection"
+
+
+class CorrectionsHeader(ctypes.Structure):
+    """User header of ``untangle/S/corrections`` (352 bytes)."""
+
+    _fields_ = [
+        ("magic", ctypes.c_uint32),
+        ("version", ctypes.c_uint32),
+        ("generation", ctypes.c_uint64),
+        ("frame", ctypes.c_uint64),
+        ("status", ctypes.c_uint32),
+        ("vertex_count", ctypes.c_uint32),
+        ("intersecting_pairs", ctypes.c_uint32),
+        ("segments", ctypes.c_uint32),
+        ("path_counts", ctypes.c_uint32 * 8),
+        ("flagged_vertices", ctypes.c_uint32),
+        ("reason_len", ctypes.c_uint32),
+        ("client_time_ns", ctypes.c_uint64),
+        ("frames_skipped", ctypes.c_uint64),
+        ("timings_ms", ctypes.c_float * 8),
+        ("reason", ctypes.c_uint8 * REASON_LEN),
+        ("reserved", ctypes.c_uint64 * 12),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the daemon registered."""
+        return "untangle::CorrectionsHeader"
+
+    def reason_text(self) -> str:
+        """The reason text (lossy on invalid UTF-8)."""
+        n = min(int(self.reason_len), REASON_LEN)
+        return bytes(self.reason[:n]).decode("utf-8", errors="replace")
+
+
+class Stats(ctypes.Structure):
+    """Payload of ``untangle/S/stats`` (96 bytes): the daemon's counters."""
+
+    _fields_ = [
+        ("magic", ctypes.c_uint32),
+        ("version", ctypes.c_uint32),
+        ("generation", ctypes.c_uint64),
+        ("frame", ctypes.c_uint64),
+        ("frames_in", ctypes.c_uint64),
+        ("answered", ctypes.c_uint64),
+        ("skipped", ctypes.c_uint64),
+        ("bad", ctypes.c_uint64),
+        ("meshes_in", ctypes.c_uint64),
+        ("meshes_bad", ctypes.c_uint64),
+        ("dead_nodes_cleaned", ctypes.c_uint64),
+        ("uptime_ms", ctypes.c_uint64),
+        ("reserved", ctypes.c_uint64),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the daemon registered."""
+        return "untangle::Stats"
+
+    def as_dict(self) -> Dict[str, int]:
+        """The counters by name (without magic, version and reserved)."""
+        skip = {"magic", "version", "reserved"}
+        return {name: int(getattr(self, name)) for name, _ in self._fields_ if name not in skip}
+
+
+CORRECTION_DTYPE = np.dtype(
+    [("force", "<f4", (3,)), ("displacement", "<f4", (3,)), ("flags", "<u4")]
+)
+"""numpy twin of :class:`VertexCorrection`."""
+
+
+class QoS:
+    """Quality of service of each service (``proto/src/qos.rs``); opening requires exactly these."""
+
+    # (max_publishers, max_subscribers, history, subscriber buffer, borrowed per subscriber)
+    MESH = (2, 2, 0, 2, 1)
+    STATE = (2, 2, 0, 2, 2)
+    CORRECTIONS = (1, 4, 0, 4, 2)
+    STATS = (1, 4, 1, 2, 1)
+    SAFE_OVERFLOW = True
+    EVENT_MAX_NOTIFIERS = 8
+    EVENT_MAX_LISTENERS = 8
+    EVENT_ID_MAX_VALUE = EVENT_ID_MAX
+
+
+def _check_layouts() -> None:
+    expected = {
+        MeshHeader: (40, 8),
+        StateHeader: (40, 8),
+        VertexCorrection: (28, 4),
+        CorrectionsHeader: (352, 8),
+        Stats: (96, 8),
+    }
+    for t, (size, align) in expected.items():
+        got = (ctypes.sizeof(t), ctypes.alignment(t))
+        if got != (size, align):  # pragma: no cover - a platform whose C layout differs
+            raise ImportError(f"{t.__name__} has size/alignment {got}, the protocol says {(size, align)}")
+    if CorrectionsHeader.timings_ms.offset != 96 or CorrectionsHeader.reason.offset != 128:
+        raise ImportError("CorrectionsHeader field offsets differ from PROTOCOL.md")  # pragma: no cover
+    if CORRECTION_DTYPE.itemsize != 28:
+        raise ImportError("correction dtype is not 28 bytes")  # pragma: no cover
+
+
+_check_layouts()
