@@ -303,6 +303,15 @@ fn status_text(code: u32) -> String {
     Status::from_code(code).map_or_else(|| code.to_string(), |s| s.name().to_string())
 }
 
+/// iceoryx2 warns on stderr that it found no config file (it uses its defaults, as the daemon
+/// does): keep its log to errors unless the user chose a level (`IOX2_LOG_LEVEL`).
+fn quiet_iceoryx2_log() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error)
+    });
+}
+
 /// Connects to the daemon serving `session` (`untangle serve --session NAME`), waiting up to
 /// `timeout_s` seconds for it to appear; `timeout_s` is also how long each later call waits for
 /// an answer. `expected_vertices` sizes the first shared-memory segments (0: a default; they
@@ -318,6 +327,7 @@ pub unsafe extern "C" fn untangle_connect(
     out: *mut *mut UntangleClient,
 ) -> i32 {
     guard(|| {
+        quiet_iceoryx2_log();
         if out.is_null() {
             return Err(FfiError::bad("out is NULL"));
         }
