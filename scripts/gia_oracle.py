@@ -12,8 +12,10 @@ alone this module rebuilds what `untangle analyze` reports, by the rules of the 
   side stays on its copy, the edge side moves across the edge to its other face;
 - a chain is closed, or ends at a loop vertex, or at a boundary edge (the copy holding the edge is
   on the boundary there); the two ends decide the kinds;
-- inside regions: the copies of CLOSED, LL and BB paths cut the mesh along the edges they cross;
-  the smaller side is inside. II paths take their partner BB's region; BI have none.
+- inside regions: a CLOSED, LL or BB path cuts the edges it crosses an odd number of times;
+  walking the mesh's edges (not through its loop vertices), each cut edge changes the side; the
+  smaller side is inside. II paths take their partner BB's region; BI have none. BLI: the
+  paper's disc around the loop vertex, just large enough to hold the nearer end point.
 
 Nothing here shares code with the Rust engine; it is a second implementation to compare against.
 """
@@ -99,6 +101,9 @@ class Oracle:
                 self.edge_faces[(min(a, b), max(a, b))].append(t)
         self.crossings = crossings
         self.problems = []
+        # Set when some inside region is not decided by the rules alone (a tie, or a path
+        # that ties): then inside regions are not compared.
+        self.uncertain = False
         self._segments()
         self._chains()
         self._paths()
@@ -193,6 +198,19 @@ class Oracle:
             labels.append({t: la[t], f_new: la[f_old]})
         return labels
 
+    def _exchanges(self, chain):
+        """Whether a closed chain's copies exchange after one turn."""
+        segs = chain["segs"]
+        if len(segs) < 2:
+            return False
+        a, b = segs[-1], segs[0]
+        ft = self._link(a, b)
+        t = ft[2]
+        la = chain["labels"][-1]
+        f_old = a[0] if a[1] == t else a[1]
+        f_new = b[0] if b[1] == t else b[1]
+        return chain["labels"][0][f_new] != la[f_old]
+
     def _end_copy(self, chain, end, at_start):
         """For a boundary end: the copy on the boundary (the one holding the edge)."""
         _, ft, pair = end
@@ -208,7 +226,13 @@ class Oracle:
         bli_at = defaultdict(list)
         for ci, ch in enumerate(self.chains):
             if ch["closed"]:
-                self._pair(ci, "CLOSED", "CLOSED", None, 0, 0)
+                if self._exchanges(ch):
+                    # Following one copy once around the world loop lands on the other copy:
+                    # one closed parameter-domain path, its own partner.
+                    self.paths.append(Path("CLOSED", parts=[(ci, 0), (ci, 1)]))
+                    self.paths[-1].partner = len(self.paths) - 1
+                else:
+                    self._pair(ci, "CLOSED", "CLOSED", None, 0, 0)
                 continue
             (e0, e1) = ch["ends"]
             k0, k1 = e0[0], e1[0]
@@ -234,15 +258,10 @@ class Oracle:
                 bend = e1 if k0 == "V" else e0
                 bc = self._end_copy(ch, bend, k1 == "V")
                 bli_at[v].append((ci, bc))
+        # CROSS (the engine's documented rule): exactly two BLI chains at one loop vertex are the
+        # two halves of one CROSS path, whatever other chains end there.
         for v, items in bli_at.items():
-            ends_at_v = sum(
-                1
-                for ch in self.chains
-                if not ch["closed"]
-                for e in ch["ends"]
-                if e[0] == "V" and e[1] == v
-            )
-            if len(items) == 2 and ends_at_v == 2:
+            if len(items) == 2:
                 (c0, b0), (c1, b1) = items
                 bb = Path("BB", "CROSS", loop_vertices=[v], boundary_ends=2, parts=[(c0, b0), (c1, b1)])
                 ii = Path("II", "CROSS", loop_vertices=[v], parts=[(c0, 1 - b0), (c1, 1 - b1)])
@@ -269,7 +288,9 @@ class Oracle:
         self.paths += [a, b]
 
     def _cut(self, path):
-        cut = set()
+        """The edges this path crosses an odd number of times (an edge crossed twice, in and out,
+        separates nothing)."""
+        cut, crossings = set(), set()
         for ci, copy in path.parts:
             ch = self.chains[ci]
             for pair, lab in zip(ch["segs"], ch["labels"]):
@@ -279,7 +300,11 @@ class Oracle:
                     e, t = ft[1], ft[2]
                     f = pair[0] if pair[1] == t else pair[1]
                     if lab[f] == copy:
-                        cut.add(e)
+                        crossings.add((e, t))
+        # Each crossing (edge e through triangle t) is shared by the two segments it joins:
+        # count it once.
+        for e, _ in crossings:
+            cut ^= {e}
         return cut
 
     def _end_uvs(self, path):
@@ -317,38 +342,46 @@ class Oracle:
             d = np.linalg.norm(self.UV - self.UV[v], axis=1)
             keep = set(np.nonzero(d < r)[0].tolist())
             self.bli_radius = r
+        # Sides by parity: walking along mesh edges (not through the path's loop vertices),
+        # every cut edge crossed changes the side. Starting from the ends of the cut edges, this
+        # labels the whole piece of cloth the path lies on; a contradiction means the path does
+        # not partition it.
         adj = defaultdict(list)
         for e in self.edge_faces:
-            if e in cut or e[0] in removed or e[1] in removed:
+            if e[0] in removed or e[1] in removed:
                 continue
             if keep is not None and (e[0] not in keep or e[1] not in keep):
                 continue
-            adj[e[0]].append(e[1])
-            adj[e[1]].append(e[0])
-        comp = {}
-        sides = []
-        for e in cut:
-            for s in e:
-                if s in removed or s in comp or (keep is not None and s not in keep):
-                    continue
-                cid = len(sides)
-                members = []
-                dq = deque([s])
-                comp[s] = cid
-                while dq:
-                    x = dq.popleft()
-                    members.append(x)
-                    for y in adj[x]:
-                        if y not in comp:
-                            comp[y] = cid
-                            dq.append(y)
-                sides.append(members)
-        if len(sides) != 2:
-            self.problems.append(f"{path.kind} path cuts its mesh into {len(sides)} sides")
-            return None
-        a, b = sides
+            flip = 1 if e in cut else 0
+            adj[e[0]].append((e[1], flip))
+            adj[e[1]].append((e[0], flip))
+        side = {}
+        consistent = True
+        for e in sorted(cut):
+            s0 = e[0]
+            if s0 in removed or s0 in side or (keep is not None and s0 not in keep):
+                continue
+            side[s0] = 0
+            dq = deque([s0])
+            while dq:
+                x = dq.popleft()
+                for y, flip in adj[x]:
+                    want = side[x] ^ flip
+                    if y not in side:
+                        side[y] = want
+                        dq.append(y)
+                    elif side[y] != want:
+                        consistent = False
+        if not side or not consistent:
+            # Nothing cut, or the sides meet: the path does not partition; no region.
+            return frozenset()
+        a = [v for v, k in side.items() if k == 0]
+        b = [v for v, k in side.items() if k == 1]
         if len(a) == len(b):
+            # The engine breaks ties by vertex numbers; not an independent fact to compare.
             self.problems.append(f"{path.kind} path: both sides have {len(a)} vertices (tie)")
+            self.uncertain |= path.kind != "BLI"
+            return None
         return frozenset(a if len(a) < len(b) else b)
 
     # -- summaries ------------------------------------------------------------------------

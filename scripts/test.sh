@@ -42,10 +42,13 @@ run_check() {
 }
 
 if [ -f scripts/meshlab_check.py ]; then
-    run_check "MeshLab agrees on intersecting faces" python3 scripts/meshlab_check.py --untangle target/release/untangle
+    run_check "MeshLab agrees on intersecting faces" python3 scripts/meshlab_check.py --untangle target/release/untangle --random 40
 fi
 if [ -f scripts/meshlib_contours.py ]; then
-    run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle
+    run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle --random 40
+fi
+if [ -f scripts/meshlab_resolve_check.py ]; then
+    run_check "MeshLab finds nothing left after resolve (forces)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces
 fi
 
 echo

@@ -43,7 +43,7 @@ pub fn run(args: &ServeArgs) -> ExitCode {
         serve::serve(
             &args.session,
             &settings,
-            &mut GiaProcessor::default(),
+            &mut GiaProcessor::new(settings.response.clone()),
             &shutdown,
         )
     };

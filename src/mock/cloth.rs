@@ -30,6 +30,12 @@ pub struct ClothSettings {
     pub sphere: ([f32; 3], f32),
     /// Largest external acceleration applied, per unit of mass (clamps wild forces).
     pub max_external_accel: f32,
+    /// The simulator's scale for the daemon's forces: a vertex is accelerated by
+    /// `force_gain * force / vertex_mass`. The response promises forces of `stiffness` times a
+    /// world distance (capped); how hard to push is the simulator's choice of units. 2 makes the
+    /// default response (stiffness 100, cap 10) win against this cloth's gravity and stretch
+    /// stiffness.
+    pub force_gain: f32,
 }
 
 impl Default for ClothSettings {
@@ -44,6 +50,7 @@ impl Default for ClothSettings {
             repulsion_radius: 0.25,
             sphere: ([0.0, 0.0, 0.0], 0.45),
             max_external_accel: 200.0,
+            force_gain: 2.0,
         }
     }
 }
@@ -126,7 +133,7 @@ impl Cloth {
                 if let Some((forces, _)) = external {
                     if let Some(f) = forces.get(i) {
                         for k in 0..3 {
-                            let x = f[k] * inv_m;
+                            let x = s.force_gain * f[k] * inv_m;
                             a[k] += if x.is_finite() {
                                 x.clamp(-s.max_external_accel, s.max_external_accel)
                             } else {

@@ -118,6 +118,13 @@ pub fn run_mock(
         let rtt = (answer.received_at() - t0).as_secs_f64() * 1e3;
         let h = *answer.header();
         let ok = answer.is_ok();
+        let max_force = answer
+            .corrections()
+            .iter()
+            .map(|c| {
+                (c.force[0] * c.force[0] + c.force[1] * c.force[1] + c.force[2] * c.force[2]).sqrt()
+            })
+            .fold(0.0f32, f32::max);
         if ok && opts.untangle {
             for ((f, g), c) in forces
                 .iter_mut()
@@ -138,6 +145,7 @@ pub fn run_mock(
             flagged_vertices: h.flagged_vertices,
             round_trip_ms: rtt,
             analysis_ms: h.timings_ms[6],
+            max_force,
         };
         drop(answer);
         summary.add(&line, h.frames_skipped);

@@ -9,6 +9,7 @@
 use super::validate_frame::FrameError;
 use crate::gia::{Analysis, Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, Topology};
+use crate::response::{Responder, ResponseSettings};
 use std::time::Instant;
 
 /// What the engine computed for one frame. Buffers are reused between frames.
@@ -127,24 +128,36 @@ impl FrameProcessor for NullProcessor {
     }
 }
 
-/// The engine: exact validation, the incremental GIA, then the response.
-///
-/// NOTE: the response (`crate::response`, issue 3) is not merged yet; until it is, the forces,
-/// displacements and flags are zero and only the analysis report is real.
+/// The engine: exact validation, the incremental GIA, then the response (forces, displacements
+/// and CCD flags, `crate::response`).
 #[derive(Default)]
 pub struct GiaProcessor {
     analyzer: Analyzer,
+    responder: Responder,
+    settings: ResponseSettings,
     out: FrameOutput,
 }
 
+impl GiaProcessor {
+    /// A processor with these response gains.
+    pub fn new(settings: ResponseSettings) -> Self {
+        GiaProcessor {
+            settings,
+            ..GiaProcessor::default()
+        }
+    }
+}
+
 impl FrameProcessor for GiaProcessor {
-    fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {
+    fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology) {
         self.analyzer.reset();
+        self.responder.set_mesh(mesh, topo);
     }
 
     fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError> {
         let t0 = Instant::now();
-        self.out.reset_touched(mesh.vertex_count());
+        let n = mesh.vertex_count();
+        self.out.reset_touched(n);
         validate(mesh)?;
         let t1 = Instant::now();
         let analysis = self.analyzer.run(mesh, topo).map_err(|e| match e {
@@ -153,8 +166,17 @@ impl FrameProcessor for GiaProcessor {
         })?;
         self.out.set_report(&analysis);
         let t2 = Instant::now();
-        // Response: pending issue 3 (zero corrections until it lands). It will fill forces,
-        // displacements and flags, then `collect_touched` (or list what it touched itself).
+        // A clean frame has nothing to correct: the outputs stay zero (and sparse).
+        if !analysis.paths.is_empty() {
+            let r = self
+                .responder
+                .run(mesh, topo, &analysis, &self.settings)
+                .map_err(|e| FrameError::AnalysisFailed(format!("response: {e}")))?;
+            self.out.forces.copy_from_slice(&r.forces);
+            self.out.displacements.copy_from_slice(&r.displacements);
+            self.out.flags.copy_from_slice(&r.flags);
+            self.out.collect_touched();
+        }
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
         self.out.timings_ms[0] = ms(t0, t1);

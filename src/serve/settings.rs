@@ -37,6 +37,8 @@ pub struct ServeSettings {
     pub log_interval_ms: u64,
     /// Vertices expected, to size the corrections segment up front (it grows as needed).
     pub expected_vertices: usize,
+    /// Gains of the response (section `[response]`).
+    pub response: crate::response::ResponseSettings,
 }
 
 impl Default for ServeSettings {
@@ -46,6 +48,7 @@ impl Default for ServeSettings {
             housekeeping_interval_ms: 200,
             log_interval_ms: 5000,
             expected_vertices: 1024,
+            response: crate::response::ResponseSettings::default(),
         }
     }
 }
