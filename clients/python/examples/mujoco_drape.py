@@ -114,24 +114,75 @@ class FlexCloth:
         self.data.xfrc_applied[self.bodies, :3] = forces
 
 
+class Repulsion:
+    """A weak vertex/vertex repulsion: the stand-in for the simulator's own collision handling.
+
+    The paper's coupling assumes a simulator that keeps cloth from passing through itself (CCD)
+    except where the daemon's flags switch that off. MuJoCo's flex self-collision is off here
+    (``selfcollide="none"``, so the cloth tangles at all), so this example pushes apart any two
+    vertices closer than ``radius`` that are not mesh neighbours, with a force growing linearly
+    to ``strength`` times a vertex's weight, and skips every vertex whose flag is nonzero.
+    """
+
+    def __init__(
+        self, cloth: FlexCloth, radius: float, strength: float, vertex_weight: float
+    ) -> None:
+        self.radius = radius
+        self.gain = strength * vertex_weight / radius
+        v = cloth.vnum
+        self.neighbour = np.eye(v, dtype=bool)
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            self.neighbour[cloth.triangles[:, a], cloth.triangles[:, b]] = True
+            self.neighbour[cloth.triangles[:, b], cloth.triangles[:, a]] = True
+
+    def forces(self, positions: np.ndarray, ccd_off: Optional[np.ndarray]) -> np.ndarray:
+        """(V, 3) repulsion forces; vertices with ``ccd_off`` neither push nor are pushed."""
+        p = np.asarray(positions, dtype=np.float64)
+        sq = (p * p).sum(axis=1)
+        d2 = sq[:, None] + sq[None, :] - 2.0 * (p @ p.T)
+        close = (d2 < self.radius * self.radius) & ~self.neighbour
+        if ccd_off is not None and ccd_off.any():
+            close[ccd_off, :] = False
+            close[:, ccd_off] = False
+        i, j = np.nonzero(close)
+        keep = i < j
+        i, j = i[keep], j[keep]
+        out = np.zeros_like(p)
+        if len(i):
+            delta = p[i] - p[j]
+            dist = np.sqrt(np.maximum((delta * delta).sum(axis=1), 1e-18))
+            f = (self.gain * (self.radius - dist) / dist)[:, None] * delta
+            n = len(p)
+            for k in range(3):
+                out[:, k] = np.bincount(i, f[:, k], n) - np.bincount(j, f[:, k], n)
+        return out
+
+
 def run(
     session: str,
     steps: int,
     untangle: bool,
     timeout: float = 5.0,
     report_every: int = 50,
-    force_scale: float = 0.03,
+    force_scale: float = 1.0,
     quiet: bool = False,
     model: Optional[mujoco.MjModel] = None,
+    repulsion: float = 20.0,
 ) -> List[Tuple[int, int]]:
     """Simulates ``steps`` steps; returns ``(step, intersecting pairs)`` for every step.
 
-    With ``untangle`` False the forces are not applied (the positions are still analysed, so
-    the baseline's intersections are counted the same way).
+    With ``untangle`` False the daemon's forces and flags are not used (the positions are still
+    analysed, so the baseline's intersections are counted the same way). ``repulsion`` is the
+    strength of the :class:`Repulsion` in vertex weights (0: none).
     """
     model = model if model is not None else build_model()
     data = mujoco.MjData(model)
     cloth = FlexCloth(model, data)
+    vertex_mass = float(model.body_mass[cloth.bodies].mean())
+    edge = float(np.linalg.norm(cloth.uv[cloth.triangles[:, 0]] - cloth.uv[cloth.triangles[:, 1]], axis=1).min())
+    repel = (
+        Repulsion(cloth, 0.6 * edge, repulsion, vertex_mass * 9.81) if repulsion > 0 else None
+    )
     history: List[Tuple[int, int]] = []
     with uc.Client(session=session, timeout=timeout, expected_vertices=cloth.vnum) as client:
         client.set_mesh(cloth.triangles, cloth.uv)
@@ -142,8 +193,10 @@ def run(
                 raise RuntimeError(f"step {step}: the daemon answered {r.status}: {r.reason}")
             pairs = r.report["intersecting_pairs"]
             history.append((step, pairs))
-            if untangle:
-                cloth.apply_forces(force_scale * r.forces)
+            total = force_scale * r.forces if untangle else np.zeros((cloth.vnum, 3))
+            if repel is not None:
+                total = total + repel.forces(cloth.positions(), (r.flags != 0) if untangle else None)
+            cloth.apply_forces(total)
             mujoco.mj_step(model, data)
             if not quiet and (step % report_every == 0 or step == steps - 1):
                 counts = {k: v for k, v in r.report["path_counts"].items() if v}
@@ -163,16 +216,22 @@ def main(argv: Optional[List[str]] = None) -> int:
     """Command line: ``--session``, ``--steps``, ``--no-untangle``."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--session", default="demo", help="session of `untangle serve` (default demo)")
-    p.add_argument("--steps", type=int, default=1500, help="simulation steps (default 1500)")
+    p.add_argument("--steps", type=int, default=2000, help="simulation steps (default 2000)")
     p.add_argument("--no-untangle", action="store_true", help="do not apply the forces (baseline)")
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for each answer")
     p.add_argument("--every", type=int, default=50, help="print every N steps")
     p.add_argument(
+        "--repulsion",
+        type=float,
+        default=20.0,
+        help="vertex/vertex repulsion (the simulator's collision stand-in, off on flagged "
+        "vertices), in vertex weights; 0 switches it off (default 20)",
+    )
+    p.add_argument(
         "--force-scale",
         type=float,
-        default=0.03,
-        help="multiply the daemon's forces by this before applying them (default 0.03: a cloth "
-        "vertex here weighs 0.75 g, while the daemon's default gains give up to 10 force units)",
+        default=1.0,
+        help="multiply the daemon's forces by this before applying them (default 1)",
     )
     args = p.parse_args(argv)
     if args.steps <= 0:
@@ -185,6 +244,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             timeout=args.timeout,
             report_every=max(1, args.every),
             force_scale=args.force_scale,
+            repulsion=args.repulsion,
         )
     except (TimeoutError, uc.UntangleError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -6,8 +6,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-import pytest
-
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
 import mujoco_drape  # noqa: E402
@@ -23,16 +21,8 @@ def test_without_untangle_the_dropped_cloth_tangles_and_stays_tangled(daemon: Da
     assert all(p > 0 for p in pairs[-200:]), "the baseline untangled by itself"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="not reached: on the serve branch the daemon returns zero forces (the response of "
-    "issue 3 is not wired into its GiaProcessor). With the response branch merged and wired in "
-    "locally, forces scaled 0.03-0.3 (and displacements applied to qpos) lower the final pairs "
-    "from ~65 to 13-58 in 3000 steps but never to zero: a selfcollide='none' cloth resting in "
-    "layers has nothing that keeps untangled layers apart, so they pass through again",
-)
 def test_with_untangle_the_intersections_go_down_to_zero(daemon: Daemon) -> None:
-    history = mujoco_drape.run(daemon.session, 2500, untangle=True, quiet=True)
+    history = mujoco_drape.run(daemon.session, 2000, untangle=True, quiet=True)
     pairs = [p for _, p in history]
     assert max(pairs) > 0, "the drop never tangled the cloth: the scene does not test anything"
     assert all(p == 0 for p in pairs[-100:]), f"last pairs: {pairs[-10:]}"

@@ -289,13 +289,16 @@ class Client:
         """Opens the session's services, retrying until ``deadline`` while they do not exist."""
         if self._ports is not None:
             return self._ports
-        last: Exception = RuntimeError("never tried")
+        last = "never tried"
         while True:
             try:
                 self._ports = _Ports(self.session, self._expected)
                 return self._ports
             except (iox2.PublishSubscribeOpenError, iox2.EventOpenError) as e:
-                last = e
+                # Keep the text only: the exception's traceback holds the frame of the failed
+                # _Ports, whose services opened so far would stay open (and keep a stopped
+                # daemon's session from being created again) until the garbage collector ran.
+                last = f"{type(e).__name__}: {e}"
             if time.monotonic() >= deadline:
                 raise NoDaemonError(
                     f"no daemon serves session {self.session!r} within {self.timeout} s "
