@@ -3,9 +3,11 @@
  * C API (include/untangle.h).
  *
  * Two square sheets start tangled: sheet B is tilted and pierces sheet A. Both fall under
- * gravity onto a sphere (no self-collision in this toy simulator, so nothing else would ever
- * separate them). Every frame the positions go to the daemon, which answers with a force per
- * vertex; the forces are applied, and the frame's intersecting triangle pairs are printed.
+ * gravity onto a sphere. Every frame the positions go to the daemon, which answers with a force
+ * per vertex; the forces are applied, and the frame's intersecting triangle pairs are printed.
+ * This toy has no collision handling of its own (no self-collision, no CCD to switch off), so
+ * it shows the C API's exchange, not an untangled result: the sheets crumple on the sphere and
+ * stay tangled (the Python MuJoCo example, with a collision stand-in, reaches zero).
  *
  *   Terminal 1:  untangle serve --session demo
  *   Terminal 2:  cc -O2 -Iclients/c/include clients/c/examples/drape.c \
@@ -13,7 +15,7 @@
  *                ./drape demo 200
  *
  * Output: one line per frame, `frame F status S pairs P flagged K max_force M`; the last line
- * is `summary first_pairs P0 last_pairs P1 frames N`. Exit 0 when every frame was answered, 1
+ * is `summary first_pairs P0 last_pairs P1 frames N`. A third argument scales the forces. Exit 0 when every frame was answered, 1
  * on an error (the message names it).
  */
 
@@ -42,6 +44,7 @@ typedef struct {
     int edges[V * 4][2];
     float rest[V * 4];
     int edge_count;
+    float gain; /* multiplies the daemon's forces */
 } cloth;
 
 static void add_edge(cloth *c, int a, int b) {
@@ -100,7 +103,7 @@ static void build(cloth *c) {
 static void simulate(cloth *c) {
     for (int v = 0; v < V; v++) {
         for (int k = 0; k < 3; k++) {
-            float a = c->force[v][k] / MASS + (k == 2 ? -9.81f : 0.0f);
+            float a = c->gain * c->force[v][k] / MASS + (k == 2 ? -9.81f : 0.0f);
             float x = c->x[v][k];
             c->x[v][k] += 0.99f * (x - c->prev[v][k]) + a * DT * DT;
             c->prev[v][k] = x;
@@ -138,6 +141,7 @@ int main(int argc, char **argv) {
 
     static cloth c;
     build(&c);
+    c.gain = argc > 3 ? strtof(argv[3], NULL) : 1.0f;
 
     untangle_client *client = NULL;
     if (untangle_connect(session, 5.0, V, &client) != UNTANGLE_OK) {
