@@ -1,0 +1,341 @@
+//! Builds `examples/drape.c` with the system C compiler against the static library, and
+//! `tests/header_check.cpp` with the C++ compiler against the shared library, then runs them
+//! against a real `untangle serve` process.
+//!
+//! The daemon binary is `$UNTANGLE_BIN`, else the first of `untangle` and
+//! `examples/untangle_dev` beside this test's profile directory that has a `serve` command.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn profile_dir() -> PathBuf {
+    // target/<profile>/deps/c_example-<hash>
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().unwrap().parent().unwrap().to_path_buf()
+}
+
+/// A library artifact: cargo leaves them in `deps/` for tests (and copies them up on `build`).
+fn artifact(name: &str) -> PathBuf {
+    let dir = profile_dir();
+    [dir.join("deps").join(name), dir.join(name)]
+        .into_iter()
+        .find(|p| p.exists())
+        .unwrap_or_else(|| panic!("{name} not built in {}", dir.display()))
+}
+
+fn has_serve(bin: &Path) -> bool {
+    Command::new(bin)
+        .args(["serve", "--help"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+fn daemon_bin() -> PathBuf {
+    if let Some(p) = std::env::var_os("UNTANGLE_BIN") {
+        return PathBuf::from(p);
+    }
+    let dir = profile_dir();
+    let candidates = [dir.join("untangle"), dir.join("examples/untangle_dev")];
+    candidates
+        .iter()
+        .find(|p| has_serve(p))
+        .cloned()
+        .unwrap_or_else(|| {
+            panic!(
+                "no daemon binary with a `serve` command among {candidates:?}: build it \
+                 (`cargo build --workspace --all-targets`) or set UNTANGLE_BIN"
+            )
+        })
+}
+
+fn session(tag: &str) -> String {
+    format!("c-{}-{tag}", std::process::id())
+}
+
+struct Daemon(Option<Child>);
+
+impl Daemon {
+    fn start(session: &str) -> Daemon {
+        let bin = daemon_bin();
+        let child = Command::new(&bin)
+            .args(["serve", "--session", session])
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn untangle serve");
+        let mut d = Daemon(Some(child));
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let opts = untangle_client::ClientOptions::default();
+        while let Err(e) = untangle_client::Client::connect(session, opts.clone()) {
+            if let Some(Ok(Some(status))) = d.0.as_mut().map(|c| c.try_wait()) {
+                panic!("{} exited with {status}", bin.display());
+            }
+            assert!(
+                Instant::now() < deadline,
+                "{} did not open its services: {e} (a binary older than the protocol crate? rebuild it)",
+                bin.display()
+            );
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        d
+    }
+}
+
+impl Daemon {
+    fn stop(&mut self) {
+        let Some(mut child) = self.0.take() else {
+            return;
+        };
+        // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot be reused).
+        unsafe {
+            libc::kill(child.id() as i32, libc::SIGTERM);
+        }
+        let _ = child.wait();
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+fn compile(compiler: &str, args: &[&std::ffi::OsStr]) {
+    let out = Command::new(compiler)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("run {compiler}: {e}"));
+    assert!(
+        out.status.success(),
+        "{compiler} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn crate_dir() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_c_example_drapes_tangled_sheets_against_a_real_daemon() {
+    let lib = artifact("libuntangle_c.a");
+    let exe = std::env::temp_dir().join(format!("untangle-drape-{}", std::process::id()));
+    let include = crate_dir().join("include");
+    compile(
+        "cc",
+        &[
+            "-std=c99".as_ref(),
+            "-Wall".as_ref(),
+            "-Wextra".as_ref(),
+            "-Werror".as_ref(),
+            "-I".as_ref(),
+            include.as_os_str(),
+            crate_dir().join("examples/drape.c").as_os_str(),
+            lib.as_os_str(),
+            "-lpthread".as_ref(),
+            "-ldl".as_ref(),
+            "-lm".as_ref(),
+            "-o".as_ref(),
+            exe.as_os_str(),
+        ],
+    );
+
+    // No daemon: a clear error, exit 1.
+    let lonely = session("none");
+    let out = Command::new(&exe).args([&lonely, "5"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no daemon serves session"), "{err}");
+
+    let s = session("drape");
+    let _daemon = Daemon::start(&s);
+    let out = Command::new(&exe).args([&s, "30"]).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "drape failed: {}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let frames: Vec<&str> = stdout.lines().filter(|l| l.starts_with("frame ")).collect();
+    assert_eq!(frames.len(), 30, "{stdout}");
+    assert!(frames.iter().all(|l| l.contains("status ok")), "{stdout}");
+    // The sheets start tangled, and the daemon says so.
+    let first_pairs: u32 = frames[0]
+        .split_whitespace()
+        .skip_while(|w| *w != "pairs")
+        .nth(1)
+        .and_then(|w| w.parse().ok())
+        .expect("pairs on the first frame line");
+    assert!(first_pairs > 0, "{stdout}");
+    let _ = std::fs::remove_file(&exe);
+}
+
+#[test]
+fn the_header_works_from_cpp_with_the_shared_library() {
+    let so = artifact("libuntangle_c.so");
+    let dir = so.parent().unwrap();
+    let exe = std::env::temp_dir().join(format!("untangle-hdr-{}", std::process::id()));
+    let include = crate_dir().join("include");
+    let rpath = format!("-Wl,-rpath,{}", dir.display());
+    compile(
+        "c++",
+        &[
+            "-std=c++11".as_ref(),
+            "-Wall".as_ref(),
+            "-Werror".as_ref(),
+            "-I".as_ref(),
+            include.as_os_str(),
+            crate_dir().join("tests/header_check.cpp").as_os_str(),
+            "-L".as_ref(),
+            dir.as_os_str(),
+            "-luntangle_c".as_ref(),
+            rpath.as_ref(),
+            "-o".as_ref(),
+            exe.as_os_str(),
+        ],
+    );
+    let out = Command::new(&exe).arg(session("cpp")).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let _ = std::fs::remove_file(&exe);
+}
+
+/// A small grid: (triangles, uvs, positions), flat arrays as the C API takes them.
+fn grid(n: u32) -> (Vec<u32>, Vec<f32>, Vec<f32>) {
+    let (mut tris, mut uvs, mut pos) = (vec![], vec![], vec![]);
+    for j in 0..n {
+        for i in 0..n {
+            let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
+            uvs.extend([u, v]);
+            pos.extend([u, v, 0.0]);
+            if i + 1 < n && j + 1 < n {
+                let a = j * n + i;
+                tris.extend([a, a + 1, a + n + 1, a, a + n + 1, a + n]);
+            }
+        }
+    }
+    (tris, uvs, pos)
+}
+
+fn last_error() -> String {
+    // SAFETY: untangle_last_error returns a NUL-terminated string valid until the next failing
+    // call on this thread; it is copied at once.
+    unsafe { std::ffi::CStr::from_ptr(untangle_c::untangle_last_error()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn after_a_daemon_restart_set_mesh_resumes() {
+    use untangle_c::*;
+    let s = session("restart");
+    let (tris, uvs, pos) = grid(6);
+    let (nt, nv) = (tris.len() / 3, uvs.len() / 2);
+    let name = std::ffi::CString::new(s.clone()).unwrap();
+    let mut first = Daemon::start(&s);
+    let mut c: *mut UntangleClient = std::ptr::null_mut();
+    // SAFETY: `name` is NUL-terminated, `c` a valid out pointer; the arrays hold the counts
+    // passed; `c` is used from this thread only and freed once at the end.
+    unsafe {
+        assert_eq!(
+            untangle_connect(name.as_ptr(), 1.0, 0, &mut c),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            untangle_set_mesh(c, tris.as_ptr(), nt, uvs.as_ptr(), nv),
+            UNTANGLE_OK
+        );
+        assert_eq!(
+            untangle_step(c, 1, pos.as_ptr(), nv),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let mut n = 0usize;
+        assert!(!untangle_corrections(c, &mut n).is_null());
+        assert_eq!(n, nv);
+    }
+    first.stop();
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(untangle_step(c, 2, pos.as_ptr(), nv), UNTANGLE_ERR_TIMEOUT);
+        assert!(last_error().contains("no answer"), "{}", last_error());
+    }
+    let _second = Daemon::start(&s);
+    // SAFETY: as above.
+    unsafe {
+        // Reconnected, but the new daemon has no mesh: the client says to send it again.
+        assert_eq!(
+            untangle_step(c, 3, pos.as_ptr(), nv),
+            UNTANGLE_ERR_NO_MESH,
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            untangle_set_mesh(c, tris.as_ptr(), nt, uvs.as_ptr(), nv),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            untangle_step(c, 4, pos.as_ptr(), nv),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let mut report = UntangleReport::default();
+        assert_eq!(untangle_get_report(c, &mut report), UNTANGLE_OK);
+        assert_eq!(
+            (report.frame, report.status, report.vertex_count as usize),
+            (4, 0, nv)
+        );
+        untangle_free(c);
+    }
+}
+
+#[test]
+fn bad_arguments_are_errors_not_crashes() {
+    use untangle_c::*;
+    // SAFETY: every pointer passed is null or valid; the functions must reject the nulls.
+    unsafe {
+        let mut c: *mut UntangleClient = std::ptr::null_mut();
+        assert_eq!(
+            untangle_connect(std::ptr::null(), 1.0, 0, &mut c),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert_eq!(
+            untangle_connect(c"bad/name".as_ptr(), 1.0, 0, &mut c),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert_eq!(
+            untangle_connect(c"x".as_ptr(), f64::NAN, 0, &mut c),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert!(c.is_null());
+        assert_eq!(
+            untangle_step(std::ptr::null_mut(), 0, std::ptr::null(), 0),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert!(last_error().contains("NULL"));
+        assert!(untangle_corrections(std::ptr::null(), std::ptr::null_mut()).is_null());
+        untangle_free(std::ptr::null_mut());
+        let name = std::ffi::CStr::from_ptr(untangle_status_name(6))
+            .to_str()
+            .unwrap();
+        assert_eq!(name, "non_finite");
+        let unknown = std::ffi::CStr::from_ptr(untangle_status_name(4000))
+            .to_str()
+            .unwrap();
+        assert_eq!(unknown, "unknown");
+    }
+}
