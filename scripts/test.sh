@@ -51,6 +51,18 @@ if [ -f scripts/meshlab_resolve_check.py ]; then
     run_check "MeshLab finds nothing left after resolve (forces)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces
 fi
 
+# The Python client against real daemons (pytest; its closing line is printed above ours).
+if [ -f scripts/test_clients.sh ]; then
+    log "python client (pytest)"
+    pyout=$(mktemp)
+    UNTANGLE_BIN="$PWD/target/release/untangle" bash scripts/test_clients.sh 2>&1 | tee "$pyout"
+    pp=$(grep -oE '[0-9]+ passed' "$pyout" | tail -n 1 | grep -oE '[0-9]+' || echo 0)
+    pf=$(grep -oE '[0-9]+ (failed|error)' "$pyout" | tail -n 1 | grep -oE '[0-9]+' || echo 0)
+    [ "${pp:-0}" -gt 0 ] || pf=$((${pf:-0} + 1))
+    passed=$((passed + ${pp:-0}))
+    failed=$((failed + ${pf:-0}))
+fi
+
 echo
 echo "tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]
