@@ -154,6 +154,12 @@ impl Responder {
         &self.targets
     }
 
+    /// The vertices the last frame wrote (every vertex whose force, displacement or flags may be
+    /// nonzero; all others are zero), each once.
+    pub fn touched(&self) -> &[u32] {
+        &self.touched.list
+    }
+
     /// The last frame's response.
     pub fn response(&self) -> &Response {
         &self.response
@@ -763,6 +769,34 @@ mod with_core {
         eprintln!("targets {} issues {:?}", resp.targets, resp.issues);
         assert!(resp.issues.is_empty());
         assert!(resp.targets > 0);
+    }
+
+    /// The daemon copies only `touched()`: it must hold every vertex with a nonzero entry, on
+    /// every scene, and over consecutive frames of one responder (stale entries cleared).
+    #[test]
+    fn touched_lists_every_nonzero_entry() {
+        let mut r = Responder::default();
+        for name in crate::scenes::NAMES {
+            let mesh = crate::scenes::build(name, None).unwrap();
+            let topo = Topology::build(&mesh).unwrap();
+            let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
+            for _ in 0..2 {
+                r.run(&mesh, &topo, &a, &ResponseSettings::default())
+                    .unwrap();
+                let touched: std::collections::HashSet<u32> = r.touched().iter().copied().collect();
+                assert_eq!(touched.len(), r.touched().len(), "{name}: listed twice");
+                let resp = r.response();
+                for v in 0..mesh.vertex_count() {
+                    let nonzero = resp.forces[v] != [0.0; 3]
+                        || resp.displacements[v] != [0.0; 3]
+                        || resp.flags[v] != 0;
+                    assert!(
+                        !nonzero || touched.contains(&(v as u32)),
+                        "{name}: vertex {v} not listed"
+                    );
+                }
+            }
+        }
     }
 }
 

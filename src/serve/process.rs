@@ -169,16 +169,19 @@ impl FrameProcessor for GiaProcessor {
         // A clean frame has nothing to correct: the outputs stay zero (and sparse), and neither
         // the response nor the O(V) copy runs.
         if !analysis.paths.is_empty() {
-            let response = self
-                .responder
+            self.responder
                 .run(mesh, topo, &analysis, &self.settings)
                 .map_err(|e| FrameError::AnalysisFailed(e.to_string()))?;
-            self.out.forces.copy_from_slice(&response.forces);
-            self.out
-                .displacements
-                .copy_from_slice(&response.displacements);
-            self.out.flags.copy_from_slice(&response.flags);
-            self.out.collect_touched();
+            // Copy only what the response wrote (O(touched), not O(V)).
+            let response = self.responder.response();
+            for &v in self.responder.touched() {
+                let i = v as usize;
+                self.out.forces[i] = response.forces[i];
+                self.out.displacements[i] = response.displacements[i];
+                self.out.flags[i] = response.flags[i];
+                self.out.touched.push(v);
+            }
+            self.out.sparse = true;
         }
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
