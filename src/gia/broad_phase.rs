@@ -138,6 +138,7 @@ impl BroadPhase {
             }
         }
         let mut keyed: Vec<(u64, u32)> = (0..n)
+            .into_par_iter()
             .map(|t| {
                 let c = topo.tri_component[t] as usize;
                 let p = centroid(t);
@@ -153,7 +154,8 @@ impl BroadPhase {
                 (((c as u64) << 32) | morton(q(0), q(1)) as u64, t as u32)
             })
             .collect();
-        keyed.sort_unstable();
+        // Keys are unique per triangle (the id breaks ties), so the order is deterministic.
+        keyed.par_sort_unstable();
         self.order = keyed.into_iter().map(|(_, t)| t).collect();
         self.tris = self
             .order
