@@ -16,7 +16,7 @@
 //! The mesh with the fewest intersecting pairs seen is kept and returned (the last one wins
 //! ties, since it has been relaxed more).
 
-use crate::gia::{Analysis, Analyzer, GiaError, PathKind};
+use crate::gia::{Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
 use crate::response::{Responder, ResponseError, ResponseSettings, BOUNDARY_PUSH};
 use serde::Serialize;
@@ -51,35 +51,8 @@ impl Default for ResolveOptions {
     }
 }
 
-/// Path counts by kind, named as the paper names them.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-#[allow(non_snake_case)]
-pub struct KindCounts {
-    pub CLOSED: usize,
-    pub LL: usize,
-    pub BLI: usize,
-    pub BLB: usize,
-    pub BB: usize,
-    pub BI: usize,
-    pub II: usize,
-}
-
-impl KindCounts {
-    /// Counts the paths of `analysis` by kind.
-    pub fn of(analysis: &Analysis) -> Self {
-        let c = analysis.kind_counts();
-        let at = |k: PathKind| c[PathKind::ALL.iter().position(|&x| x == k).unwrap_or(0)];
-        KindCounts {
-            CLOSED: at(PathKind::Closed),
-            LL: at(PathKind::LL),
-            BLI: at(PathKind::BLI),
-            BLB: at(PathKind::BLB),
-            BB: at(PathKind::BB),
-            BI: at(PathKind::BI),
-            II: at(PathKind::II),
-        }
-    }
-}
+/// Path counts by kind, named as the paper names them (the report's).
+pub use crate::io::KindCounts;
 
 /// One iteration, as `--json` prints it.
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -60,7 +60,8 @@ pub struct KindCounts {
 }
 
 impl KindCounts {
-    fn of(a: &Analysis) -> Self {
+    /// Counts the paths of `a` by kind.
+    pub fn of(a: &Analysis) -> Self {
         let mut k = KindCounts::default();
         for p in &a.paths {
             *match p.kind {
