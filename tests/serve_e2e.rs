@@ -785,3 +785,259 @@ fn a_recorded_stream_replays_to_the_same_answers() {
     assert_eq!(replayed[120]["frames"], 120);
     assert_eq!(replayed[120]["bad"], 0);
 }
+
+/// Spawns `untangle serve` without waiting for it (a client holding the session's services makes
+/// `Client::connect` succeed before the daemon is up).
+fn spawn_daemon(session: &str) -> Child {
+    Command::new(bin())
+        .args(["serve", "--session", session])
+        .env("RUST_LOG", "warn")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn untangle serve")
+}
+
+#[test]
+fn a_daemon_killed_mid_stream_is_taken_over_by_a_restarted_one_and_the_client_resumes() {
+    let s = session("restart");
+    let mut d = Daemon::start(&s, None);
+    let timeout = Duration::from_millis(500);
+    let mut client = Client::connect(
+        &s,
+        ClientOptions {
+            timeout,
+            expected_vertices: 9,
+        },
+    )
+    .unwrap();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    // SIGKILL the daemon from another thread while the client steps as fast as it can.
+    let mut child = d.child.take().unwrap();
+    let killer = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(300));
+        child.kill().unwrap();
+        child.wait().unwrap();
+    });
+    let mut answered = 0u64;
+    let mut frame = 0u64;
+    let failure = loop {
+        frame += 1;
+        let t0 = Instant::now();
+        match client.step(frame, &pos) {
+            Ok(a) => {
+                assert!(a.is_ok(), "{}", a.reason());
+                answered += 1;
+            }
+            Err(e) => break (e, t0.elapsed()),
+        }
+        assert!(frame < 10_000_000, "the daemon was never killed");
+    };
+    killer.join().unwrap();
+    assert!(answered > 0, "no frame answered before the kill");
+    match &failure.0 {
+        ClientError::Timeout { .. } => {}
+        other => panic!("expected a timeout, got {other}"),
+    }
+    assert!(
+        failure.1 < timeout + Duration::from_secs(1),
+        "{:?}",
+        failure.1
+    );
+
+    // A new daemon on the same session, while the client still holds every service.
+    let mut restarted = spawn_daemon(&s);
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        match client.set_mesh(&tris, &uvs) {
+            Ok(()) => break,
+            Err(ClientError::Timeout { .. }) if Instant::now() < deadline => {
+                if let Ok(Some(status)) = restarted.try_wait() {
+                    let mut err = String::new();
+                    std::io::Read::read_to_string(restarted.stderr.as_mut().unwrap(), &mut err)
+                        .unwrap();
+                    panic!("the restarted daemon exited ({status}): {err}");
+                }
+            }
+            Err(e) => panic!("the restarted daemon did not take over: {e}"),
+        }
+    }
+    for f in 1..=20 {
+        let a = client.step(frame + f, &pos).unwrap();
+        assert!(a.is_ok(), "{}", a.reason());
+    }
+    let stats = client.stats().unwrap();
+    assert_eq!((stats.meshes_in, stats.frames_in, stats.bad), (1, 20, 0));
+
+    // While it lives, a second daemon on the session refuses to start (it does not steal it).
+    let mut second = spawn_daemon(&s);
+    let status = wait_exit(&mut second, Duration::from_secs(20)).expect("second daemon exits");
+    assert!(!status.success());
+    let mut err = String::new();
+    std::io::Read::read_to_string(second.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert!(err.contains("another daemon"), "{err}");
+    // And the first keeps serving.
+    assert!(client.step(frame + 21, &pos).unwrap().is_ok());
+    sigterm(&restarted);
+    wait_exit(&mut restarted, Duration::from_secs(10)).expect("restarted daemon stops");
+}
+
+/// Resident memory of process `pid` in KiB (VmRSS of /proc/PID/status).
+fn vm_rss_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmRSS in /proc/PID/status")
+}
+
+/// Soak: the mock cloth (size 8) in lockstep with a daemon process for 100,000 frames
+/// (`UNTANGLE_SOAK_FRAMES` for a longer run). Every frame is answered ok, none skipped or bad, and
+/// the daemon's resident memory grows at most 5% after a warm-up of 10,000 frames.
+#[test]
+fn soak_every_frame_is_answered_and_the_daemon_memory_stays_flat() {
+    let frames: u64 = std::env::var("UNTANGLE_SOAK_FRAMES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(100_000)
+        .max(20_000);
+    let warm_up = 10_000u64;
+    let s = session("soak");
+    let d = Daemon::start(&s, None);
+    let pid = d.child.as_ref().unwrap().id();
+    let opts = untangle::mock::MockOptions {
+        session: s.clone(),
+        size: 8,
+        frames,
+        ..Default::default()
+    };
+    let mut rss_warm = 0u64;
+    let mut rss_max = 0u64;
+    let mut not_ok = 0u64;
+    let t0 = Instant::now();
+    let summary = untangle::mock::run_mock(&opts, |line| {
+        if line.status != "ok" {
+            not_ok += 1;
+        }
+        if line.frame == warm_up {
+            rss_warm = vm_rss_kib(pid);
+        }
+        if line.frame > warm_up && line.frame % 10_000 == 0 {
+            rss_max = rss_max.max(vm_rss_kib(pid));
+        }
+    })
+    .unwrap();
+    let elapsed = t0.elapsed();
+    let rss_end = vm_rss_kib(pid);
+    rss_max = rss_max.max(rss_end);
+    let stats = d.client().stats().unwrap();
+    eprintln!(
+        "soak: {frames} frames in {elapsed:?}, daemon VmRSS {rss_warm} KiB after {warm_up} frames, \
+         max {rss_max} KiB after, {rss_end} KiB at the end; stats {stats:?}"
+    );
+    assert_eq!(summary.frames, frames);
+    assert_eq!((not_ok, summary.bad, summary.skipped), (0, 0, 0));
+    assert_eq!(stats.meshes_in, 1);
+    assert_eq!(stats.frames_in, frames, "every frame sent was received");
+    assert_eq!(
+        stats.answered, frames,
+        "every frame received was answered ok"
+    );
+    assert_eq!((stats.skipped, stats.bad, stats.meshes_bad), (0, 0, 0));
+    assert!(rss_warm > 0);
+    assert!(
+        rss_max * 100 <= rss_warm * 105,
+        "daemon memory grew from {rss_warm} KiB to {rss_max} KiB"
+    );
+}
+
+/// Every iceoryx2 file under /dev/shm and iceoryx2's root path (`/tmp/iceoryx2`), with its mode.
+fn iceoryx2_files() -> Vec<(PathBuf, u32)> {
+    use std::os::unix::fs::MetadataExt;
+    fn walk(dir: &std::path::Path, out: &mut Vec<(PathBuf, u32)>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let path = e.path();
+            let Ok(meta) = std::fs::symlink_metadata(&path) else {
+                continue; // removed meanwhile
+            };
+            if meta.is_dir() {
+                walk(&path, out);
+            }
+            out.push((path, meta.mode()));
+        }
+    }
+    let config = Config::global_config();
+    let prefix = config.global.prefix.to_string();
+    let mut out = Vec::new();
+    walk(
+        std::path::Path::new(&config.global.root_path().to_string()),
+        &mut out,
+    );
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        for e in entries.flatten() {
+            if e.file_name().to_string_lossy().starts_with(&prefix) {
+                if let Ok(meta) = std::fs::symlink_metadata(e.path()) {
+                    use std::os::unix::fs::MetadataExt;
+                    out.push((e.path(), meta.mode()));
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_sessions_shared_memory_and_files_are_for_the_owning_user_only() {
+    let before: std::collections::HashSet<PathBuf> =
+        iceoryx2_files().into_iter().map(|(p, _)| p).collect();
+    let s = session("perm");
+    let d = Daemon::start(&s, None);
+    let mut client = d.client();
+    let (tris, uvs, pos) = grid();
+    client.set_mesh(&tris, &uvs).unwrap();
+    assert!(client.step(0, &pos).unwrap().is_ok());
+    let new: Vec<(PathBuf, u32)> = iceoryx2_files()
+        .into_iter()
+        .filter(|(p, _)| !before.contains(p))
+        .collect();
+    let shm = new
+        .iter()
+        .filter(|(p, _)| p.starts_with("/dev/shm"))
+        .count();
+    assert!(
+        shm >= 10,
+        "the session's shared memory was not found: {new:?}"
+    );
+    // SAFETY: geteuid(2) has no preconditions.
+    let uid = unsafe { libc::geteuid() };
+    // iceoryx2's machine-wide node counter (16 bytes, no session data) is world-writable by
+    // design, so that every user's nodes can draw ids from it; it is the one exception.
+    let global_mgmt = Config::global_config()
+        .global
+        .node
+        .global_mgmt_suffix
+        .to_string();
+    for (path, mode) in &new {
+        if path.to_string_lossy().ends_with(&global_mgmt) {
+            continue;
+        }
+        let meta = match std::fs::symlink_metadata(path) {
+            Ok(m) => m,
+            Err(_) => continue, // another test's file, removed meanwhile
+        };
+        use std::os::unix::fs::MetadataExt;
+        assert_eq!(meta.uid(), uid, "{} is not ours", path.display());
+        if meta.is_dir() {
+            // Directories: only the owner may create or remove entries in them.
+            assert_eq!(mode & 0o022, 0, "{} is {:o}", path.display(), mode & 0o777);
+        } else {
+            assert_eq!(mode & 0o077, 0, "{} is {:o}", path.display(), mode & 0o777);
+        }
+    }
+}

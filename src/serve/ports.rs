@@ -1,5 +1,13 @@
 //! The daemon's iceoryx2 services and ports: it creates every service of its session (with the
 //! QoS of `untangle_proto::qos`) and holds one port on each.
+//!
+//! Restart takeover: a daemon killed (SIGKILL) while a client still holds the session's ports
+//! leaves the services alive (the client's node keeps them). The services are therefore opened
+//! when they exist (`open_or_create`, same QoS, so a mismatch fails), after the dead daemon's
+//! node and ports were removed (`try_cleanup_dead_nodes` in `serve`). The corrections and stats
+//! services admit one publisher each, so a second daemon while the first is alive fails to
+//! create its corrections publisher and stops with [`ServeError::Create`]: only a dead daemon is
+//! taken over.
 
 use super::ServeError;
 use iceoryx2::port::listener::Listener;
@@ -33,7 +41,9 @@ pub struct DaemonPorts {
 }
 
 impl DaemonPorts {
-    /// Creates the session's services. Fails if they exist (another daemon serves the session).
+    /// Creates the session's services, or opens them when a client still holds them after the
+    /// previous daemon died. Fails if another daemon is alive (the corrections publisher slot is
+    /// taken).
     pub fn create(
         node: &Node<ipc::Service>,
         names: &ServiceNames,
@@ -44,11 +54,18 @@ impl DaemonPorts {
         };
         let exists = |name: &str| {
             let name = name.to_string();
-            move |e: iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError| {
+            move |e: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError| {
                 ServeError::Create {
                     service: name,
                     detail: format!("{e:?}"),
                 }
+            }
+        };
+        let taken = |name: &str| {
+            let name = name.to_string();
+            move |e: iceoryx2::port::publisher::PublisherCreateError| ServeError::Create {
+                service: name,
+                detail: format!("publisher: {e:?} (another daemon holds it)"),
             }
         };
         let event = |name: &str| -> Result<_, ServeError> {
@@ -57,7 +74,7 @@ impl DaemonPorts {
                 .max_notifiers(qos::event::MAX_NOTIFIERS)
                 .max_listeners(qos::event::MAX_LISTENERS)
                 .event_id_max_value(qos::event::EVENT_ID_MAX_VALUE)
-                .create()
+                .open_or_create()
                 .map_err(|e| ServeError::Create {
                     service: format!("{name} (event)"),
                     detail: format!("{e:?}"),
@@ -73,7 +90,7 @@ impl DaemonPorts {
             .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
             .subscriber_max_borrowed_samples(qos::mesh::SUBSCRIBER_MAX_BORROWED_SAMPLES)
             .enable_safe_overflow(qos::mesh::ENABLE_SAFE_OVERFLOW)
-            .create()
+            .open_or_create()
             .map_err(exists(&names.mesh))?;
         let state_svc = node
             .service_builder(&sname(&names.state)?)
@@ -85,7 +102,7 @@ impl DaemonPorts {
             .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
             .subscriber_max_borrowed_samples(qos::state::SUBSCRIBER_MAX_BORROWED_SAMPLES)
             .enable_safe_overflow(qos::state::ENABLE_SAFE_OVERFLOW)
-            .create()
+            .open_or_create()
             .map_err(exists(&names.state))?;
         let corr_svc = node
             .service_builder(&sname(&names.corrections)?)
@@ -97,7 +114,7 @@ impl DaemonPorts {
             .subscriber_max_buffer_size(qos::corrections::SUBSCRIBER_MAX_BUFFER_SIZE)
             .subscriber_max_borrowed_samples(qos::corrections::SUBSCRIBER_MAX_BORROWED_SAMPLES)
             .enable_safe_overflow(qos::corrections::ENABLE_SAFE_OVERFLOW)
-            .create()
+            .open_or_create()
             .map_err(exists(&names.corrections))?;
         let stats_svc = node
             .service_builder(&sname(&names.stats)?)
@@ -108,9 +125,22 @@ impl DaemonPorts {
             .subscriber_max_buffer_size(qos::stats::SUBSCRIBER_MAX_BUFFER_SIZE)
             .subscriber_max_borrowed_samples(qos::stats::SUBSCRIBER_MAX_BORROWED_SAMPLES)
             .enable_safe_overflow(qos::stats::ENABLE_SAFE_OVERFLOW)
-            .create()
+            .open_or_create()
             .map_err(exists(&names.stats))?;
 
+        // The single-publisher ports first: they fail when another daemon is alive.
+        let corr_pub = corr_svc
+            .publisher_builder()
+            .initial_max_slice_len(expected_vertices.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_samples(1)
+            .create()
+            .map_err(taken(&names.corrections))?;
+        let stats_pub = stats_svc
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(taken(&names.stats))?;
         let mesh_sub = mesh_svc
             .subscriber_builder()
             .create()
@@ -119,18 +149,6 @@ impl DaemonPorts {
             .subscriber_builder()
             .create()
             .map_err(ipc_err("state subscriber"))?;
-        let corr_pub = corr_svc
-            .publisher_builder()
-            .initial_max_slice_len(expected_vertices.max(1))
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
-            .max_loaned_samples(1)
-            .create()
-            .map_err(ipc_err("corrections publisher"))?;
-        let stats_pub = stats_svc
-            .publisher_builder()
-            .max_loaned_samples(1)
-            .create()
-            .map_err(ipc_err("stats publisher"))?;
         let mesh_listen = event(&names.mesh)?
             .listener_builder()
             .create()
