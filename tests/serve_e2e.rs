@@ -61,8 +61,12 @@ struct Daemon {
 
 impl Daemon {
     fn start(session: &str, config: Option<&str>) -> Daemon {
+        Daemon::start_with(session, config, &[])
+    }
+
+    fn start_with(session: &str, config: Option<&str>, extra: &[&str]) -> Daemon {
         let mut cmd = Command::new(bin());
-        cmd.args(["serve", "--session", session]);
+        cmd.args(["serve", "--session", session]).args(extra);
         if let Some(text) = config {
             let path = std::env::temp_dir().join(format!("{session}.toml"));
             std::fs::write(&path, text).unwrap();
@@ -894,9 +898,15 @@ fn vm_rss_kib(pid: u32) -> u64 {
         .expect("VmRSS in /proc/PID/status")
 }
 
-/// Soak: the mock cloth (size 8) in lockstep with a daemon process for 100,000 frames
-/// (`UNTANGLE_SOAK_FRAMES` for a longer run). Every frame is answered ok, none skipped or bad, and
-/// the daemon's resident memory grows at most 5% after a warm-up of 10,000 frames.
+/// Soak: a Rust client in lockstep with a daemon process (with its analysis) for 100,000 frames
+/// of an 8 x 8 vertex sheet that waves without touching itself (`UNTANGLE_SOAK_FRAMES` for a
+/// longer run). Every frame is answered ok with its own frame number (none lost, none skipped or
+/// bad), and the daemon's resident memory grows at most 5% after a warm-up of 10,000 frames.
+///
+/// The bundled mock cloth is not used here: its own simulation takes ~1.3 ms a frame and it
+/// crumples to ~1,000 intersecting pairs, so 100,000 of its frames take minutes. The longer run
+/// with it: `untangle serve --session soak & untangle mock --session soak --size 8 --frames
+/// 1000000 --json | tail -1` (its summary reports skipped and bad; `ps -o rss` the daemon).
 #[test]
 fn soak_every_frame_is_answered_and_the_daemon_memory_stays_flat() {
     let frames: u64 = std::env::var("UNTANGLE_SOAK_FRAMES")
@@ -908,38 +918,55 @@ fn soak_every_frame_is_answered_and_the_daemon_memory_stays_flat() {
     let s = session("soak");
     let d = Daemon::start(&s, None);
     let pid = d.child.as_ref().unwrap().id();
-    let opts = untangle::mock::MockOptions {
-        session: s.clone(),
-        size: 8,
-        frames,
-        ..Default::default()
-    };
-    let mut rss_warm = 0u64;
-    let mut rss_max = 0u64;
-    let mut not_ok = 0u64;
+    let n = 8u32;
+    let mut tris = Vec::new();
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = j * n + i;
+            tris.push([a, a + 1, a + n + 1]);
+            tris.push([a, a + n + 1, a + n]);
+        }
+    }
+    let nv = (n * n) as usize;
+    let uvs: Vec<[f32; 2]> = (0..nv)
+        .map(|k| [(k % 8) as f32 / 7.0, (k / 8) as f32 / 7.0])
+        .collect();
+    let mut client = Client::connect(
+        &s,
+        ClientOptions {
+            timeout: Duration::from_secs(5),
+            expected_vertices: nv,
+        },
+    )
+    .unwrap();
+    client.set_mesh(&tris, &uvs).unwrap();
+    let mut pos = vec![[0.0f32; 3]; nv];
+    let (mut rss_warm, mut rss_max) = (0u64, 0u64);
     let t0 = Instant::now();
-    let summary = untangle::mock::run_mock(&opts, |line| {
-        if line.status != "ok" {
-            not_ok += 1;
+    for f in 0..frames {
+        let phase = (f % 1000) as f32 * 0.00628;
+        for (k, p) in pos.iter_mut().enumerate() {
+            let (x, y) = ((k % 8) as f32, (k / 8) as f32);
+            *p = [x, y, 0.2 * (x * 0.5 + phase).sin()];
         }
-        if line.frame == warm_up {
+        let a = client.step(f, &pos).unwrap();
+        assert!(a.is_ok(), "frame {f}: {}", a.reason());
+        assert_eq!(a.header().frame, f, "frame {f} was not answered");
+        drop(a);
+        if f == warm_up {
             rss_warm = vm_rss_kib(pid);
-        }
-        if line.frame > warm_up && line.frame % 10_000 == 0 {
+        } else if f > warm_up && f % 10_000 == 0 {
             rss_max = rss_max.max(vm_rss_kib(pid));
         }
-    })
-    .unwrap();
+    }
     let elapsed = t0.elapsed();
     let rss_end = vm_rss_kib(pid);
     rss_max = rss_max.max(rss_end);
-    let stats = d.client().stats().unwrap();
+    let stats = client.stats().unwrap();
     eprintln!(
         "soak: {frames} frames in {elapsed:?}, daemon VmRSS {rss_warm} KiB after {warm_up} frames, \
          max {rss_max} KiB after, {rss_end} KiB at the end; stats {stats:?}"
     );
-    assert_eq!(summary.frames, frames);
-    assert_eq!((not_ok, summary.bad, summary.skipped), (0, 0, 0));
     assert_eq!(stats.meshes_in, 1);
     assert_eq!(stats.frames_in, frames, "every frame sent was received");
     assert_eq!(
