@@ -2,9 +2,13 @@
 //!
 //! ```sh
 //! cargo run --release --example analyze_timing -- sheet.obj 20
+//! cargo run --release --example analyze_timing -- sheet.obj 20 --incremental
 //! ```
 //!
-//! Prints the median frame's total and its broad, narrow, paths and regions times in ms.
+//! Prints the median frame's total and its broad, narrow, paths and regions times in ms. With
+//! `--incremental`, each run first moves a patch of about 5% of the vertices (those nearest the
+//! middle vertex of the upper half, as `benches/gia_table.rs` does) and runs the incremental
+//! [`untangle::gia::Analyzer::run`].
 
 use std::path::Path;
 
@@ -19,7 +23,8 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(20)
         .max(1);
-    let (mesh, topo) = match untangle::io::load_mesh(Path::new(&path)) {
+    let incremental = std::env::args().any(|a| a == "--incremental");
+    let (mut mesh, topo) = match untangle::io::load_mesh(Path::new(&path)) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("error: {e}");
@@ -27,9 +32,25 @@ fn main() {
         }
     };
     let mut analyzer = untangle::gia::Analyzer::default();
+    let patch = patch(&mesh.positions);
+    if incremental {
+        if let Err(e) = analyzer.run(&mesh, &topo) {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    }
     let mut frames = Vec::with_capacity(runs);
-    for _ in 0..runs {
-        match analyzer.run_full(&mesh, &topo) {
+    for f in 0..runs {
+        let result = if incremental {
+            let dz = if f % 2 == 0 { 1e-4 } else { -1e-4 };
+            for &i in &patch {
+                mesh.positions[i][2] += dz;
+            }
+            analyzer.run(&mesh, &topo)
+        } else {
+            analyzer.run_full(&mesh, &topo)
+        };
+        match result {
             Ok(a) => frames.push(a.timings),
             Err(e) => {
                 eprintln!("error: {e}");
@@ -39,8 +60,35 @@ fn main() {
     }
     frames.sort_by(|a, b| a.total.total_cmp(&b.total));
     let t = frames[frames.len() / 2];
+    if incremental {
+        println!("moved triangles a frame: {}", analyzer.moved_triangles());
+    }
     println!(
         "median of {runs}: total {:.2} ms (broad {:.2}, narrow {:.2}, paths {:.2}, regions {:.2})",
         t.total, t.broad, t.narrow, t.paths, t.regions
     );
+}
+
+/// The twentieth of the vertices above z = 0 nearest (in x, y) that half's middle vertex.
+fn patch(positions: &[[f64; 3]]) -> Vec<usize> {
+    let upper: Vec<usize> = (0..positions.len())
+        .filter(|&i| positions[i][2] > 0.0)
+        .collect();
+    let Some(&mid) = upper.get(upper.len() / 2) else {
+        return Vec::new();
+    };
+    let c = positions[mid];
+    let mut by_distance: Vec<(f64, usize)> = upper
+        .iter()
+        .map(|&i| {
+            let p = positions[i];
+            ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2), i)
+        })
+        .collect();
+    by_distance.sort_by(|a, b| a.0.total_cmp(&b.0));
+    by_distance
+        .iter()
+        .take(positions.len() / 20)
+        .map(|&(_, i)| i)
+        .collect()
 }

@@ -171,3 +171,55 @@ fn incremental_runs_equal_full_runs_on_a_moving_tangle() {
     }
     assert!(seen_kinds > 0, "the bump must cut through at some frame");
 }
+
+#[test]
+fn incremental_runs_equal_full_runs_when_one_tangle_moves_and_the_others_stay() {
+    use untangle::gia::{Analysis, Analyzer};
+    use untangle::mesh::Topology;
+    let strip = |a: &Analysis| {
+        let mut a = a.clone();
+        a.timings = Default::default();
+        a
+    };
+    // The benchmark sheet: a patch around the middle of the flap breathes up and down (and
+    // deepens), the rest of the sheet and its tangles stay put.
+    let mut m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let upper: Vec<usize> = (0..m.vertex_count())
+        .filter(|&i| m.positions[i][2] > 0.0)
+        .collect();
+    let c = m.positions[upper[upper.len() / 2]];
+    let patch: Vec<usize> = upper
+        .iter()
+        .copied()
+        .filter(|&i| {
+            let p = m.positions[i];
+            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) < 0.04
+        })
+        .collect();
+    assert!(!patch.is_empty());
+    let mut inc = Analyzer::default();
+    let (mut reused, mut regions) = (0, 0);
+    for frame in 0..10 {
+        let dz = if frame % 2 == 0 { 0.002 } else { -0.001 } * frame as f64;
+        for &i in &patch {
+            m.positions[i][2] += dz;
+        }
+        let a = inc.run(&m, &topo).unwrap();
+        let full = Analyzer::default().run_full(&m, &topo).unwrap();
+        assert_eq!(strip(&a), strip(&full), "frame {frame}");
+        if frame > 0 {
+            reused += inc.reused_regions();
+        }
+        regions += a
+            .paths
+            .iter()
+            .filter(|p| !p.inside_vertices.is_empty())
+            .count();
+    }
+    assert!(regions > 0, "the sheet must have inside regions");
+    assert!(
+        reused > 0,
+        "the tangles away from the patch keep their regions"
+    );
+}

@@ -51,6 +51,7 @@ pub struct Analyzer {
     touched: Vec<bool>,
     segments: Vec<Segment>,
     fresh: Vec<Segment>,
+    regions: regions::RegionCache,
     has_previous: bool,
 }
 
@@ -60,6 +61,7 @@ impl Analyzer {
         self.broad.reset();
         self.has_previous = false;
         self.segments.clear();
+        self.regions.clear();
     }
 
     /// Analyses `mesh` (validated, with topology `topo`), reusing what did not move since the last
@@ -71,6 +73,12 @@ impl Analyzer {
     /// Analyses `mesh` from scratch (the tree is still reused).
     pub fn run_full(&mut self, mesh: &Mesh, topo: &Topology) -> Result<Analysis, GiaError> {
         self.analyse(mesh, topo, false)
+    }
+
+    /// Number of paths of the last run whose inside region was taken from the previous frame
+    /// (their course over the mesh did not change); 0 after a full run.
+    pub fn reused_regions(&self) -> usize {
+        self.regions.reused
     }
 
     /// Number of triangles that moved in the last incremental run (all of them after a full one).
@@ -127,7 +135,11 @@ impl Analyzer {
         self.broad
             .candidates(mesh, topo, &self.flat, moved, &mut self.candidates);
         let t1 = Instant::now();
-        tri_tri::triangle_planes(mesh, &mut self.planes);
+        if incremental && self.planes.len() == n {
+            tri_tri::update_triangle_planes(mesh, &self.moved_tri, &mut self.planes);
+        } else {
+            tri_tri::triangle_planes(mesh, &mut self.planes);
+        }
         let ctx = NarrowContext {
             mesh,
             topo,
@@ -150,7 +162,7 @@ impl Analyzer {
         let chains = chains::assemble(topo, segments)?;
         let mut paths = classify::classify(mesh, topo, segments, &chains);
         let t3 = Instant::now();
-        regions::inside_regions(mesh, topo, &mut paths);
+        regions::inside_regions_reusing(mesh, topo, &mut paths, &mut self.regions, incremental);
         let t4 = Instant::now();
         let mut intersecting_pairs: Vec<[u32; 2]> = segments.iter().map(|s| s.tris).collect();
         intersecting_pairs.dedup();

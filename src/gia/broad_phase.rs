@@ -235,11 +235,26 @@ impl BroadPhase {
         let Some(bvh) = &self.bvh else { return };
         let boxes = &self.boxes;
 
-        let mut pairs = bvh.traverse_bvtt_single_tree_parallel::<false>();
-        pairs.extend((0..nc as u32).map(|c| (c, c)));
-        if moved.is_some() {
-            pairs.retain(|&(a, b)| cluster_moved[a as usize] || cluster_moved[b as usize]);
-        }
+        let pairs: Vec<(u32, u32)> = if moved.is_some() {
+            // Only pairs with a moved cluster matter: query the tree with each moved cluster's
+            // box instead of traversing it against itself. A pair of two moved clusters is
+            // found from both; the lower id keeps it.
+            let cboxes = &self.cluster_aabbs;
+            (0..nc as u32)
+                .into_par_iter()
+                .filter(|&c| cluster_moved[c as usize])
+                .flat_map_iter(|c| {
+                    bvh.intersect_aabb(&cboxes[c as usize])
+                        .filter(move |&d| d != c && (!cluster_moved[d as usize] || c < d))
+                        .map(move |d| (c, d))
+                        .chain(std::iter::once((c, c)))
+                })
+                .collect()
+        } else {
+            let mut all = bvh.traverse_bvtt_single_tree_parallel::<false>();
+            all.extend((0..nc as u32).map(|c| (c, c)));
+            all
+        };
         let tris = &self.tris;
         // Whether a pair sharing vertices may still cross: not when it shares an edge, nor when
         // it shares a single vertex whose fan is flat.

@@ -26,23 +26,92 @@ use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
 use std::collections::VecDeque;
 
-/// Fills `inside_vertices` of every path.
-pub(crate) fn inside_regions(mesh: &Mesh, topo: &Topology, paths: &mut [Path]) {
+/// Last frame's regions by path signature, for an incremental analysis of one mesh generation.
+///
+/// A region depends only on the path's combinatorial course (the features and triangles of its
+/// points, its loop vertices) and the topology, and for BLI paths also on the uvs of its ends and
+/// loop vertex (the disc): [`signature`] records exactly these. A path whose signature equals one
+/// of last frame's gets that path's region without a new fill; the result is the same as a fresh
+/// computation.
+#[derive(Default)]
+pub(crate) struct RegionCache {
+    regions: FxHashMap<Vec<u64>, Vec<u32>>,
+    /// Paths of the last call whose region came from the cache.
+    pub(crate) reused: usize,
+}
+
+impl RegionCache {
+    pub(crate) fn clear(&mut self) {
+        self.regions.clear();
+        self.reused = 0;
+    }
+}
+
+/// Everything [`partition`] and [`bli_region`] read from a path, as words.
+fn signature(p: &Path) -> Vec<u64> {
+    let mut key = Vec::with_capacity(3 * p.points.len() + p.segment_tris.len() + 4);
+    key.push(p.kind as u64);
+    key.push(u64::from(p.closed));
+    key.push(p.points.len() as u64);
+    let bli = matches!(p.kind, PathKind::BLI | PathKind::BLB);
+    for (i, pt) in p.points.iter().enumerate() {
+        match pt.feature {
+            Feature::EdgeFace { edge, face } => {
+                key.push(u64::from(edge) << 32 | u64::from(face));
+            }
+            Feature::Vertex(v) => key.push(1 << 63 | u64::from(v)),
+        }
+        key.push(u64::from(pt.tri));
+        let end = i == 0 || i + 1 == p.points.len();
+        if bli && (end || matches!(pt.feature, Feature::Vertex(_))) {
+            key.push(pt.uv[0].to_bits());
+            key.push(pt.uv[1].to_bits());
+        }
+    }
+    key.extend(p.segment_tris.iter().map(|&t| u64::from(t)));
+    key.push(u64::MAX);
+    key.extend(p.loop_vertices.iter().map(|&v| u64::from(v)));
+    key
+}
+
+/// Fills `inside_vertices` of every path, taking the regions of paths unchanged since the last
+/// call from `cache` when `reuse` is set; the cache is refilled with this call's regions.
+pub(crate) fn inside_regions_reusing(
+    mesh: &Mesh,
+    topo: &Topology,
+    paths: &mut [Path],
+    cache: &mut RegionCache,
+    reuse: bool,
+) {
     let need_uv = paths.iter().any(|p| p.kind == PathKind::BLI);
     let vuv = if need_uv {
         mesh.vertex_uvs()
     } else {
         Vec::new()
     };
-    let regions: Vec<Vec<u32>> = paths
+    let old = &cache.regions;
+    let regions: Vec<(Vec<u64>, Vec<u32>, bool)> = paths
         .par_iter()
-        .map(|p| match p.kind {
-            PathKind::Closed | PathKind::LL | PathKind::BB => partition(mesh, topo, p, None),
-            PathKind::BLI | PathKind::BLB => bli_region(mesh, topo, p, &vuv),
-            _ => Vec::new(),
+        .map(|p| {
+            let key = signature(p);
+            if reuse {
+                if let Some(r) = old.get(&key) {
+                    return (key, r.clone(), true);
+                }
+            }
+            let r = match p.kind {
+                PathKind::Closed | PathKind::LL | PathKind::BB => partition(mesh, topo, p, None),
+                PathKind::BLI | PathKind::BLB => bli_region(mesh, topo, p, &vuv),
+                _ => Vec::new(),
+            };
+            (key, r, false)
         })
         .collect();
-    for (p, r) in paths.iter_mut().zip(regions) {
+    cache.regions.clear();
+    cache.reused = 0;
+    for (p, (key, r, reused)) in paths.iter_mut().zip(regions) {
+        cache.reused += usize::from(reused);
+        cache.regions.insert(key, r.clone());
         p.inside_vertices = r;
     }
     for i in 0..paths.len() {

@@ -42,6 +42,20 @@ pub(crate) fn triangle_planes(mesh: &Mesh, out: &mut Vec<PlaneFilter>) {
     }));
 }
 
+/// Recomputes the plane filters of the triangles flagged in `moved` (one flag a triangle); the
+/// others keep last frame's, which are still exact for their unmoved vertices.
+pub(crate) fn update_triangle_planes(mesh: &Mesh, moved: &[bool], out: &mut [PlaneFilter]) {
+    out.par_iter_mut()
+        .zip(moved.par_iter())
+        .enumerate()
+        .with_min_len(1024)
+        .filter(|(_, (_, &m))| m)
+        .for_each(|(t, (plane, _))| {
+            let [a, b, c] = mesh.triangle_points(t);
+            *plane = PlaneFilter::new(a, b, c);
+        });
+}
+
 /// Intersects every candidate pair; the result is in candidate order.
 pub(crate) fn intersect_pairs(ctx: &NarrowContext<'_>, pairs: &[[u32; 2]], out: &mut Vec<Segment>) {
     out.clear();
