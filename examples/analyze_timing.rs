@@ -3,12 +3,15 @@
 //! ```sh
 //! cargo run --release --example analyze_timing -- sheet.obj 20
 //! cargo run --release --example analyze_timing -- sheet.obj 20 --incremental
+//! cargo run --release --example analyze_timing -- sheet.obj 20 --drift
 //! ```
 //!
 //! Prints the median frame's total and its broad, narrow, paths and regions times in ms. With
 //! `--incremental`, each run first moves a patch of about 5% of the vertices (those nearest the
 //! middle vertex of the upper half, as `benches/gia_table.rs` does) and runs the incremental
-//! [`untangle::gia::Analyzer::run`].
+//! [`untangle::gia::Analyzer::run`]. With `--drift`, every vertex moves each frame, by about 1% of
+//! the mean edge length along a slow wave (a sheet in slow motion everywhere), before the
+//! incremental run.
 
 use std::path::Path;
 
@@ -23,7 +26,8 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(20)
         .max(1);
-    let incremental = std::env::args().any(|a| a == "--incremental");
+    let drift = std::env::args().any(|a| a == "--drift");
+    let incremental = drift || std::env::args().any(|a| a == "--incremental");
     let (mut mesh, topo) = match untangle::io::load_mesh(Path::new(&path)) {
         Ok(m) => m,
         Err(e) => {
@@ -42,9 +46,13 @@ fn main() {
     let mut frames = Vec::with_capacity(runs);
     for f in 0..runs {
         let result = if incremental {
-            let dz = if f % 2 == 0 { 1e-4 } else { -1e-4 };
-            for &i in &patch {
-                mesh.positions[i][2] += dz;
+            if drift {
+                untangle::scenes::drift(&mut mesh, f);
+            } else {
+                let dz = if f % 2 == 0 { 1e-4 } else { -1e-4 };
+                for &i in &patch {
+                    mesh.positions[i][2] += dz;
+                }
             }
             analyzer.run(&mesh, &topo)
         } else {

@@ -223,3 +223,43 @@ fn incremental_runs_equal_full_runs_when_one_tangle_moves_and_the_others_stay() 
         "the tangles away from the patch keep their regions"
     );
 }
+
+#[test]
+fn incremental_runs_equal_full_runs_when_every_vertex_moves() {
+    use untangle::gia::{Analysis, Analyzer};
+    use untangle::mesh::Topology;
+    let strip = |a: &Analysis| {
+        let mut a = a.clone();
+        a.timings = Default::default();
+        a
+    };
+    // Every vertex drifts a little every frame (vertices leave their boxes at different frames);
+    // from frame 10 on, a patch also moves fast, so it gets new boxes every frame while the rest
+    // of the sheet keeps its own.
+    let mut m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let edge = untangle::scenes::mean_edge_length(&m);
+    let c = m.positions[m.vertex_count() / 2];
+    let patch: Vec<usize> = (0..m.vertex_count())
+        .filter(|&i| {
+            let p = m.positions[i];
+            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) < (6.0 * edge).powi(2)
+        })
+        .collect();
+    assert!(!patch.is_empty() && patch.len() < m.vertex_count() / 10);
+    let mut inc = Analyzer::default();
+    let mut tangled = 0;
+    for frame in 0..40 {
+        untangle::scenes::drift(&mut m, frame);
+        if frame >= 10 {
+            for &i in &patch {
+                m.positions[i][2] += 0.3 * edge * ((frame as f64) * 0.7).sin();
+            }
+        }
+        let a = inc.run(&m, &topo).unwrap();
+        let full = Analyzer::default().run_full(&m, &topo).unwrap();
+        assert_eq!(strip(&a), strip(&full), "frame {frame}");
+        tangled += usize::from(!a.segments.is_empty());
+    }
+    assert!(tangled > 30, "the sheet must stay tangled ({tangled})");
+}

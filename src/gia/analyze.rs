@@ -131,7 +131,8 @@ impl Analyzer {
             self.moved_tri.resize(n, true);
             super::flat_fans::flat_fans(mesh, topo, &mut self.flat);
         }
-        let moved = incremental.then_some(self.moved_tri.as_slice());
+        let moved =
+            incremental.then_some((self.moved_tri.as_slice(), self.prev_positions.as_slice()));
         self.broad
             .candidates(mesh, topo, &self.flat, moved, &mut self.candidates);
         let t1 = Instant::now();

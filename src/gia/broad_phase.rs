@@ -12,6 +12,17 @@
 //! Pairs that cannot cross are dropped here: pairs sharing an edge (see `tri_tri`), and pairs
 //! sharing only a vertex whose fan is flat (see `flat_fans`).
 //! The tree is kept between frames of one mesh generation and refitted, not rebuilt.
+//!
+//! **Incremental frames** keep the pair list. The broad phase itself only ever lists pairs of
+//! triangles that share no vertex; a pair sharing one vertex always has touching boxes, so those
+//! pairs come straight from the fans of the vertices that are not flat. Between frames each
+//! vertex keeps a *fat box* (its position grown by a margin, see [`BoxMargins`]); a triangle's
+//! box is the union of its vertices' fat boxes, so while every vertex stays inside its fat box
+//! (checked exactly) the pair list made from those boxes still holds every pair whose exact boxes
+//! overlap. Only the triangles at a vertex that left its box get new boxes, and only their pairs
+//! are looked up again, by querying the tree with the boxes of their clusters. A slowly moving
+//! sheet, where every vertex moves a little every frame, thus skips the tree almost entirely.
+//! A full run uses boxes without margin.
 
 use crate::mesh::{Mesh, Topology};
 use parry3d::bounding_volume::Aabb;
@@ -41,19 +52,63 @@ pub(crate) struct BroadPhase {
     workspace: BvhWorkspace,
     /// The triangle count the clusters were made for.
     made_for: usize,
+    /// Per vertex, its fat box (`lo`, `hi`), in `f32` rounded outward.
+    vlo: Vec<[f32; 3]>,
+    vhi: Vec<[f32; 3]>,
+    /// Vertices that left their fat box this frame, and the triangles at them.
+    escaped: Vec<bool>,
+    reboxed: Vec<bool>,
+    /// The pairs without a shared vertex whose (fat) boxes overlap, `a < b`.
+    disjoint: Vec<[u32; 2]>,
+    fresh: Vec<[u32; 2]>,
+    /// The least margin of a fat box (from the mean edge length).
+    min_margin: Option<f64>,
+    pub(crate) margins: BoxMargins,
 }
 
-/// The f32 box of a triangle, rounded outward.
-#[inline]
-fn triangle_box(p: [[f64; 3]; 3]) -> [f32; 6] {
-    let mut b = [0f32; 6];
-    for k in 0..3 {
-        let mn = p[0][k].min(p[1][k]).min(p[2][k]);
-        let mx = p[0][k].max(p[1][k]).max(p[2][k]);
-        b[k] = (mn as f32).next_down();
-        b[k + 3] = (mx as f32).next_up();
+/// How much a vertex's fat box grows beyond the vertex, in incremental runs (performance only:
+/// the pairs found do not depend on it).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoxMargins {
+    /// The least margin, as a fraction of the mesh's mean edge length.
+    pub edge_fraction: f64,
+    /// The margin as frames of the vertex's last motion: a vertex moving by `d` a frame gets a
+    /// box `frames_ahead * d` wide on each side (at least the least margin).
+    pub frames_ahead: f64,
+    /// When more than this fraction of the clusters have a vertex out of its box, the pairs are
+    /// listed from scratch (a self-traversal of the tree) instead of by one query a cluster.
+    pub rescan_fraction: f64,
+}
+
+impl Default for BoxMargins {
+    fn default() -> Self {
+        BoxMargins {
+            edge_fraction: 0.1,
+            frames_ahead: 8.0,
+            rescan_fraction: 0.25,
+        }
     }
-    b
+}
+
+/// The largest `f32` at or below `x`, and the smallest at or above it.
+#[inline]
+fn f32_down(x: f64) -> f32 {
+    let f = x as f32;
+    if f as f64 > x {
+        f.next_down()
+    } else {
+        f
+    }
+}
+
+#[inline]
+fn f32_up(x: f64) -> f32 {
+    let f = x as f32;
+    if (f as f64) < x {
+        f.next_up()
+    } else {
+        f
+    }
 }
 
 /// The boxes of one cluster's triangles, one eight-lane vector a bound (`lo x, lo y, lo z, hi x,
@@ -115,7 +170,9 @@ fn morton(x: u32, y: u32) -> u32 {
 impl BroadPhase {
     /// Forgets the clusters and the tree (for a new mesh generation).
     pub(crate) fn reset(&mut self) {
+        let margins = self.margins;
         *self = BroadPhase::default();
+        self.margins = margins;
     }
 
     fn make_clusters(&mut self, mesh: &Mesh, topo: &Topology) {
@@ -164,38 +221,68 @@ impl BroadPhase {
             .collect();
         self.bvh = None;
         self.made_for = n;
+        self.min_margin = None;
     }
 
-    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross. With
-    /// `moved` (one flag a triangle), only pairs with at least one moved triangle are reported,
-    /// and only the boxes of clusters holding a moved triangle are recomputed.
+    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross.
+    ///
+    /// With `moved` (one flag a triangle: one of its vertices moved since the last call) and
+    /// `previous` (the last call's positions), the boxes and the pair list of the last call are
+    /// updated where vertices left their fat boxes, and only pairs with a moved triangle are
+    /// reported. Without, everything is made from scratch with exact boxes.
     pub(crate) fn candidates(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
         flat: &[bool],
-        moved: Option<&[bool]>,
+        moved: Option<(&[bool], &[[f64; 3]])>,
         out: &mut Vec<[u32; 2]>,
     ) {
         out.clear();
         let n = mesh.triangle_count();
-        let mut moved = moved;
-        if self.made_for != n || self.order.len() != n || self.bvh.is_none() {
+        let nv = mesh.vertex_count();
+        let mut moved = moved.filter(|(m, p)| m.len() == n && p.len() == nv);
+        if self.made_for != n
+            || self.order.len() != n
+            || self.bvh.is_none()
+            || self.vlo.len() != nv
+            || self.reboxed.len() != n
+        {
             self.make_clusters(mesh, topo);
             moved = None;
         }
+        self.update_vertex_boxes(mesh, moved.map(|(_, p)| p));
+        let escaped = &self.escaped;
+        self.reboxed.clear();
+        self.reboxed.par_extend(
+            mesh.triangles
+                .par_iter()
+                .with_min_len(4096)
+                .map(|t| t.iter().any(|&v| escaped[v as usize])),
+        );
         let nc = n.div_ceil(CLUSTER);
         let order = &self.order;
+        let reboxed = &self.reboxed;
         let range = |c: usize| c * CLUSTER..((c + 1) * CLUSTER).min(n);
-        let is_moved = |i: usize| moved.is_none_or(|m| m[order[i] as usize]);
         self.cluster_moved.clear();
-        self.cluster_moved
-            .par_extend((0..nc).into_par_iter().map(|c| range(c).any(is_moved)));
+        self.cluster_moved.par_extend(
+            (0..nc)
+                .into_par_iter()
+                .with_min_len(1024)
+                .map(|c| range(c).any(|i| reboxed[order[i] as usize])),
+        );
         let cluster_moved = &self.cluster_moved;
+        let reboxed_clusters = cluster_moved.iter().filter(|&&m| m).count();
+        let rescan =
+            moved.is_none() || reboxed_clusters as f64 > self.margins.rescan_fraction * nc as f64;
+
+        // Boxes of the clusters with a new box: each triangle's is the union of its vertices'.
         self.boxes.resize(n, [0.0; 6]);
         self.soa.resize(nc, ClusterBoxes::new(&[]));
         self.cluster_aabbs
             .resize(nc, Aabb::new(Vector::ZERO, Vector::ZERO));
+        let (vlo, vhi) = (&self.vlo, &self.vhi);
+        let tris = &self.tris;
         self.boxes
             .par_chunks_mut(CLUSTER)
             .zip(self.soa.par_iter_mut())
@@ -204,7 +291,17 @@ impl BroadPhase {
             .filter(|(c, _)| cluster_moved[*c])
             .for_each(|(c, ((bx, soa), aabb))| {
                 for (k, b) in bx.iter_mut().enumerate() {
-                    *b = triangle_box(mesh.triangle_points(order[c * CLUSTER + k] as usize));
+                    let t = tris[c * CLUSTER + k];
+                    for a in 0..3 {
+                        b[a] = t
+                            .iter()
+                            .map(|&v| vlo[v as usize][a])
+                            .fold(f32::INFINITY, f32::min);
+                        b[a + 3] = t
+                            .iter()
+                            .map(|&v| vhi[v as usize][a])
+                            .fold(f32::NEG_INFINITY, f32::max);
+                    }
                 }
                 *soa = ClusterBoxes::new(bx);
                 let mut u = bx[0];
@@ -218,12 +315,14 @@ impl BroadPhase {
             });
         match &mut self.bvh {
             Some(bvh) if bvh.leaf_count() as usize == nc => {
-                for (c, aabb) in self.cluster_aabbs.iter().enumerate() {
-                    if cluster_moved[c] {
-                        bvh.insert_or_update_partially(*aabb, c as u32, 0.0);
+                if reboxed_clusters > 0 {
+                    for (c, aabb) in self.cluster_aabbs.iter().enumerate() {
+                        if cluster_moved[c] {
+                            bvh.insert_or_update_partially(*aabb, c as u32, 0.0);
+                        }
                     }
+                    bvh.refit(&mut self.workspace);
                 }
-                bvh.refit(&mut self.workspace);
             }
             _ => {
                 self.bvh = Some(Bvh::from_leaves(
@@ -233,90 +332,222 @@ impl BroadPhase {
             }
         }
         let Some(bvh) = &self.bvh else { return };
-        let boxes = &self.boxes;
 
-        let pairs: Vec<(u32, u32)> = if moved.is_some() {
-            // Only pairs with a moved cluster matter: query the tree with each moved cluster's
-            // box instead of traversing it against itself. A pair of two moved clusters is
-            // found from both; the lower id keeps it.
-            let cboxes = &self.cluster_aabbs;
-            (0..nc as u32)
+        // Pairs without a shared vertex: all of them on a rescan, else those of the triangles
+        // with a new box (the others keep theirs from the last call).
+        if rescan || reboxed_clusters > 0 {
+            let pairs: Vec<(u32, u32)> = if rescan {
+                let mut all = bvh.traverse_bvtt_single_tree_parallel::<false>();
+                all.extend((0..nc as u32).map(|c| (c, c)));
+                all
+            } else {
+                // Query the tree with each reboxed cluster's box. A pair of two reboxed clusters
+                // is found from both; the lower id keeps it.
+                let cboxes = &self.cluster_aabbs;
+                (0..nc as u32)
+                    .into_par_iter()
+                    .filter(|&c| cluster_moved[c as usize])
+                    .flat_map_iter(|c| {
+                        bvh.intersect_aabb(&cboxes[c as usize])
+                            .filter(move |&d| d != c && (!cluster_moved[d as usize] || c < d))
+                            .map(move |d| (c, d))
+                            .chain(std::iter::once((c, c)))
+                    })
+                    .collect()
+            };
+            let only_reboxed = !rescan;
+            self.fresh.clear();
+            scan_cluster_pairs(
+                &pairs,
+                n,
+                order,
+                tris,
+                &self.boxes,
+                &self.soa,
+                &self.cluster_aabbs,
+                |i, j| !only_reboxed || reboxed[order[i] as usize] || reboxed[order[j] as usize],
+                &mut self.fresh,
+            );
+            if rescan {
+                std::mem::swap(&mut self.disjoint, &mut self.fresh);
+            } else {
+                self.disjoint
+                    .retain(|&[a, b]| !reboxed[a as usize] && !reboxed[b as usize]);
+                self.disjoint.append(&mut self.fresh);
+            }
+        }
+
+        // What may cross now: the disjoint pairs, and the pairs sharing one vertex at a vertex
+        // whose fan is not flat; with `moved`, only those with a moved triangle.
+        let moved = moved.map(|(m, _)| m);
+        let is_moved = |t: u32| moved.is_none_or(|m| m[t as usize]);
+        out.par_extend(
+            self.disjoint
+                .par_iter()
+                .with_min_len(4096)
+                .filter(|&&[a, b]| is_moved(a) || is_moved(b))
+                .copied(),
+        );
+        out.par_extend(
+            (0..nv as u32)
                 .into_par_iter()
-                .filter(|&c| cluster_moved[c as usize])
-                .flat_map_iter(|c| {
-                    bvh.intersect_aabb(&cboxes[c as usize])
-                        .filter(move |&d| d != c && (!cluster_moved[d as usize] || c < d))
-                        .map(move |d| (c, d))
-                        .chain(std::iter::once((c, c)))
+                .with_min_len(1024)
+                .filter(|&v| {
+                    !flat.get(v as usize).copied().unwrap_or(false)
+                        && topo.vertex_tris(v).iter().any(|&t| is_moved(t))
                 })
-                .collect()
-        } else {
-            let mut all = bvh.traverse_bvtt_single_tree_parallel::<false>();
-            all.extend((0..nc as u32).map(|c| (c, c)));
-            all
+                .flat_map_iter(|v| fan_pairs(mesh, topo.vertex_tris(v), &is_moved)),
+        );
+    }
+
+    /// Updates the vertices' fat boxes: exact point boxes without `previous` (every vertex then
+    /// counts as escaped); else a vertex still inside its box keeps it, and one outside gets a
+    /// new box around it, grown by its motion since `previous`.
+    fn update_vertex_boxes(&mut self, mesh: &Mesh, previous: Option<&[[f64; 3]]>) {
+        let nv = mesh.vertex_count();
+        self.vlo.resize(nv, [0.0; 3]);
+        self.vhi.resize(nv, [0.0; 3]);
+        self.escaped.resize(nv, true);
+        let Some(prev) = previous else {
+            self.vlo
+                .par_iter_mut()
+                .zip(self.vhi.par_iter_mut())
+                .zip(self.escaped.par_iter_mut())
+                .zip(mesh.positions.par_iter())
+                .with_min_len(4096)
+                .for_each(|(((lo, hi), e), p)| {
+                    *lo = p.map(f32_down);
+                    *hi = p.map(f32_up);
+                    *e = true;
+                });
+            return;
         };
-        let tris = &self.tris;
-        // Whether a pair sharing vertices may still cross: not when it shares an edge, nor when
-        // it shares a single vertex whose fan is flat.
-        let keep = |ta: &[u32; 3], tb: &[u32; 3]| -> bool {
-            let mut shared = 0;
-            let mut v = 0;
-            for x in ta {
-                if tb.contains(x) {
-                    shared += 1;
-                    v = *x;
+        let least = *self.min_margin.get_or_insert_with(|| {
+            let m = self.margins.edge_fraction * mean_edge_length(mesh);
+            if m.is_finite() {
+                m
+            } else {
+                0.0
+            }
+        });
+        let ahead = self.margins.frames_ahead;
+        self.vlo
+            .par_iter_mut()
+            .zip(self.vhi.par_iter_mut())
+            .zip(self.escaped.par_iter_mut())
+            .zip(mesh.positions.par_iter().zip(prev.par_iter()))
+            .with_min_len(4096)
+            .for_each(|(((lo, hi), e), (p, q))| {
+                let inside = (0..3).all(|k| lo[k] as f64 <= p[k] && p[k] <= hi[k] as f64);
+                *e = !inside;
+                if inside {
+                    return;
                 }
-            }
-            match shared {
-                0 => true,
-                1 => !flat.get(v as usize).copied().unwrap_or(false),
-                _ => false,
-            }
-        };
-        let cboxes = &self.cluster_aabbs;
-        let as6 = |a: &Aabb| [a.mins.x, a.mins.y, a.mins.z, a.maxs.x, a.maxs.y, a.maxs.z];
-        let soa = &self.soa;
-        let chunks: Vec<Vec<[u32; 2]>> = pairs
-            .par_chunks(256)
-            .map(|chunk| {
-                let mut found = Vec::new();
-                for &(ca, cb) in chunk {
-                    let (ca, cb) = (ca as usize, cb as usize);
-                    let ra = ca * CLUSTER..((ca + 1) * CLUSTER).min(n);
-                    let boxb = as6(&cboxes[cb]);
-                    for i in ra {
-                        if ca != cb && !boxes_overlap(&boxes[i], &boxb) {
+                let d = (0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0, f64::max);
+                let m = (ahead * d).max(least);
+                let m = if m.is_finite() { m } else { 0.0 };
+                for k in 0..3 {
+                    lo[k] = f32_down(p[k] - m).min(f32_down(p[k]));
+                    hi[k] = f32_up(p[k] + m).max(f32_up(p[k]));
+                }
+            });
+    }
+}
+
+/// The mean length of the triangles' edges (each interior edge counted twice).
+fn mean_edge_length(mesh: &Mesh) -> f64 {
+    let n = mesh.triangle_count();
+    if n == 0 {
+        return 0.0;
+    }
+    let total: f64 = (0..n)
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|t| {
+            let p = mesh.triangle_points(t);
+            (0..3)
+                .map(|k| {
+                    let (a, b) = (p[k], p[(k + 1) % 3]);
+                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    total / (3 * n) as f64
+}
+
+/// The pairs of the fan `tris` that share only its vertex (the others share an edge), with a
+/// moved triangle.
+fn fan_pairs<'a>(
+    mesh: &'a Mesh,
+    tris: &'a [u32],
+    is_moved: &'a (impl Fn(u32) -> bool + Sync),
+) -> impl Iterator<Item = [u32; 2]> + 'a {
+    tris.iter().enumerate().flat_map(move |(i, &a)| {
+        let ta = mesh.triangles[a as usize];
+        tris[i + 1..].iter().filter_map(move |&b| {
+            let tb = mesh.triangles[b as usize];
+            let shared = ta.iter().filter(|x| tb.contains(x)).count();
+            (shared == 1 && (is_moved(a) || is_moved(b))).then_some(if a < b {
+                [a, b]
+            } else {
+                [b, a]
+            })
+        })
+    })
+}
+
+/// Scans the triangle pairs of overlapping cluster pairs with the eight-wide box test and lists
+/// those that share no vertex and pass `want` (given positions in cluster order).
+#[allow(clippy::too_many_arguments)]
+fn scan_cluster_pairs(
+    pairs: &[(u32, u32)],
+    n: usize,
+    order: &[u32],
+    tris: &[[u32; 3]],
+    boxes: &[[f32; 6]],
+    soa: &[ClusterBoxes],
+    cboxes: &[Aabb],
+    want: impl Fn(usize, usize) -> bool + Sync,
+    out: &mut Vec<[u32; 2]>,
+) {
+    let as6 = |a: &Aabb| [a.mins.x, a.mins.y, a.mins.z, a.maxs.x, a.maxs.y, a.maxs.z];
+    let chunks: Vec<Vec<[u32; 2]>> = pairs
+        .par_chunks(256)
+        .map(|chunk| {
+            let mut found = Vec::new();
+            for &(ca, cb) in chunk {
+                let (ca, cb) = (ca as usize, cb as usize);
+                let ra = ca * CLUSTER..((ca + 1) * CLUSTER).min(n);
+                let boxb = as6(&cboxes[cb]);
+                for i in ra {
+                    if ca != cb && !boxes_overlap(&boxes[i], &boxb) {
+                        continue;
+                    }
+                    let mut mask = soa[cb].overlaps(&boxes[i]);
+                    let ta = &tris[i];
+                    if ca == cb {
+                        // Within a cluster, each pair once.
+                        let k = i - ca * CLUSTER;
+                        mask &= !((2u32 << k) - 1);
+                    }
+                    while mask != 0 {
+                        let k = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let j = cb * CLUSTER + k;
+                        if ta.iter().any(|x| tris[j].contains(x)) || !want(i, j) {
                             continue;
                         }
-                        let mut mask = soa[cb].overlaps(&boxes[i]);
-                        let a = order[i];
-                        let ta = &tris[i];
-                        if ca == cb {
-                            // Within a cluster, each pair once.
-                            let k = i - ca * CLUSTER;
-                            mask &= !((2u32 << k) - 1);
-                        }
-                        let i_moved = is_moved(i);
-                        while mask != 0 {
-                            let k = mask.trailing_zeros() as usize;
-                            mask &= mask - 1;
-                            if !i_moved && !is_moved(cb * CLUSTER + k) {
-                                continue;
-                            }
-                            let j = cb * CLUSTER + k;
-                            if keep(ta, &tris[j]) {
-                                let b = order[j];
-                                found.push(if a < b { [a, b] } else { [b, a] });
-                            }
-                        }
+                        let (a, b) = (order[i], order[j]);
+                        found.push(if a < b { [a, b] } else { [b, a] });
                     }
                 }
-                found
-            })
-            .collect();
-        out.reserve(chunks.iter().map(Vec::len).sum());
-        for c in chunks {
-            out.extend_from_slice(&c);
-        }
+            }
+            found
+        })
+        .collect();
+    out.reserve(chunks.iter().map(Vec::len).sum());
+    for c in chunks {
+        out.extend_from_slice(&c);
     }
 }

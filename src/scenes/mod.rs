@@ -168,6 +168,9 @@ pub fn build_detailed(name: &str, size: Option<usize>) -> Result<Scene, SceneErr
     })
 }
 
+mod motion;
+pub use motion::{drift, mean_edge_length};
+
 #[cfg(test)]
 mod tests {
     use super::*;
