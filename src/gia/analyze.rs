@@ -44,7 +44,7 @@ pub struct Analyzer {
     broad: BroadPhase,
     candidates: Vec<[u32; 2]>,
     planes: Vec<PlaneFilter>,
-    flat: Vec<bool>,
+    flat: super::flat_fans::FlatFans,
     prev_positions: Vec<[f64; 3]>,
     moved_vertex: Vec<bool>,
     moved_tri: Vec<bool>,
@@ -99,6 +99,8 @@ impl Analyzer {
             && self.has_previous
             && self.prev_positions.len() == mesh.vertex_count()
             && self.moved_tri.len() == n;
+        let previous = incremental.then_some(self.prev_positions.as_slice());
+        let incremental = self.broad.update_boxes(mesh, topo, previous) && incremental;
         if incremental {
             let prev = &self.prev_positions;
             self.moved_vertex.clear();
@@ -125,16 +127,15 @@ impl Analyzer {
                     }
                 }
             }
-            super::flat_fans::update_flat_fans(mesh, topo, &self.touched, &mut self.flat);
+            self.flat.update(mesh, topo, &self.touched);
         } else {
             self.moved_tri.clear();
             self.moved_tri.resize(n, true);
-            super::flat_fans::flat_fans(mesh, topo, &mut self.flat);
+            self.flat.compute(mesh, topo);
         }
-        let moved =
-            incremental.then_some((self.moved_tri.as_slice(), self.prev_positions.as_slice()));
+        let moved = incremental.then_some(self.moved_tri.as_slice());
         self.broad
-            .candidates(mesh, topo, &self.flat, moved, &mut self.candidates);
+            .candidates(mesh, topo, &self.flat.flat, moved, &mut self.candidates);
         let t1 = Instant::now();
         if incremental && self.planes.len() == n {
             tri_tri::update_triangle_planes(mesh, &self.moved_tri, &mut self.planes);
@@ -145,7 +146,7 @@ impl Analyzer {
             mesh,
             topo,
             planes: &self.planes,
-            flat: &self.flat,
+            flat: &self.flat.flat,
         };
         tri_tri::intersect_pairs(&ctx, &self.candidates, &mut self.fresh);
         if incremental {

@@ -58,8 +58,10 @@ pub(crate) struct BroadPhase {
     /// Vertices that left their fat box this frame, and the triangles at them.
     escaped: Vec<bool>,
     reboxed: Vec<bool>,
-    /// The pairs without a shared vertex whose (fat) boxes overlap, `a < b`.
+    /// The pairs without a shared vertex whose (fat) boxes overlap, `a < b`: those that may
+    /// touch, and those whose boxes are separated along another direction (asleep).
     disjoint: Vec<[u32; 2]>,
+    sleeping: Vec<[u32; 2]>,
     fresh: Vec<[u32; 2]>,
     /// The least margin of a fat box (from the mean edge length).
     min_margin: Option<f64>,
@@ -224,24 +226,18 @@ impl BroadPhase {
         self.min_margin = None;
     }
 
-    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross.
-    ///
-    /// With `moved` (one flag a triangle: one of its vertices moved since the last call) and
-    /// `previous` (the last call's positions), the boxes and the pair list of the last call are
-    /// updated where vertices left their fat boxes, and only pairs with a moved triangle are
-    /// reported. Without, everything is made from scratch with exact boxes.
-    pub(crate) fn candidates(
+    /// Updates the vertices' boxes for a new frame: kept from the last frame where the vertex is
+    /// still inside its fat box, given `previous` (the last frame's positions); exact point boxes
+    /// for every vertex without it. Returns whether the last frame's state was kept (else the
+    /// clusters were made anew and the next [`Self::candidates`] call must be a full one).
+    pub(crate) fn update_boxes(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
-        flat: &[bool],
-        moved: Option<(&[bool], &[[f64; 3]])>,
-        out: &mut Vec<[u32; 2]>,
-    ) {
-        out.clear();
-        let n = mesh.triangle_count();
-        let nv = mesh.vertex_count();
-        let mut moved = moved.filter(|(m, p)| m.len() == n && p.len() == nv);
+        previous: Option<&[[f64; 3]]>,
+    ) -> bool {
+        let (n, nv) = (mesh.triangle_count(), mesh.vertex_count());
+        let mut previous = previous.filter(|p| p.len() == nv);
         if self.made_for != n
             || self.order.len() != n
             || self.bvh.is_none()
@@ -249,9 +245,30 @@ impl BroadPhase {
             || self.reboxed.len() != n
         {
             self.make_clusters(mesh, topo);
-            moved = None;
+            previous = None;
         }
-        self.update_vertex_boxes(mesh, moved.map(|(_, p)| p));
+        self.update_vertex_boxes(mesh, previous);
+        previous.is_some()
+    }
+
+    /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross, after
+    /// [`Self::update_boxes`] for this frame.
+    ///
+    /// With `moved` (one flag a triangle: one of its vertices moved since the last frame), the
+    /// pair list of the last frame is updated where vertices left their boxes, and only pairs
+    /// with a moved triangle are reported. Without, everything is made from scratch.
+    pub(crate) fn candidates(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        flat: &[bool],
+        moved: Option<&[bool]>,
+        out: &mut Vec<[u32; 2]>,
+    ) {
+        out.clear();
+        let n = mesh.triangle_count();
+        let nv = mesh.vertex_count();
+        let moved = moved.filter(|m| m.len() == n && self.made_for == n);
         let escaped = &self.escaped;
         self.reboxed.clear();
         self.reboxed.par_extend(
@@ -355,7 +372,9 @@ impl BroadPhase {
                     })
                     .collect()
             };
-            let only_reboxed = !rescan;
+            // A full run lists every pair; an incremental one only those with a new box (the
+            // others keep theirs, awake or asleep).
+            let full = moved.is_none();
             self.fresh.clear();
             scan_cluster_pairs(
                 &pairs,
@@ -365,21 +384,34 @@ impl BroadPhase {
                 &self.boxes,
                 &self.soa,
                 &self.cluster_aabbs,
-                |i, j| !only_reboxed || reboxed[order[i] as usize] || reboxed[order[j] as usize],
+                |i, j| full || reboxed[order[i] as usize] || reboxed[order[j] as usize],
                 &mut self.fresh,
             );
-            if rescan {
+            if full {
+                // A full run's boxes are points, left at the next frame: none sleeps.
                 std::mem::swap(&mut self.disjoint, &mut self.fresh);
+                self.sleeping.clear();
             } else {
-                self.disjoint
-                    .retain(|&[a, b]| !reboxed[a as usize] && !reboxed[b as usize]);
-                self.disjoint.append(&mut self.fresh);
+                // Pairs whose boxes are separated along some direction stay apart while their
+                // vertices stay in their boxes: they sleep until one of them gets a new box.
+                let (vlo, vhi) = (&self.vlo, &self.vhi);
+                let (asleep, awake): (Vec<[u32; 2]>, Vec<[u32; 2]>) =
+                    self.fresh.par_drain(..).partition(|&[a, b]| {
+                        let corners = |t: u32| {
+                            mesh.triangles[t as usize].map(|v| (vlo[v as usize], vhi[v as usize]))
+                        };
+                        boxes_separated(&corners(a), &corners(b))
+                    });
+                let keep = |&[a, b]: &[u32; 2]| !reboxed[a as usize] && !reboxed[b as usize];
+                self.disjoint.retain(keep);
+                self.sleeping.retain(keep);
+                self.disjoint.extend(awake);
+                self.sleeping.extend(asleep);
             }
         }
 
-        // What may cross now: the disjoint pairs, and the pairs sharing one vertex at a vertex
-        // whose fan is not flat; with `moved`, only those with a moved triangle.
-        let moved = moved.map(|(m, _)| m);
+        // What may cross now: the awake disjoint pairs, and the pairs sharing one vertex at a
+        // vertex whose fan is not flat; with `moved`, only those with a moved triangle.
         let is_moved = |t: u32| moved.is_none_or(|m| m[t as usize]);
         out.par_extend(
             self.disjoint
@@ -436,15 +468,18 @@ impl BroadPhase {
             .zip(self.vhi.par_iter_mut())
             .zip(self.escaped.par_iter_mut())
             .zip(mesh.positions.par_iter().zip(prev.par_iter()))
+            .enumerate()
             .with_min_len(4096)
-            .for_each(|(((lo, hi), e), (p, q))| {
+            .for_each(|(v, (((lo, hi), e), (p, q)))| {
                 let inside = (0..3).all(|k| lo[k] as f64 <= p[k] && p[k] <= hi[k] as f64);
                 *e = !inside;
                 if inside {
                     return;
                 }
                 let d = (0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0, f64::max);
-                let m = (ahead * d).max(least);
+                // Each vertex's margin is scaled by its own factor in [1, 2), so that vertices
+                // moving alike do not all leave their boxes in the same frame.
+                let m = (ahead * d).max(least) * (1.0 + spread(v));
                 let m = if m.is_finite() { m } else { 0.0 };
                 for k in 0..3 {
                     lo[k] = f32_down(p[k] - m).min(f32_down(p[k]));
@@ -452,6 +487,13 @@ impl BroadPhase {
                 }
             });
     }
+}
+
+/// A fixed number in [0, 1) for vertex `v` (a hash).
+#[inline]
+fn spread(v: usize) -> f64 {
+    let h = (v as u64 ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    (h >> 11) as f64 / (1u64 << 53) as f64
 }
 
 /// The mean length of the triangles' edges (each interior edge counted twice).
@@ -550,4 +592,80 @@ fn scan_cluster_pairs(
     for c in chunks {
         out.extend_from_slice(&c);
     }
+}
+
+/// Whether every placement of two triangles' vertices within their boxes (`(lo, hi)` a vertex)
+/// is strictly separated along some direction. Tried: the line through the centroids, each
+/// triangle's normal, and in each triangle's plane the normals of its edges (for neighbours in
+/// one sheet); all taken from the boxes' centres. Any direction is a valid certificate.
+fn boxes_separated(a: &[([f32; 3], [f32; 3]); 3], b: &[([f32; 3], [f32; 3]); 3]) -> bool {
+    // Centres and radii, the radii grown to cover the rounding of both.
+    let cr = |(lo, hi): &([f32; 3], [f32; 3])| {
+        let c = [0, 1, 2].map(|k| 0.5 * (lo[k] as f64 + hi[k] as f64));
+        let r = [0, 1, 2].map(|k| {
+            (0.5 * (hi[k] as f64 - lo[k] as f64)) * (1.0 + 4.0 * f64::EPSILON)
+                + 2.0 * f64::EPSILON * c[k].abs()
+        });
+        (c, r)
+    };
+    let (ba, bb) = (a.each_ref().map(cr), b.each_ref().map(cr));
+    let ca = ba.map(|(c, _)| c);
+    let cb = bb.map(|(c, _)| c);
+    let sep = |d: &[f64; 3]| separated_along(d, &ba, &bb);
+    let mean = |c: &[[f64; 3]; 3], k: usize| (c[0][k] + c[1][k] + c[2][k]) / 3.0;
+    if sep(&[0, 1, 2].map(|k| mean(&cb, k) - mean(&ca, k))) {
+        return true;
+    }
+    let cross = |u: [f64; 3], w: [f64; 3]| {
+        [
+            u[1] * w[2] - u[2] * w[1],
+            u[2] * w[0] - u[0] * w[2],
+            u[0] * w[1] - u[1] * w[0],
+        ]
+    };
+    let edge = |c: &[[f64; 3]; 3], i: usize| [0, 1, 2].map(|k| c[(i + 1) % 3][k] - c[i][k]);
+    for c in [&ca, &cb] {
+        let n = cross(edge(c, 0), edge(c, 1));
+        if sep(&n) || (0..3).any(|i| sep(&cross(n, edge(c, i)))) {
+            return true;
+        }
+    }
+    false
+}
+
+/// A vertex box as centre and radius.
+type CentreRadius = ([f64; 3], [f64; 3]);
+
+/// Whether the projections of `a`'s boxes onto `d` lie strictly on one side of `b`'s.
+/// Certified: a box projects into `c.d +- r.|d|`, each bounded with its rounding error.
+fn separated_along(d: &[f64; 3], a: &[CentreRadius; 3], b: &[CentreRadius; 3]) -> bool {
+    if !d.iter().all(|x| x.is_finite()) {
+        return false;
+    }
+    let interval = |(c, r): &CentreRadius| {
+        let (x, y, z) = (c[0] * d[0], c[1] * d[1], c[2] * d[2]);
+        let s = r[0] * d[0].abs() + r[1] * d[1].abs() + r[2] * d[2].abs();
+        // Three products and two sums each side: within 3 u of the magnitudes; 16 u taken.
+        let e = 8.0 * f64::EPSILON * (x.abs() + y.abs() + z.abs() + s);
+        let m = x + y + z;
+        (m - s - e, m + s + e, e)
+    };
+    let (mut lo_a, mut hi_a, mut lo_b, mut hi_b) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    let mut scale = 0.0f64;
+    for v in a {
+        let (l, h, e) = interval(v);
+        (lo_a, hi_a, scale) = (lo_a.min(l), hi_a.max(h), scale.max(e));
+    }
+    for v in b {
+        let (l, h, e) = interval(v);
+        (lo_b, hi_b, scale) = (lo_b.min(l), hi_b.max(h), scale.max(e));
+    }
+    scale > 1e-280
+        && [lo_a, hi_a, lo_b, hi_b].iter().all(|x| x.is_finite())
+        && (hi_a < lo_b || hi_b < lo_a)
 }

@@ -12,35 +12,134 @@ use crate::mesh::{Mesh, Topology};
 use rayon::prelude::*;
 use robust::{orient2d, Coord};
 
-/// One flag a vertex: `true` when no two triangles sharing only that vertex can intersect.
-pub(crate) fn flat_fans(mesh: &Mesh, topo: &Topology, out: &mut Vec<bool>) {
-    out.clear();
-    out.par_extend(
-        (0..mesh.vertex_count() as u32)
-            .into_par_iter()
-            .with_min_len(1024)
-            .map(|v| is_flat(mesh, topo, v)),
-    );
+/// Flags kept between frames: a flat vertex also gets a *radius*, how far (in every coordinate)
+/// each vertex of its fan may move from where it was when the flag was found, with the fan
+/// staying flat. While they stay that close, the flag is kept without a new test: every sector
+/// keeps a positive orientation, so no rim edge passes over the vertex and the winding number,
+/// an integer that changes continuously, stays one.
+#[derive(Default)]
+pub(crate) struct FlatFans {
+    /// One flag a vertex: `true` when no two triangles sharing only that vertex can intersect.
+    pub(crate) flat: Vec<bool>,
+    /// Per vertex, the radius (0 when the flag is not kept).
+    radius: Vec<f64>,
+    /// Per vertex, the fan's rim vertices (two a fan triangle, in fan order), then the vertex
+    /// itself, each with where it was when the flag was found.
+    reference: Vec<Vec<(u32, [f64; 3])>>,
 }
 
-/// Recomputes the flags of the vertices marked in `touched` (the others keep theirs).
-pub(crate) fn update_flat_fans(
-    mesh: &Mesh,
-    topo: &Topology,
-    touched: &[bool],
-    flat: &mut Vec<bool>,
-) {
-    if flat.len() != mesh.vertex_count() {
-        return flat_fans(mesh, topo, flat);
+impl FlatFans {
+    /// Every vertex's flag, from scratch (no flag is kept for the next frame).
+    pub(crate) fn compute(&mut self, mesh: &Mesh, topo: &Topology) {
+        let nv = mesh.vertex_count();
+        self.flat.clear();
+        self.flat.par_extend(
+            (0..nv as u32)
+                .into_par_iter()
+                .with_min_len(1024)
+                .map(|v| flat_axes(mesh, topo, v).is_some()),
+        );
+        self.radius.clear();
+        self.radius.resize(nv, 0.0);
     }
-    flat.par_iter_mut()
-        .with_min_len(1024)
-        .enumerate()
-        .filter(|(v, _)| touched[*v])
-        .for_each(|(v, f)| *f = is_flat(mesh, topo, v as u32));
+
+    /// Recomputes the flags of the vertices marked in `touched` (a triangle of their fan moved),
+    /// keeping those whose fan stayed within its radius; a flag found anew gets its radius.
+    pub(crate) fn update(&mut self, mesh: &Mesh, topo: &Topology, touched: &[bool]) {
+        let nv = mesh.vertex_count();
+        if self.flat.len() != nv || self.radius.len() != nv {
+            return self.compute(mesh, topo);
+        }
+        if self.reference.len() != nv {
+            self.reference = (0..nv as u32)
+                .map(|v| fan_rim(mesh, topo, v).map(|w| (w, [0.0; 3])).collect())
+                .collect();
+        }
+        let pos = &mesh.positions;
+        self.flat
+            .par_iter_mut()
+            .zip(self.radius.par_iter_mut())
+            .zip(self.reference.par_iter_mut())
+            .enumerate()
+            .with_min_len(512)
+            .filter(|(v, _)| touched[*v])
+            .for_each(|(v, ((f, r), refs))| {
+                if *r > 0.0 {
+                    // |p - q| computed is within u of the true one: compare with room for it.
+                    let lim = *r * (1.0 - 4.0 * f64::EPSILON);
+                    let near = refs.iter().all(|(w, q)| {
+                        let p = pos[*w as usize];
+                        (p[0] - q[0]).abs() <= lim
+                            && (p[1] - q[1]).abs() <= lim
+                            && (p[2] - q[2]).abs() <= lim
+                    });
+                    if near {
+                        return;
+                    }
+                }
+                match flat_axes(mesh, topo, v as u32) {
+                    Some(axes) => {
+                        *f = true;
+                        *r = flat_radius(mesh, topo, v as u32, axes);
+                        for (w, q) in refs.iter_mut() {
+                            *q = pos[*w as usize];
+                        }
+                    }
+                    None => (*f, *r) = (false, 0.0),
+                }
+            });
+    }
 }
 
-fn is_flat(mesh: &Mesh, topo: &Topology, v: u32) -> bool {
+/// The rim vertices of `v`'s fan (two a triangle, in fan order), then `v`.
+fn fan_rim<'a>(mesh: &'a Mesh, topo: &'a Topology, v: u32) -> impl Iterator<Item = u32> + 'a {
+    topo.vertex_tris(v)
+        .iter()
+        .flat_map(move |&t| {
+            let tri = mesh.triangles[t as usize];
+            let r = tri.iter().position(|&x| x == v).unwrap_or(0);
+            [tri[(r + 1) % 3], tri[(r + 2) % 3]]
+        })
+        .chain(std::iter::once(v))
+}
+
+/// How far every vertex of the flat fan of `v` may move (in each coordinate) with every sector
+/// keeping a positive orientation in the projection `axes`: for a sector with `u = a - v`,
+/// `w = b - v` and orientation `D`, moving each point by at most `r` changes `D` by at most
+/// `2 r S + 8 r^2` with `S = |u_x| + |u_y| + |w_x| + |w_y|`, which stays below `D` for
+/// `r <= min(D / 4S, sqrt(D / 32))`. `D` and `S` are bounded with their rounding errors.
+fn flat_radius(mesh: &Mesh, topo: &Topology, v: u32, (i, j): (usize, usize)) -> f64 {
+    let pos = &mesh.positions;
+    let pv = pos[v as usize];
+    let mut radius = f64::INFINITY;
+    for &t in topo.vertex_tris(v) {
+        let tri = mesh.triangles[t as usize];
+        let r = tri.iter().position(|&x| x == v).unwrap_or(0);
+        let (a, b) = (
+            pos[tri[(r + 1) % 3] as usize],
+            pos[tri[(r + 2) % 3] as usize],
+        );
+        let (ux, uy) = (a[i] - pv[i], a[j] - pv[j]);
+        let (wx, wy) = (b[i] - pv[i], b[j] - pv[j]);
+        let (p, q) = (ux * wy, uy * wx);
+        // Two differences, two products and a difference: within 4 u of |p| + |q|.
+        let d = (p - q) - 8.0 * f64::EPSILON * (p.abs() + q.abs());
+        let sum = (ux.abs() + uy.abs() + wx.abs() + wy.abs()) * (1.0 + 8.0 * f64::EPSILON);
+        if d.is_nan() || d <= 1e-280 || !sum.is_finite() {
+            return 0.0;
+        }
+        let rad = (d / (4.0 * sum)).min((d / 32.0).sqrt()) * (1.0 - 8.0 * f64::EPSILON);
+        radius = radius.min(rad);
+    }
+    if radius.is_finite() {
+        radius
+    } else {
+        0.0
+    }
+}
+
+/// The projection axes in which `v`'s fan is flat, if it is.
+fn flat_axes(mesh: &Mesh, topo: &Topology, v: u32) -> Option<(usize, usize)> {
     let tris = topo.vertex_tris(v);
     if tris.len() < 3
         || topo
@@ -48,9 +147,8 @@ fn is_flat(mesh: &Mesh, topo: &Topology, v: u32) -> bool {
             .iter()
             .any(|&e| topo.is_boundary_edge(e))
     {
-        return false;
+        return None;
     }
-    let pos = &mesh.positions;
     // Projection axis: the dominant component of the fan's summed normal (any axis would be
     // correct; this one is the most likely to pass).
     let mut n = [0.0f64; 3];
@@ -70,13 +168,19 @@ fn is_flat(mesh: &Mesh, topo: &Topology, v: u32) -> bool {
     } else {
         ((k + 2) % 3, (k + 1) % 3)
     };
+    flat_in(mesh, topo, v, (i, j)).then_some((i, j))
+}
+
+/// Whether `v`'s fan projects to counter-clockwise sectors winding once in `axes`.
+fn flat_in(mesh: &Mesh, topo: &Topology, v: u32, (i, j): (usize, usize)) -> bool {
+    let pos = &mesh.positions;
     let pr = |x: u32| {
         let p = pos[x as usize];
         Coord { x: p[i], y: p[j] }
     };
     let pv = pr(v);
     let mut winding = 0;
-    for &t in tris {
+    for &t in topo.vertex_tris(v) {
         let tri = mesh.triangles[t as usize];
         let r = tri.iter().position(|&x| x == v).unwrap_or(0);
         let (a, b) = (pr(tri[(r + 1) % 3]), pr(tri[(r + 2) % 3]));
@@ -89,4 +193,55 @@ fn is_flat(mesh: &Mesh, topo: &Topology, v: u32) -> bool {
         }
     }
     winding == 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A kept flag holds wherever the fan's vertices go within its radius.
+    #[test]
+    fn flags_hold_for_every_placement_within_their_radius() {
+        let mesh = crate::scenes::build("tangled_sheet", Some(36)).unwrap();
+        let topo = Topology::build(&mesh).unwrap();
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rand = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let nv = mesh.vertex_count();
+        let mut fans = FlatFans::default();
+        fans.compute(&mesh, &topo);
+        fans.update(&mesh, &topo, &vec![true; nv]);
+        let kept: Vec<u32> = (0..nv as u32)
+            .filter(|&v| fans.radius[v as usize] > 0.0)
+            .collect();
+        assert!(kept.len() > nv / 2, "{} of {nv}", kept.len());
+        assert!(kept.iter().all(|&v| fans.flat[v as usize]));
+        for _ in 0..20 {
+            // Every vertex moves by up to the smallest radius around it (as far as every fan it
+            // belongs to allows), at random.
+            let mut limit = vec![f64::INFINITY; nv];
+            for &v in &kept {
+                for w in fan_rim(&mesh, &topo, v) {
+                    limit[w as usize] = limit[w as usize].min(fans.radius[v as usize]);
+                }
+            }
+            let mut moved = mesh.clone();
+            for (w, p) in moved.positions.iter_mut().enumerate() {
+                if limit[w].is_finite() {
+                    for x in p.iter_mut() {
+                        *x += (2.0 * rand() - 1.0) * limit[w];
+                    }
+                }
+            }
+            for &v in &kept {
+                // In the projection the flag was found in (any projection proves it).
+                let axes = flat_axes(&mesh, &topo, v).unwrap();
+                assert!(flat_in(&moved, &topo, v, axes), "vertex {v}");
+            }
+        }
+    }
 }
