@@ -15,7 +15,7 @@ SCENES = [
     ("folded_flap_through", False),
     ("flap_edge_dip", False),
     ("slotted_cards", False),
-    ("cone", False),
+    ("crease_bli", False),
     ("fold_through_itself", False),
     ("crease_eight", False),
     ("crease_cross", False),
@@ -68,7 +68,7 @@ RANDOM_BASES = [
     ("crease_eight", 8),
     ("fold_through_itself", 10),
     ("slotted_cards", 6),
-    ("cone", 6),
+    ("crease_bli", 10),
 ]
 
 

@@ -15,6 +15,11 @@
 //!
 //! The mesh with the fewest intersecting pairs seen is kept and returned (the last one wins
 //! ties, since it has been relaxed more).
+//!
+//! Once the analysis finds the mesh clean, [`polish`] relaxes it further (each round kept only
+//! if it stays clean), and [`separate_contacts`] moves apart the vertices the resolve touched
+//! that sit exactly on another vertex: the exact analysis breaks such ties symbolically (a
+//! touching contact is no intersection), a tolerance-based checker counts them.
 
 use crate::gia::{Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
@@ -143,6 +148,8 @@ pub fn resolve(
     let mut mobility = vec![0.0f64; mesh.vertex_count()];
     let mut ring = RingScratch::default();
     let mut ever_moved = vec![false; mesh.vertex_count()];
+    // Moved or flagged in some iteration: where the resolve may have left an exact contact.
+    let mut involved = vec![false; mesh.vertex_count()];
     let mut relax_passes = opts.settings.relax_iterations;
     let mut since_best = 0usize;
     let mut iterations = 0;
@@ -194,6 +201,13 @@ pub fn resolve(
                     relax_passes,
                     &mut analyzer,
                 )?;
+                separate_contacts(
+                    &mut cur,
+                    &topo,
+                    &involved,
+                    s.contact_step * mean_edge,
+                    &mut analyzer,
+                )?;
                 best.clone_from(&cur.positions);
             }
             break;
@@ -220,7 +234,7 @@ pub fn resolve(
                 },
             ],
             &mut mobility,
-            &mut ever_moved,
+            [&mut ever_moved, &mut involved],
         );
         // The mobile band grows with the penetration depth (in edge lengths), so a deep
         // intersection on a fine mesh spreads its correction over as many rings as it needs.
@@ -335,6 +349,77 @@ fn polish(
     Ok(())
 }
 
+/// Moves apart the vertices in `involved` that sit exactly (bit for bit) on another vertex:
+/// each moves `step` along its own area-weighted normal, to the side where the exact analysis
+/// still finds the mesh clean (trying `+n`, then `-n`, halving the step up to three times); a
+/// vertex for which no trial stays clean is left where it is.
+fn separate_contacts(
+    cur: &mut Mesh,
+    topo: &Topology,
+    involved: &[bool],
+    step: f64,
+    analyzer: &mut Analyzer,
+) -> Result<(), ResolveError> {
+    if !(step > 0.0 && step.is_finite()) {
+        return Ok(());
+    }
+    let key = |p: [f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+    let mut at: std::collections::HashMap<[u64; 3], Vec<u32>> = Default::default();
+    for (v, p) in cur.positions.iter().enumerate() {
+        at.entry(key(*p)).or_default().push(v as u32);
+    }
+    let mut contacts: Vec<u32> = at
+        .into_values()
+        .filter(|g| g.len() > 1 && g.iter().any(|&v| involved[v as usize]))
+        .flatten()
+        .collect();
+    contacts.sort_unstable();
+    for v in contacts {
+        let n = vertex_normal(cur, topo, v);
+        let p0 = cur.positions[v as usize];
+        let mut moved = false;
+        let mut h = step;
+        for _ in 0..4 {
+            for sign in [1.0, -1.0] {
+                cur.positions[v as usize] = [0, 1, 2].map(|k| p0[k] + sign * h * n[k]);
+                if analyzer.run(cur, topo)?.is_clean() {
+                    moved = true;
+                    break;
+                }
+            }
+            if moved {
+                break;
+            }
+            h *= 0.5;
+        }
+        if !moved {
+            cur.positions[v as usize] = p0;
+        }
+    }
+    Ok(())
+}
+
+/// The area-weighted unit normal at vertex `v` (zero if its triangles have no area).
+fn vertex_normal(mesh: &Mesh, topo: &Topology, v: u32) -> [f64; 3] {
+    let mut n = [0.0f64; 3];
+    for &t in topo.vertex_tris(v) {
+        let [a, b, c] = mesh.triangle_points(t as usize);
+        let (u, w) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        n[0] += u[1] * w[2] - u[2] * w[1];
+        n[1] += u[2] * w[0] - u[0] * w[2];
+        n[2] += u[0] * w[1] - u[1] * w[0];
+    }
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if len > 0.0 && len.is_finite() {
+        n.map(|c| c / len)
+    } else {
+        [0.0; 3]
+    }
+}
+
 /// Moves the vertices by the response; sets each vertex's relaxation mobility; returns the
 /// largest move.
 fn apply_correction(
@@ -344,7 +429,7 @@ fn apply_correction(
     s: &ResponseSettings,
     [min_move, max_step, moved_mobility]: [f64; 3],
     mobility: &mut [f64],
-    ever_moved: &mut [bool],
+    [ever_moved, involved]: [&mut [bool]; 2],
 ) -> f64 {
     let force_gain = if s.stiffness > 0.0 {
         s.force_step / s.stiffness
@@ -389,6 +474,7 @@ fn apply_correction(
         }
         max_move = max_move.max(m);
         ever_moved[v] |= m > 0.0;
+        involved[v] |= m > 0.0 || flags != 0;
         mobility[v] = if m > 0.0 {
             moved_mobility
         } else if flags != 0 {

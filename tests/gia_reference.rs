@@ -269,7 +269,7 @@ fn scenes_are_invariant_under_exact_motions_and_renumbering() {
         "folded_flap_through",
         "flap_edge_dip",
         "slotted_cards",
-        "cone",
+        "crease_bli",
         "fold_through_itself",
         "crease_eight",
         "crease_cross",

@@ -395,62 +395,98 @@ fn slotted_cards_are_a_bi_bi_pair() {
     }
 }
 
-/// Solves `f(x) = target` for increasing `f` on `[lo, hi]` by bisection.
-fn solve(f: impl Fn(f64) -> f64, target: f64, mut lo: f64, mut hi: f64) -> f64 {
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid) < target {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 #[test]
-fn cone_is_one_bli_path_at_its_apex() {
-    use std::f64::consts::{PI, TAU};
-    for size in [None, Some(12)] {
-        let (s, _, a) = run("cone", size);
+fn crease_bli_is_one_bli_path_at_a_crease_vertex() {
+    for size in [None, Some(10), Some(15)] {
+        let (s, topo, a) = run("crease_bli", size);
         assert_eq!(a.paths.len(), 1, "one BLI path: {:?}", kinds(&a));
         let p = &a.paths[0];
         assert_eq!((p.kind, p.partner, p.split_from), (PathKind::BLI, 0, None));
-        assert_eq!(p.loop_vertices, vec![0], "the apex is the loop vertex");
-        // The construction (see src/scenes/cone.rs): psi = theta + 0.35 sin theta, crossing at
-        // psi1 = 0.3 + pi/2 and psi2 = psi1 + pi; inside end at r1 with
-        // 1.3 g(r1) = 0.7 g(1), g(r) = r (1 + 0.15 r).
-        let psi = |t: f64| t + 0.35 * t.sin();
-        let th1 = solve(psi, 0.3 + PI / 2.0, 0.0, TAU);
-        let th2 = solve(psi, 0.3 + 1.5 * PI, 0.0, TAU);
-        let g = |r: f64| r * (1.0 + 0.15 * r);
-        let r1 = solve(|r| 1.3 * g(r), 0.7 * g(1.0), 0.0, 1.0) * 0.5; // in uv
-        let uv = s.mesh.vertex_uvs();
-        let polar = |v: usize| {
-            let (du, dv) = (uv[v][0] - 0.5, uv[v][1] - 0.5);
-            (du.hypot(dv), dv.atan2(du).rem_euclid(TAU))
-        };
-        // The expectation is unambiguous only if no vertex is near the path or the disc's rim.
-        let rings = size.unwrap_or(9) - 1;
-        let spokes = (s.mesh.vertex_count() - 1) / rings;
-        let (ring_step, spoke_step) = (0.5 / rings as f64, TAU / spokes as f64);
-        let mut want = BTreeSet::new();
-        for v in 1..s.mesh.vertex_count() {
-            let (r, th) = polar(v);
-            assert!(
-                (r - r1).abs() > 0.2 * ring_step,
-                "vertex {v} too near the disc's rim"
-            );
-            for t in [th1, th2] {
-                let d = (th - t).rem_euclid(TAU).min((t - th).rem_euclid(TAU));
-                assert!(d > 0.2 * spoke_step, "vertex {v} too near the path");
-            }
-            // The smaller sector runs from theta2 up to theta1 + 2 pi.
-            if r < r1 && (th > th2 || th < th1) {
-                want.insert(v as u32);
+        assert_eq!(p.boundary_ends, 1, "the far end is on B's free edge");
+        // The loop vertex: the crease vertex with a flap triangle whose other corners lie on
+        // opposite sides of the base (see src/scenes/crease_bli.rs).
+        let m = &s.mesh;
+        let z = |v: u32| m.positions[v as usize][2];
+        let mut loops = BTreeSet::new();
+        for tri in &m.triangles {
+            for k in 0..3 {
+                let (c, q1, q2) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+                if s.roles[c as usize] == Role::Fold
+                    && s.roles[q1 as usize] == Role::Upper
+                    && s.roles[q2 as usize] == Role::Upper
+                    && (z(q1) < 0.0) != (z(q2) < 0.0)
+                {
+                    loops.insert(c);
+                }
             }
         }
-        assert!(!want.is_empty());
+        assert_eq!(loops.len(), 1, "the construction has one loop vertex");
+        let lv = *loops.first().unwrap();
+        assert_eq!(p.loop_vertices, vec![lv], "BLI loop vertex");
+        // The path's two ends, from the construction: where B's free edge crosses the base
+        // (between its pushed and unpushed vertex), on B and, directly under it, on A (A's uv
+        // is its world (x, y) shifted by the crease's v).
+        let uv = m.vertex_uvs();
+        let free_edge: Vec<u32> = (0..m.vertex_count() as u32)
+            .filter(|&v| s.roles[v as usize] == Role::Upper && is_boundary_vertex(&topo, v))
+            .collect();
+        let crossing = m
+            .triangles
+            .iter()
+            .flat_map(|t| [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])])
+            .find(|&(x, y)| {
+                free_edge.contains(&x)
+                    && free_edge.contains(&y)
+                    && topo
+                        .vertex_edges(x)
+                        .iter()
+                        .any(|&e| topo.other_vertex(e, x) == y && topo.is_boundary_edge(e))
+                    && (z(x) < 0.0) != (z(y) < 0.0)
+            })
+            .expect("B's free edge crosses the base once");
+        let (x, y) = crossing;
+        let t = z(x) / (z(x) - z(y));
+        let lerp = |a: [f64; 2], b: [f64; 2]| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        let end_b = lerp(uv[x as usize], uv[y as usize]);
+        let (px, py) = (m.positions[x as usize], m.positions[y as usize]);
+        let crease_v = uv[lv as usize][1];
+        let end_a = [
+            px[0] + t * (py[0] - px[0]),
+            crease_v + px[1] + t * (py[1] - px[1]),
+        ];
+        let d = |q: [f64; 2]| (q[0] - uv[lv as usize][0]).hypot(q[1] - uv[lv as usize][1]);
+        let radius = d(end_b).min(d(end_a));
+        // Inside: the tucked flap, the crease under it and the base under it, within the disc.
+        let groups = pushed_groups(&s, &topo);
+        assert_eq!(groups.len(), 1);
+        let mut side = groups[0].clone();
+        side.extend(base_under(&s, &groups[0]));
+        for v in 0..m.vertex_count() as u32 {
+            if s.roles[v as usize] == Role::Fold && v != lv {
+                let ups: Vec<u32> = topo
+                    .vertex_edges(v)
+                    .iter()
+                    .map(|&e| topo.other_vertex(e, v))
+                    .filter(|&w| s.roles[w as usize] == Role::Upper)
+                    .collect();
+                if ups.iter().all(|&w| z(w) < 0.0) {
+                    side.insert(v);
+                }
+            }
+        }
+        let h = 1.0 / (m.vertex_count() as f64).sqrt();
+        let mut want = BTreeSet::new();
+        for &v in &side {
+            let r = d(uv[v as usize]);
+            assert!(
+                (r - radius).abs() > 1e-3 * h,
+                "vertex {v} too near the disc's rim"
+            );
+            if r < radius {
+                want.insert(v);
+            }
+        }
+        assert!(want.len() >= 10, "{size:?}: {want:?}");
         assert_eq!(inside(p), want, "BLI inside region ({size:?})");
     }
 }

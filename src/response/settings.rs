@@ -97,6 +97,12 @@ pub struct ResponseSettings {
     /// `untangle resolve`, force mode: a vertex moves `force_step * F / stiffness` world units per
     /// iteration (so an unsaturated force moves it that fraction of the way to its target).
     pub force_step: f64,
+    /// `untangle resolve`: once intersection-free, vertices the resolve touched that sit exactly
+    /// on another vertex (a contact the exact analysis, with its symbolic perturbation, counts
+    /// as touching, not crossing) are moved this many mean edge lengths along their surface
+    /// normal, to the side the analysis accepts, so that no exact contact is left for a
+    /// tolerance-based checker (MeshLab) to count as an intersection.
+    pub contact_step: f64,
 }
 
 impl Default for ResponseSettings {
@@ -127,6 +133,7 @@ impl Default for ResponseSettings {
             min_step: 0.1,
             max_step: 0.5,
             force_step: 0.6,
+            contact_step: 0.05,
         }
     }
 }
@@ -194,6 +201,7 @@ impl ResponseSettings {
         nonneg("depth_rings", self.depth_rings)?;
         nonneg("max_step", self.max_step)?;
         nonneg("force_step", self.force_step)?;
+        nonneg("contact_step", self.contact_step)?;
         if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
             return Err(SettingsError::Range {
                 field: "center_spacing",

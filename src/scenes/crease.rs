@@ -1,4 +1,5 @@
-//! The sharply creased sheet shared by `fold_through_itself`, `crease_eight` and `crease_cross`.
+//! The sharply creased sheet shared by `fold_through_itself`, `crease_eight`, `crease_cross` and
+//! `crease_bli`.
 //!
 //! A sheet of `n` columns; rows `0..nb` are the upper sheet B, row `nb` the crease, rows
 //! `nb+1..=nb+na` the lower sheet A; uv `(i, j) / (n - 1)`, cell size `h = 1 / (n - 1)`.

@@ -2,7 +2,7 @@
 //! demo scene. Each scene is a function of its size, deterministic.
 //!
 //! Every scene is a set of grid-like sheets with a 2D parameterization (the grid's `(i, j) / n`,
-//! or for the cone the flat disc it is wound from), counter-clockwise triangles in that
+//! counter-clockwise triangles in that
 //! parameterization, no zero-area triangle and no non-manifold edge. Where a scene is meant to be
 //! generic (no degenerate contact), its layers are offset by non-dyadic amounts so that no
 //! intersection point lies on two mesh edges; where a scene is meant to be degenerate
@@ -16,10 +16,10 @@
 //! | `folded_flap_through` | one closed curve | a CLOSED pair |
 //! | `flap_edge_dip` | one curve from the flap's free edge back to it | a BB/II pair |
 //! | `slotted_cards` | one curve, boundary of card 2 to boundary of card 1 | a BI/BI pair |
-//! | `cone` | apex (loop vertex) to the rim | one BLI |
 //! | `fold_through_itself` | between two crease (loop) vertices | one LL |
 //! | `crease_eight` | closed, through one crease (loop) vertex | EIGHT, split into a CLOSED pair |
 //! | `crease_cross` | two curves from one crease vertex to the free edge | CROSS, split into BB/II |
+//! | `crease_bli` | one curve from a crease (loop) vertex to the free edge | one BLI |
 //! | `tangled_sheet` | 3 closed curves, 2 free-edge dips | 3 CLOSED pairs, 2 BB/II pairs |
 //! | `flat_floor` | none | none |
 //! | `two_layers_same_grid` | degenerate: edges on edges | consistent paths, whatever they are |
@@ -29,8 +29,8 @@
 //! inside regions from the construction (with exact predicates) rather than from the analysis.
 
 mod cards;
-mod cone;
 mod crease;
+mod crease_bli;
 mod crease_cross;
 mod crease_eight;
 mod degenerate;
@@ -65,7 +65,7 @@ pub enum SceneError {
 /// What part of a scene's construction a vertex belongs to.
 ///
 /// Folded scenes (`folded_flap_through`, `flap_edge_dip`, `tangled_sheet`, `default`,
-/// `fold_through_itself`, `crease_eight`, `crease_cross`) consist of a flat lower sheet at
+/// `fold_through_itself`, `crease_eight`, `crease_cross`, `crease_bli`) consist of a flat lower sheet at
 /// `z == 0` exactly, a fold (the U-fold's rows, or the crease's vertices, also at `z == 0` for a
 /// crease), and an upper sheet lying over the lower one; the upper sheet is a graph over the
 /// lower sheet's plane where it passes through it.
@@ -77,7 +77,7 @@ pub enum Role {
     Fold,
     /// The flap (upper sheet), above the base except where it is pushed through.
     Upper,
-    /// Any other scene's vertex (cards, cone, flat scenes).
+    /// Any other scene's vertex (cards, flat scenes).
     Other,
 }
 
@@ -95,10 +95,10 @@ pub const NAMES: &[&str] = &[
     "folded_flap_through",
     "flap_edge_dip",
     "slotted_cards",
-    "cone",
     "fold_through_itself",
     "crease_eight",
     "crease_cross",
+    "crease_bli",
     "tangled_sheet",
     "flat_floor",
     "two_layers_same_grid",
@@ -120,10 +120,10 @@ pub fn sizes(name: &str) -> Result<(usize, usize), SceneError> {
         "flap_edge_dip" => (24, 16),
         "tangled_sheet" => (36, 36),
         "slotted_cards" => (13, 4),
-        "cone" => (9, 6),
         "fold_through_itself" => (14, 10),
         "crease_eight" => (12, 8),
         "crease_cross" => (12, 8),
+        "crease_bli" => (12, 10),
         "flat_floor" => (16, 2),
         "two_layers_same_grid" => (9, 5),
         _ => return Err(SceneError::Unknown(name.to_string())),
@@ -158,10 +158,10 @@ pub fn build_detailed(name: &str, size: Option<usize>) -> Result<Scene, SceneErr
         "flap_edge_dip" => flap_edge_dip::build(size),
         "tangled_sheet" => tangled_sheet::build(size),
         "slotted_cards" => cards::build(size),
-        "cone" => cone::build(size),
         "fold_through_itself" => fold_through_itself::build(size),
         "crease_eight" => crease_eight::build(size),
         "crease_cross" => crease_cross::build(size),
+        "crease_bli" => crease_bli::build(size),
         "flat_floor" => degenerate::flat_floor(size),
         "two_layers_same_grid" => degenerate::two_layers_same_grid(size),
         _ => return Err(SceneError::Unknown(name.to_string())),
@@ -202,7 +202,7 @@ mod tests {
     #[test]
     fn sizes_are_checked() {
         assert!(matches!(
-            build("cone", Some(1)),
+            build("crease_bli", Some(1)),
             Err(SceneError::TooSmall { .. })
         ));
         assert!(matches!(

@@ -1,4 +1,4 @@
-//! Building blocks: a mesh under construction, rectangular grids and polar discs.
+//! Building blocks: a mesh under construction and rectangular grids.
 
 use super::{Role, Scene};
 
@@ -69,43 +69,6 @@ impl Builder {
                         self.push_triangle([b, c, d]);
                     }
                 }
-            }
-        }
-        first
-    }
-
-    /// Appends a polar disc: a centre vertex (index `first`, returned) and `rings` rings of
-    /// `spokes` vertices; vertex `(k, m)` (ring `k` in `1..=rings`, spoke `m`) has index
-    /// `first + 1 + (k - 1) * spokes + m`, uv `0.5 + 0.5 * (k / rings) * (cos, sin)(theta_m)` with
-    /// `theta_m = 2 pi (m + offset) / spokes`, world position `pos(k / rings, theta_m)`.
-    pub(crate) fn polar_disc(
-        &mut self,
-        rings: usize,
-        spokes: usize,
-        offset: f64,
-        pos: impl Fn(f64, f64) -> [f64; 3],
-    ) -> u32 {
-        let first = self.push_vertex(pos(0.0, 0.0), [0.5, 0.5], Role::Other);
-        for k in 1..=rings {
-            let r = k as f64 / rings as f64;
-            for m in 0..spokes {
-                let th = std::f64::consts::TAU * (m as f64 + offset) / spokes as f64;
-                self.push_vertex(
-                    pos(r, th),
-                    [0.5 + 0.5 * r * th.cos(), 0.5 + 0.5 * r * th.sin()],
-                    Role::Other,
-                );
-            }
-        }
-        let id = |k: usize, m: usize| first + 1 + ((k - 1) * spokes + m % spokes) as u32;
-        for m in 0..spokes {
-            self.push_triangle([first, id(1, m), id(1, m + 1)]);
-        }
-        for k in 1..rings {
-            for m in 0..spokes {
-                let (a, b, c, d) = (id(k, m), id(k + 1, m), id(k + 1, m + 1), id(k, m + 1));
-                self.push_triangle([a, b, c]);
-                self.push_triangle([a, c, d]);
             }
         }
         first

@@ -39,7 +39,7 @@ pub fn random_mesh(seed: u64) -> Mesh {
         ("crease_eight", 8),
         ("fold_through_itself", 10),
         ("slotted_cards", 5),
-        ("cone", 6),
+        ("crease_bli", 10),
     ];
     let (name, size) = bases[rng.below(bases.len())];
     let base = scenes::build(name, Some(size)).unwrap();
