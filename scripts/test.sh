@@ -49,6 +49,7 @@ if [ -f scripts/meshlib_contours.py ]; then
 fi
 if [ -f scripts/meshlab_resolve_check.py ]; then
     run_check "MeshLab finds nothing left after resolve (forces)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces
+    run_check "MeshLab finds nothing left after resolve (displace)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode displace
 fi
 
 # The Python client against real daemons (pytest; its closing line is printed above ours).

@@ -54,8 +54,11 @@ fn far_vertices(mesh: &Mesh, topo: &Topology, pairs: &[[u32; 2]], rings: usize) 
         .collect()
 }
 
-#[test]
-fn every_scene_is_resolved_in_force_mode() {
+/// Resolves every scene in `mode` and checks the bounds on each, with no exception:
+/// intersection-free, same topology and uvs, RMS edge-length change and RMS displacement at
+/// most 5% (of the rest length, of the bounding-box diagonal), cloth far from the
+/// intersections still. Returns how many paths of each kind the inputs had.
+fn resolve_every_scene(mode: Mode) -> [usize; 7] {
     assert!(
         !untangle::scenes::NAMES.is_empty(),
         "no built-in scenes (the scenes module is not merged yet)"
@@ -70,41 +73,59 @@ fn every_scene_is_resolved_in_force_mode() {
         }
         let opts = ResolveOptions {
             max_iters: 100,
-            mode: Mode::Forces,
+            mode,
             ..Default::default()
         };
         let out = resolve(&mesh, &opts, |_| {}).unwrap();
         let s = &out.summary;
-        assert!(s.clean, "{name}: not resolved: {s:?}");
-        assert!(analyze(&out.mesh).unwrap().is_clean(), "{name}");
+        assert!(s.clean, "{name} ({mode:?}): not resolved: {s:?}");
+        assert!(analyze(&out.mesh).unwrap().is_clean(), "{name} ({mode:?})");
         assert_eq!(out.mesh.triangles, mesh.triangles, "{name}");
         assert_eq!(out.mesh.uvs, mesh.uvs, "{name}");
         assert_eq!(out.mesh.tri_uvs, mesh.tri_uvs, "{name}");
-        // KNOWN SHORTFALL: the double-wound cone (a BLI) cannot be untangled without bending
-        // its straight generatrices near the apex, and the paper's BLI correspondence (the RBF
-        // swaps the path's two halves, a reflection) gets there only by crumpling the apex
-        // region: it is intersection-free but its edges change by ~19% RMS and it moves ~5%
-        // of the diagonal. Every other scene meets the 5% bounds.
-        let (edge_limit, disp_limit) = if name == "cone" {
-            (0.3, 0.08)
-        } else {
-            (0.05, 0.05)
-        };
-        assert!(s.rms_edge_change <= edge_limit, "{name}: {s:?}");
-        assert!(s.rms_displacement <= disp_limit, "{name}: {s:?}");
+        assert!(s.rms_edge_change <= 0.05, "{name} ({mode:?}): {s:?}");
+        assert!(s.rms_displacement <= 0.05, "{name} ({mode:?}): {s:?}");
         // Cloth six or more edge rings away from every intersecting triangle stays within 2% of
         // the diagonal (within 0.1% on the larger scenes; the small slotted cards slide ~1.7%).
         let diag = diagonal(&mesh);
         for v in far_vertices(&mesh, &topo, &before.intersecting_pairs, 6) {
             let d = dist(mesh.positions[v as usize], out.mesh.positions[v as usize]);
-            assert!(d <= 0.02 * diag, "{name}: far vertex {v} moved {d}");
+            assert!(
+                d <= 0.02 * diag,
+                "{name} ({mode:?}): far vertex {v} moved {d}"
+            );
+        }
+        // No vertex left exactly on another one (a contact the exact analysis calls touching
+        // but a tolerance-based checker such as MeshLab counts as an intersection).
+        let mut at = std::collections::HashSet::new();
+        for p in out.mesh.positions.iter().filter(|_| !before.is_clean()) {
+            assert!(
+                at.insert(p.map(|c| (c + 0.0).to_bits())),
+                "{name} ({mode:?}): two vertices at {p:?}"
+            );
         }
     }
-    // Every kind the scenes produce was resolved (BLB needs a degenerate contact).
+    kinds_seen
+}
+
+/// Every kind the scenes produce (BLB needs a degenerate contact).
+fn check_every_kind(kinds_seen: [usize; 7]) {
     for (k, &n) in kinds_seen.iter().enumerate() {
         let kind = untangle::gia::PathKind::ALL[k];
         if kind != untangle::gia::PathKind::BLB {
             assert!(n > 0, "no scene has a {} path", kind.name());
         }
     }
+}
+
+#[test]
+fn every_scene_is_resolved_in_force_mode() {
+    check_every_kind(resolve_every_scene(Mode::Forces));
+}
+
+/// The paper's direct displacement (inside vertices a bit more than half-way to their
+/// targets), under the same bounds.
+#[test]
+fn every_scene_is_resolved_in_displace_mode() {
+    check_every_kind(resolve_every_scene(Mode::Displace));
 }

@@ -456,22 +456,52 @@ fn crease_bli_is_one_bli_path_at_a_crease_vertex() {
         ];
         let d = |q: [f64; 2]| (q[0] - uv[lv as usize][0]).hypot(q[1] - uv[lv as usize][1]);
         let radius = d(end_b).min(d(end_a));
-        // Inside: the tucked flap, the crease under it and the base under it, within the disc.
-        let groups = pushed_groups(&s, &topo);
-        assert_eq!(groups.len(), 1);
-        let mut side = groups[0].clone();
-        side.extend(base_under(&s, &groups[0]));
-        for v in 0..m.vertex_count() as u32 {
-            if s.roles[v as usize] == Role::Fold && v != lv {
-                let ups: Vec<u32> = topo
-                    .vertex_edges(v)
-                    .iter()
-                    .map(|&e| topo.other_vertex(e, v))
-                    .filter(|&w| s.roles[w as usize] == Role::Upper)
-                    .collect();
-                if ups.iter().all(|&w| z(w) < 0.0) {
-                    side.insert(v);
+        // Inside: the tucked flap, the crease under it and the base on the tucked side of the
+        // path's A copy (the world curve where B crosses the base, a graph x(y) from the loop
+        // vertex to the free edge; beyond its end, the disc lies on the tucked side of the end),
+        // within the disc.
+        let mut curve: Vec<[f64; 2]> = vec![[m.positions[lv as usize][0], 0.0]];
+        for t in &m.triangles {
+            for (x, y) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let up = |v: u32| s.roles[v as usize] == Role::Upper;
+                if up(x) && up(y) && x < y && (z(x) < 0.0) != (z(y) < 0.0) {
+                    let (px, py) = (m.positions[x as usize], m.positions[y as usize]);
+                    let t = z(x) / (z(x) - z(y));
+                    let q = [px[0] + t * (py[0] - px[0]), px[1] + t * (py[1] - px[1])];
+                    if !curve.contains(&q) {
+                        curve.push(q);
+                    }
                 }
+            }
+        }
+        curve.sort_by(|a, b| a[1].total_cmp(&b[1]));
+        let x_of = |y: f64| {
+            for w in curve.windows(2) {
+                if w[0][1] <= y && y <= w[1][1] && w[1][1] > w[0][1] {
+                    return w[0][0] + (y - w[0][1]) / (w[1][1] - w[0][1]) * (w[1][0] - w[0][0]);
+                }
+            }
+            curve.last().unwrap()[0]
+        };
+        let mut side = BTreeSet::new();
+        for v in 0..m.vertex_count() as u32 {
+            let p = m.positions[v as usize];
+            let tucked = match s.roles[v as usize] {
+                Role::Upper => p[2] < 0.0,
+                Role::Fold => {
+                    v != lv
+                        && topo
+                            .vertex_edges(v)
+                            .iter()
+                            .map(|&e| topo.other_vertex(e, v))
+                            .filter(|&w| s.roles[w as usize] == Role::Upper)
+                            .all(|w| z(w) < 0.0)
+                }
+                Role::Lower => p[0] < x_of(p[1]),
+                Role::Other => false,
+            };
+            if tucked {
+                side.insert(v);
             }
         }
         let h = 1.0 / (m.vertex_count() as f64).sqrt();
