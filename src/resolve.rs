@@ -19,7 +19,9 @@
 //! Once the analysis finds the mesh clean, [`polish`] relaxes it further (each round kept only
 //! if it stays clean), and [`separate_contacts`] moves apart the vertices the resolve touched
 //! that sit exactly on another vertex: the exact analysis breaks such ties symbolically (a
-//! touching contact is no intersection), a tolerance-based checker counts them.
+//! touching contact is no intersection), a tolerance-based checker counts them. Last,
+//! [`snap_back`] returns the vertices the relaxation moved only by vanishing amounts to their
+//! exact input positions.
 
 use crate::gia::{Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
@@ -206,6 +208,14 @@ pub fn resolve(
                     &topo,
                     &involved,
                     s.contact_step * mean_edge,
+                    &mut analyzer,
+                )?;
+                snap_back(
+                    &mut cur,
+                    &mut trial,
+                    mesh,
+                    &topo,
+                    s.snap_back * mean_edge,
                     &mut analyzer,
                 )?;
                 best.clone_from(&cur.positions);
@@ -395,6 +405,33 @@ fn separate_contacts(
         if !moved {
             cur.positions[v as usize] = p0;
         }
+    }
+    Ok(())
+}
+
+/// Puts every vertex coordinate that moved less than `limit` back exactly where it was in
+/// `input` (flat cloth the relaxation only slid within its plane stays exactly flat), if the
+/// mesh stays clean that way.
+fn snap_back(
+    cur: &mut Mesh,
+    trial: &mut Mesh,
+    input: &Mesh,
+    topo: &Topology,
+    limit: f64,
+    analyzer: &mut Analyzer,
+) -> Result<(), ResolveError> {
+    trial.positions.clone_from(&cur.positions);
+    let mut changed = false;
+    for (p, q) in trial.positions.iter_mut().zip(&input.positions) {
+        for k in 0..3 {
+            if p[k] != q[k] && (p[k] - q[k]).abs() < limit {
+                p[k] = q[k];
+                changed = true;
+            }
+        }
+    }
+    if changed && analyzer.run(trial, topo)?.is_clean() {
+        std::mem::swap(&mut cur.positions, &mut trial.positions);
     }
     Ok(())
 }

@@ -103,6 +103,13 @@ pub struct ResponseSettings {
     /// normal, to the side the analysis accepts, so that no exact contact is left for a
     /// tolerance-based checker (MeshLab) to count as an intersection.
     pub contact_step: f64,
+    /// `untangle resolve`: once intersection-free, every vertex coordinate that moved less than
+    /// this many mean edge lengths goes back exactly to its input value (kept only if the exact
+    /// analysis still finds the mesh clean). The relaxation spreads vanishing moves (down to
+    /// 1e-140) far into flat cloth; they change nothing a user sees, but make exactly coplanar
+    /// neighbours almost coplanar, which a tolerance-based checker (MeshLab) reports as
+    /// self-intersections.
+    pub snap_back: f64,
 }
 
 impl Default for ResponseSettings {
@@ -134,6 +141,7 @@ impl Default for ResponseSettings {
             max_step: 0.5,
             force_step: 0.6,
             contact_step: 0.05,
+            snap_back: 1e-6,
         }
     }
 }
@@ -202,6 +210,7 @@ impl ResponseSettings {
         nonneg("max_step", self.max_step)?;
         nonneg("force_step", self.force_step)?;
         nonneg("contact_step", self.contact_step)?;
+        nonneg("snap_back", self.snap_back)?;
         if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
             return Err(SettingsError::Range {
                 field: "center_spacing",
