@@ -195,6 +195,7 @@ pub fn resolve(
                 polish(
                     &mut cur,
                     &mut trial,
+                    mesh,
                     &topo,
                     &rest,
                     &mobility,
@@ -320,12 +321,22 @@ pub fn resolve(
     Ok(ResolveOutcome { mesh: out, summary })
 }
 
-/// Once clean: further relaxation rounds over the region the corrections touched, each kept
-/// only if the mesh stays intersection-free, to bring edge lengths back toward the input's.
+/// Once clean: further relaxation rounds over the region the corrections touched, to bring
+/// edge lengths back toward the input's. A round is kept only if the mesh stays
+/// intersection-free and its edge-length error goes down; otherwise the step is halved (and
+/// doubled again, up to a full round, after a kept one).
+///
+/// The input's edge lengths describe the tangled shape, so plain relaxation pulls corrected
+/// cloth back through. During polishing, every vertex a correction moved is held on the far
+/// side of where the corrections brought it: after each pass, any motion back along its total
+/// correction (its position in the clean mesh minus its input position) is cancelled, while it
+/// stays free to slide sideways or go further. A flattened bump can then regain its length by
+/// bulging out on the correct side.
 #[allow(clippy::too_many_arguments)]
 fn polish(
     cur: &mut Mesh,
     trial: &mut Mesh,
+    input: &Mesh,
     topo: &Topology,
     rest: &[f64],
     mobility: &[f64],
@@ -339,10 +350,32 @@ fn polish(
         .zip(ever_moved)
         .map(|(&m, &moved)| if moved { 1.0 } else { m })
         .collect();
-    let mut t = 1.0;
+    // Each corrected vertex's floor: its unit correction direction and how far along it the
+    // clean mesh has it.
+    let floors: Vec<(u32, [f64; 3], f64)> = (0..cur.vertex_count())
+        .filter(|&v| ever_moved[v])
+        .filter_map(|v| {
+            let d = [0, 1, 2].map(|k| cur.positions[v][k] - input.positions[v][k]);
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            (len > 0.0 && len.is_finite()).then(|| (v as u32, d.map(|c| c / len), len))
+        })
+        .collect();
+    let mut error = edge_error(&cur.positions, topo, rest);
+    let mut t = 1.0f64;
     for _ in 0..s.polish_rounds {
         trial.positions.clone_from(&cur.positions);
-        relax(&mut trial.positions, topo, rest, &mob, passes);
+        for _ in 0..passes.max(1) {
+            relax(&mut trial.positions, topo, rest, &mob, 1);
+            for &(v, n, floor) in &floors {
+                let (p, q) = (&mut trial.positions[v as usize], input.positions[v as usize]);
+                let along: f64 = (0..3).map(|k| (p[k] - q[k]) * n[k]).sum();
+                if along < floor {
+                    for k in 0..3 {
+                        p[k] += (floor - along) * n[k];
+                    }
+                }
+            }
+        }
         if t < 1.0 {
             for (p, c) in trial.positions.iter_mut().zip(&cur.positions) {
                 for k in 0..3 {
@@ -350,13 +383,26 @@ fn polish(
                 }
             }
         }
-        if analyzer.run(trial, topo)?.is_clean() {
+        let e = edge_error(&trial.positions, topo, rest);
+        if e < error && analyzer.run(trial, topo)?.is_clean() {
             std::mem::swap(&mut cur.positions, &mut trial.positions);
+            error = e;
+            t = (2.0 * t).min(1.0);
         } else {
             t *= 0.5;
         }
     }
     Ok(())
+}
+
+/// Sum of squared relative edge-length changes against `rest`.
+fn edge_error(x: &[[f64; 3]], topo: &Topology, rest: &[f64]) -> f64 {
+    topo.edges
+        .iter()
+        .zip(rest)
+        .filter(|(_, &r)| r > 0.0)
+        .map(|(&[a, b], &r)| ((dist(x[a as usize], x[b as usize]) - r) / r).powi(2))
+        .sum()
 }
 
 /// Moves apart the vertices in `involved` that sit exactly (bit for bit) on another vertex:
