@@ -367,7 +367,10 @@ fn polish(
         for _ in 0..passes.max(1) {
             relax(&mut trial.positions, topo, rest, &mob, 1);
             for &(v, n, floor) in &floors {
-                let (p, q) = (&mut trial.positions[v as usize], input.positions[v as usize]);
+                let (p, q) = (
+                    &mut trial.positions[v as usize],
+                    input.positions[v as usize],
+                );
                 let along: f64 = (0..3).map(|k| (p[k] - q[k]) * n[k]).sum();
                 if along < floor {
                     for k in 0..3 {
