@@ -25,7 +25,7 @@
 
 use crate::gia::{Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
-use crate::response::{Responder, ResponseError, ResponseSettings, BOUNDARY_PUSH};
+use crate::response::{Location, Responder, ResponseError, ResponseSettings, BOUNDARY_PUSH};
 use serde::Serialize;
 
 /// How corrections are applied.
@@ -152,6 +152,8 @@ pub fn resolve(
     let mut ever_moved = vec![false; mesh.vertex_count()];
     // Moved or flagged in some iteration: where the resolve may have left an exact contact.
     let mut involved = vec![false; mesh.vertex_count()];
+    // Each inside vertex's latest target location on the other side (for `polish`).
+    let mut last_target: Vec<Option<Location>> = vec![None; mesh.vertex_count()];
     let mut relax_passes = opts.settings.relax_iterations;
     let mut since_best = 0usize;
     let mut iterations = 0;
@@ -200,6 +202,7 @@ pub fn resolve(
                     &rest,
                     &mobility,
                     &ever_moved,
+                    &last_target,
                     s,
                     relax_passes,
                     &mut analyzer,
@@ -247,6 +250,9 @@ pub fn resolve(
             &mut mobility,
             [&mut ever_moved, &mut involved],
         );
+        for t in responder.targets() {
+            last_target[t.vertex as usize] = Some(t.at);
+        }
         // The mobile band grows with the penetration depth (in edge lengths), so a deep
         // intersection on a fine mesh spreads its correction over as many rings as it needs.
         let depth = responder
@@ -328,10 +334,11 @@ pub fn resolve(
 ///
 /// The input's edge lengths describe the tangled shape, so plain relaxation pulls corrected
 /// cloth back through. During polishing, every vertex a correction moved is held on the far
-/// side of where the corrections brought it: after each pass, any motion back along its total
-/// correction (its position in the clean mesh minus its input position) is cancelled, while it
-/// stays free to slide sideways or go further. A flattened bump can then regain its length by
-/// bulging out on the correct side.
+/// side of where the corrections brought it: along its total correction (its position in the
+/// clean mesh minus its input position) it may not come closer to its last target (a point of
+/// the other side's cloth, which moves with that cloth; the input position for a vertex that
+/// never had a target) than the clean mesh has it. It stays free to slide sideways or go
+/// further, and both sheets of a pair may move together.
 #[allow(clippy::too_many_arguments)]
 fn polish(
     cur: &mut Mesh,
@@ -341,6 +348,7 @@ fn polish(
     rest: &[f64],
     mobility: &[f64],
     ever_moved: &[bool],
+    last_target: &[Option<Location>],
     s: &ResponseSettings,
     passes: u32,
     analyzer: &mut Analyzer,
@@ -350,14 +358,36 @@ fn polish(
         .zip(ever_moved)
         .map(|(&m, &moved)| if moved { 1.0 } else { m })
         .collect();
-    // Each corrected vertex's floor: its unit correction direction and how far along it the
-    // clean mesh has it.
+    // Each corrected vertex's floor: its unit correction direction, the point it is measured
+    // from (its last target on the other side, which moves with that cloth, or else its input
+    // position) and how far along the direction the clean mesh has it from that point.
+    let world_at = |x: &[[f64; 3]], v: usize| -> [f64; 3] {
+        match &last_target[v] {
+            Some(at) => {
+                let tri = input.triangles[at.tri as usize];
+                let mut w = [0.0; 3];
+                for (c, &b) in tri.iter().zip(&at.bary) {
+                    for k in 0..3 {
+                        w[k] += b * x[*c as usize][k];
+                    }
+                }
+                w
+            }
+            None => input.positions[v],
+        }
+    };
     let floors: Vec<(u32, [f64; 3], f64)> = (0..cur.vertex_count())
         .filter(|&v| ever_moved[v])
         .filter_map(|v| {
             let d = [0, 1, 2].map(|k| cur.positions[v][k] - input.positions[v][k]);
             let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            (len > 0.0 && len.is_finite()).then(|| (v as u32, d.map(|c| c / len), len))
+            if !(len > 0.0 && len.is_finite()) {
+                return None;
+            }
+            let n = d.map(|c| c / len);
+            let y = world_at(&cur.positions, v);
+            let floor: f64 = (0..3).map(|k| (cur.positions[v][k] - y[k]) * n[k]).sum();
+            Some((v as u32, n, floor))
         })
         .collect();
     let mut error = edge_error(&cur.positions, topo, rest);
@@ -367,10 +397,8 @@ fn polish(
         for _ in 0..passes.max(1) {
             relax(&mut trial.positions, topo, rest, &mob, 1);
             for &(v, n, floor) in &floors {
-                let (p, q) = (
-                    &mut trial.positions[v as usize],
-                    input.positions[v as usize],
-                );
+                let q = world_at(&trial.positions, v as usize);
+                let p = &mut trial.positions[v as usize];
                 let along: f64 = (0..3).map(|k| (p[k] - q[k]) * n[k]).sum();
                 if along < floor {
                     for k in 0..3 {
