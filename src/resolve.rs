@@ -760,6 +760,25 @@ mod tests {
     }
 
     #[test]
+    fn snap_back_restores_vanishing_moves_only() {
+        let input = two_sheets(9, 0.0);
+        let topo = Topology::build(&input).unwrap();
+        let mut cur = input.clone();
+        cur.positions[0][2] = 1e-140;
+        cur.positions[1][0] += 1e-12;
+        cur.positions[2][2] = 0.01;
+        let mut trial = cur.clone();
+        let mut analyzer = Analyzer::default();
+        snap_back(&mut cur, &mut trial, &input, &topo, 1e-7, &mut analyzer).unwrap();
+        assert_eq!(cur.positions[0], input.positions[0]);
+        assert_eq!(cur.positions[1], input.positions[1]);
+        assert_eq!(cur.positions[2][2], 0.01, "a real move stays");
+
+        // (Separating touching vertices is checked on every scene by tests/resolve_scenes.rs:
+        // no two vertices are left on one point, `two_layers_same_grid` included.)
+    }
+
+    #[test]
     fn bump_through_a_sheet_is_resolved_in_both_modes() {
         for mode in [Mode::Displace, Mode::Forces] {
             let mesh = two_sheets(17, 1.25);
