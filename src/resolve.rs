@@ -15,10 +15,17 @@
 //!
 //! The mesh with the fewest intersecting pairs seen is kept and returned (the last one wins
 //! ties, since it has been relaxed more).
+//!
+//! Once the analysis finds the mesh clean, [`polish`] relaxes it further (each round kept only
+//! if it stays clean), and [`separate_contacts`] moves apart the vertices the resolve touched
+//! that sit exactly on another vertex: the exact analysis breaks such ties symbolically (a
+//! touching contact is no intersection), a tolerance-based checker counts them. Last,
+//! [`snap_back`] returns the vertices the relaxation moved only by vanishing amounts to their
+//! exact input positions.
 
 use crate::gia::{Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
-use crate::response::{Responder, ResponseError, ResponseSettings, BOUNDARY_PUSH};
+use crate::response::{Location, Responder, ResponseError, ResponseSettings, BOUNDARY_PUSH};
 use serde::Serialize;
 
 /// How corrections are applied.
@@ -143,6 +150,10 @@ pub fn resolve(
     let mut mobility = vec![0.0f64; mesh.vertex_count()];
     let mut ring = RingScratch::default();
     let mut ever_moved = vec![false; mesh.vertex_count()];
+    // Moved or flagged in some iteration: where the resolve may have left an exact contact.
+    let mut involved = vec![false; mesh.vertex_count()];
+    // Each inside vertex's latest target location on the other side (for `polish`).
+    let mut last_target: Vec<Option<Location>> = vec![None; mesh.vertex_count()];
     let mut relax_passes = opts.settings.relax_iterations;
     let mut since_best = 0usize;
     let mut iterations = 0;
@@ -186,12 +197,29 @@ pub fn resolve(
                 polish(
                     &mut cur,
                     &mut trial,
+                    mesh,
                     &topo,
                     &rest,
                     &mobility,
                     &ever_moved,
+                    &last_target,
                     s,
                     relax_passes,
+                    &mut analyzer,
+                )?;
+                separate_contacts(
+                    &mut cur,
+                    &topo,
+                    &involved,
+                    s.contact_step * mean_edge,
+                    &mut analyzer,
+                )?;
+                snap_back(
+                    &mut cur,
+                    &mut trial,
+                    mesh,
+                    &topo,
+                    s.snap_back * mean_edge,
                     &mut analyzer,
                 )?;
                 best.clone_from(&cur.positions);
@@ -220,8 +248,11 @@ pub fn resolve(
                 },
             ],
             &mut mobility,
-            &mut ever_moved,
+            [&mut ever_moved, &mut involved],
         );
+        for t in responder.targets() {
+            last_target[t.vertex as usize] = Some(t.at);
+        }
         // The mobile band grows with the penetration depth (in edge lengths), so a deep
         // intersection on a fine mesh spreads its correction over as many rings as it needs.
         let depth = responder
@@ -296,16 +327,28 @@ pub fn resolve(
     Ok(ResolveOutcome { mesh: out, summary })
 }
 
-/// Once clean: further relaxation rounds over the region the corrections touched, each kept
-/// only if the mesh stays intersection-free, to bring edge lengths back toward the input's.
+/// Once clean: further relaxation rounds over the region the corrections touched, to bring
+/// edge lengths back toward the input's. A round is kept only if the mesh stays
+/// intersection-free and its edge-length error goes down; otherwise the step is halved (and
+/// doubled again, up to a full round, after a kept one).
+///
+/// The input's edge lengths describe the tangled shape, so plain relaxation pulls corrected
+/// cloth back through. During polishing, every vertex a correction moved is held on the far
+/// side of where the corrections brought it: along its total correction (its position in the
+/// clean mesh minus its input position) it may not come closer to its last target (a point of
+/// the other side's cloth, which moves with that cloth; the input position for a vertex that
+/// never had a target) than the clean mesh has it. It stays free to slide sideways or go
+/// further, and both sheets of a pair may move together.
 #[allow(clippy::too_many_arguments)]
 fn polish(
     cur: &mut Mesh,
     trial: &mut Mesh,
+    input: &Mesh,
     topo: &Topology,
     rest: &[f64],
     mobility: &[f64],
     ever_moved: &[bool],
+    last_target: &[Option<Location>],
     s: &ResponseSettings,
     passes: u32,
     analyzer: &mut Analyzer,
@@ -315,10 +358,55 @@ fn polish(
         .zip(ever_moved)
         .map(|(&m, &moved)| if moved { 1.0 } else { m })
         .collect();
-    let mut t = 1.0;
+    // Each corrected vertex's floor: its unit correction direction, the point it is measured
+    // from (its last target on the other side, which moves with that cloth, or else its input
+    // position) and how far along the direction the clean mesh has it from that point.
+    let world_at = |x: &[[f64; 3]], v: usize| -> [f64; 3] {
+        match &last_target[v] {
+            Some(at) => {
+                let tri = input.triangles[at.tri as usize];
+                let mut w = [0.0; 3];
+                for (c, &b) in tri.iter().zip(&at.bary) {
+                    for k in 0..3 {
+                        w[k] += b * x[*c as usize][k];
+                    }
+                }
+                w
+            }
+            None => input.positions[v],
+        }
+    };
+    let floors: Vec<(u32, [f64; 3], f64)> = (0..cur.vertex_count())
+        .filter(|&v| ever_moved[v])
+        .filter_map(|v| {
+            let d = [0, 1, 2].map(|k| cur.positions[v][k] - input.positions[v][k]);
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if !(len > 0.0 && len.is_finite()) {
+                return None;
+            }
+            let n = d.map(|c| c / len);
+            let y = world_at(&cur.positions, v);
+            let floor: f64 = (0..3).map(|k| (cur.positions[v][k] - y[k]) * n[k]).sum();
+            Some((v as u32, n, floor))
+        })
+        .collect();
+    let mut error = edge_error(&cur.positions, topo, rest);
+    let mut t = 1.0f64;
     for _ in 0..s.polish_rounds {
         trial.positions.clone_from(&cur.positions);
-        relax(&mut trial.positions, topo, rest, &mob, passes);
+        for _ in 0..passes.max(1) {
+            relax(&mut trial.positions, topo, rest, &mob, 1);
+            for &(v, n, floor) in &floors {
+                let q = world_at(&trial.positions, v as usize);
+                let p = &mut trial.positions[v as usize];
+                let along: f64 = (0..3).map(|k| (p[k] - q[k]) * n[k]).sum();
+                if along < floor {
+                    for k in 0..3 {
+                        p[k] += (floor - along) * n[k];
+                    }
+                }
+            }
+        }
         if t < 1.0 {
             for (p, c) in trial.positions.iter_mut().zip(&cur.positions) {
                 for k in 0..3 {
@@ -326,13 +414,124 @@ fn polish(
                 }
             }
         }
-        if analyzer.run(trial, topo)?.is_clean() {
+        let e = edge_error(&trial.positions, topo, rest);
+        if e < error && analyzer.run(trial, topo)?.is_clean() {
             std::mem::swap(&mut cur.positions, &mut trial.positions);
+            error = e;
+            t = (2.0 * t).min(1.0);
         } else {
             t *= 0.5;
         }
     }
     Ok(())
+}
+
+/// Sum of squared relative edge-length changes against `rest`.
+fn edge_error(x: &[[f64; 3]], topo: &Topology, rest: &[f64]) -> f64 {
+    topo.edges
+        .iter()
+        .zip(rest)
+        .filter(|(_, &r)| r > 0.0)
+        .map(|(&[a, b], &r)| ((dist(x[a as usize], x[b as usize]) - r) / r).powi(2))
+        .sum()
+}
+
+/// Moves apart the vertices in `involved` that sit exactly (bit for bit) on another vertex:
+/// each moves `step` along its own area-weighted normal, to the side where the exact analysis
+/// still finds the mesh clean (trying `+n`, then `-n`, halving the step up to three times); a
+/// vertex for which no trial stays clean is left where it is.
+fn separate_contacts(
+    cur: &mut Mesh,
+    topo: &Topology,
+    involved: &[bool],
+    step: f64,
+    analyzer: &mut Analyzer,
+) -> Result<(), ResolveError> {
+    if !(step > 0.0 && step.is_finite()) {
+        return Ok(());
+    }
+    let key = |p: [f64; 3]| p.map(|c| if c == 0.0 { 0u64 } else { c.to_bits() });
+    let mut at: std::collections::HashMap<[u64; 3], Vec<u32>> = Default::default();
+    for (v, p) in cur.positions.iter().enumerate() {
+        at.entry(key(*p)).or_default().push(v as u32);
+    }
+    let mut contacts: Vec<u32> = at
+        .into_values()
+        .filter(|g| g.len() > 1 && g.iter().any(|&v| involved[v as usize]))
+        .flatten()
+        .collect();
+    contacts.sort_unstable();
+    for v in contacts {
+        let n = vertex_normal(cur, topo, v);
+        let p0 = cur.positions[v as usize];
+        let mut moved = false;
+        let mut h = step;
+        for _ in 0..4 {
+            for sign in [1.0, -1.0] {
+                cur.positions[v as usize] = [0, 1, 2].map(|k| p0[k] + sign * h * n[k]);
+                if analyzer.run(cur, topo)?.is_clean() {
+                    moved = true;
+                    break;
+                }
+            }
+            if moved {
+                break;
+            }
+            h *= 0.5;
+        }
+        if !moved {
+            cur.positions[v as usize] = p0;
+        }
+    }
+    Ok(())
+}
+
+/// Puts every vertex coordinate that moved less than `limit` back exactly where it was in
+/// `input` (flat cloth the relaxation only slid within its plane stays exactly flat), if the
+/// mesh stays clean that way.
+fn snap_back(
+    cur: &mut Mesh,
+    trial: &mut Mesh,
+    input: &Mesh,
+    topo: &Topology,
+    limit: f64,
+    analyzer: &mut Analyzer,
+) -> Result<(), ResolveError> {
+    trial.positions.clone_from(&cur.positions);
+    let mut changed = false;
+    for (p, q) in trial.positions.iter_mut().zip(&input.positions) {
+        for k in 0..3 {
+            if p[k] != q[k] && (p[k] - q[k]).abs() < limit {
+                p[k] = q[k];
+                changed = true;
+            }
+        }
+    }
+    if changed && analyzer.run(trial, topo)?.is_clean() {
+        std::mem::swap(&mut cur.positions, &mut trial.positions);
+    }
+    Ok(())
+}
+
+/// The area-weighted unit normal at vertex `v` (zero if its triangles have no area).
+fn vertex_normal(mesh: &Mesh, topo: &Topology, v: u32) -> [f64; 3] {
+    let mut n = [0.0f64; 3];
+    for &t in topo.vertex_tris(v) {
+        let [a, b, c] = mesh.triangle_points(t as usize);
+        let (u, w) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        n[0] += u[1] * w[2] - u[2] * w[1];
+        n[1] += u[2] * w[0] - u[0] * w[2];
+        n[2] += u[0] * w[1] - u[1] * w[0];
+    }
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if len > 0.0 && len.is_finite() {
+        n.map(|c| c / len)
+    } else {
+        [0.0; 3]
+    }
 }
 
 /// Moves the vertices by the response; sets each vertex's relaxation mobility; returns the
@@ -344,7 +543,7 @@ fn apply_correction(
     s: &ResponseSettings,
     [min_move, max_step, moved_mobility]: [f64; 3],
     mobility: &mut [f64],
-    ever_moved: &mut [bool],
+    [ever_moved, involved]: [&mut [bool]; 2],
 ) -> f64 {
     let force_gain = if s.stiffness > 0.0 {
         s.force_step / s.stiffness
@@ -389,6 +588,7 @@ fn apply_correction(
         }
         max_move = max_move.max(m);
         ever_moved[v] |= m > 0.0;
+        involved[v] |= m > 0.0 || flags != 0;
         mobility[v] = if m > 0.0 {
             moved_mobility
         } else if flags != 0 {
@@ -557,6 +757,25 @@ mod tests {
         for v in (0..m.vertex_count()).filter(|&v| v != 12) {
             assert_eq!(m.positions[v], orig[v]);
         }
+    }
+
+    #[test]
+    fn snap_back_restores_vanishing_moves_only() {
+        let input = two_sheets(9, 0.0);
+        let topo = Topology::build(&input).unwrap();
+        let mut cur = input.clone();
+        cur.positions[0][2] = 1e-140;
+        cur.positions[1][0] += 1e-12;
+        cur.positions[2][2] = 0.01;
+        let mut trial = cur.clone();
+        let mut analyzer = Analyzer::default();
+        snap_back(&mut cur, &mut trial, &input, &topo, 1e-7, &mut analyzer).unwrap();
+        assert_eq!(cur.positions[0], input.positions[0]);
+        assert_eq!(cur.positions[1], input.positions[1]);
+        assert_eq!(cur.positions[2][2], 0.01, "a real move stays");
+
+        // (Separating touching vertices is checked on every scene by tests/resolve_scenes.rs:
+        // no two vertices are left on one point, `two_layers_same_grid` included.)
     }
 
     #[test]
