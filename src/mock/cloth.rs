@@ -192,9 +192,14 @@ impl Cloth {
         if r <= 0.0 {
             return;
         }
-        for v in self.hash.values_mut() {
+        // Drop the cells no vertex was in last frame (a falling cloth visits new cells every
+        // frame: keeping every key ever used made the table, and this step, grow without bound),
+        // and empty the others, keeping their buffers.
+        self.hash.retain(|_, v| {
+            let used = !v.is_empty();
             v.clear();
-        }
+            used
+        });
         let cell = |p: [f32; 3]| {
             (
                 (p[0] / r).floor() as i32,

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+pub mod ipc;
+
 /// Path of a file under `tests/fixtures/`.
 pub fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

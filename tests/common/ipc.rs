@@ -1,0 +1,280 @@
+//! Helpers for end-to-end tests against `untangle serve` processes: the binary, unique session
+//! names, a daemon process stopped on drop, a small grid mesh, and a raw iceoryx2 peer that
+//! publishes mesh and state samples with any header and payload.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+use untangle_client::{Client, ClientOptions};
+use untangle_proto::{
+    event, qos, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Status, VertexCorrection,
+    MESH_ACK_FRAME,
+};
+
+/// The `untangle` binary: `UNTANGLE_BIN` when set, else the one cargo built for this test.
+pub fn bin() -> PathBuf {
+    std::env::var_os("UNTANGLE_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_untangle")))
+}
+
+/// A session name unique to this process and call.
+pub fn session(name: &str) -> String {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    format!(
+        "t{}-{}-{name}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::SeqCst)
+    )
+}
+
+/// Sends SIGTERM to a child not yet waited for.
+pub fn sigterm(child: &Child) {
+    // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot have been reused).
+    unsafe {
+        libc::kill(child.id() as i32, libc::SIGTERM);
+    }
+}
+
+/// Waits for a child to exit, at most `timeout`; kills it if it does not.
+pub fn wait_exit(child: &mut Child, timeout: Duration) -> Option<std::process::ExitStatus> {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if let Ok(Some(s)) = child.try_wait() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    None
+}
+
+/// A daemon process, stopped with SIGTERM when dropped.
+pub struct Daemon {
+    pub child: Option<Child>,
+    pub session: String,
+}
+
+impl Daemon {
+    /// Starts `untangle serve --session S` (with `config` as its settings file) and waits until a
+    /// client can open the session's services.
+    pub fn start(session: &str, config: Option<&str>) -> Daemon {
+        let mut cmd = Command::new(bin());
+        cmd.args(["serve", "--session", session]);
+        if let Some(text) = config {
+            let path = std::env::temp_dir().join(format!("{session}.toml"));
+            std::fs::write(&path, text).unwrap();
+            cmd.arg("--config").arg(path);
+        }
+        let child = cmd
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spawn untangle serve");
+        let d = Daemon {
+            child: Some(child),
+            session: session.to_string(),
+        };
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            match Client::connect(session, ClientOptions::default()) {
+                Ok(_) => break,
+                Err(_) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(50))
+                }
+                Err(e) => panic!("daemon did not come up: {e}"),
+            }
+        }
+        d
+    }
+
+    /// The daemon's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().expect("running").id()
+    }
+
+    /// A client of the session with a 5 s answer timeout.
+    pub fn client(&self) -> Client {
+        Client::connect(
+            &self.session,
+            ClientOptions {
+                timeout: Duration::from_secs(5),
+                expected_vertices: 64,
+            },
+        )
+        .unwrap()
+    }
+
+    /// Stops the daemon with SIGTERM and returns its exit status (None: it had to be killed).
+    pub fn stop(&mut self) -> Option<std::process::ExitStatus> {
+        let mut child = self.child.take()?;
+        sigterm(&child);
+        wait_exit(&mut child, Duration::from_secs(10))
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// Triangles, uvs and positions of a test mesh.
+pub type TestMesh = (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>);
+
+/// A 3 x 3 vertex grid in the plane z = 0: 8 triangles, per-vertex uvs.
+pub fn grid() -> TestMesh {
+    let mut tris = Vec::new();
+    for j in 0..2u32 {
+        for i in 0..2u32 {
+            let a = j * 3 + i;
+            tris.push([a, a + 1, a + 4]);
+            tris.push([a, a + 4, a + 3]);
+        }
+    }
+    let uvs = (0..9)
+        .map(|k| [(k % 3) as f32 / 2.0, (k / 3) as f32 / 2.0])
+        .collect();
+    let pos = (0..9)
+        .map(|k| [(k % 3) as f32, (k / 3) as f32, 0.0])
+        .collect();
+    (tris, uvs, pos)
+}
+
+/// The wire status name of a status code.
+pub fn status_name(code: u32) -> &'static str {
+    Status::from_code(code).map_or("unknown", |s| s.name())
+}
+
+/// Resident memory of process `pid` in KiB (VmRSS of /proc/PID/status).
+pub fn vm_rss_kib(pid: u32) -> u64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("VmRSS in /proc/PID/status")
+}
+
+/// A raw peer that writes mesh and state samples with any header and payload, and reads the
+/// corrections (answers) of the session.
+pub struct RawPeer {
+    mesh_pub: Publisher<ipc::Service, [u32], MeshHeader>,
+    mesh_notify: Notifier<ipc::Service>,
+    state_pub: Publisher<ipc::Service, [f32], StateHeader>,
+    state_notify: Notifier<ipc::Service>,
+    corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    corr_listen: Listener<ipc::Service>,
+    _node: Node<ipc::Service>,
+}
+
+impl RawPeer {
+    /// Opens the session's services (the daemon must be up).
+    pub fn open(session: &str) -> RawPeer {
+        let names = ServiceNames::new(session).unwrap();
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .unwrap();
+        let n = |s: &str| -> ServiceName { s.try_into().unwrap() };
+        let mesh = node
+            .service_builder(&n(&names.mesh))
+            .publish_subscribe::<[u32]>()
+            .user_header::<MeshHeader>()
+            .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .open()
+            .unwrap();
+        let state = node
+            .service_builder(&n(&names.state))
+            .publish_subscribe::<[f32]>()
+            .user_header::<StateHeader>()
+            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
+            .open()
+            .unwrap();
+        let corr = node
+            .service_builder(&n(&names.corrections))
+            .publish_subscribe::<[VertexCorrection]>()
+            .user_header::<CorrectionsHeader>()
+            .open()
+            .unwrap();
+        let ev = |s: &str| node.service_builder(&n(s)).event().open().unwrap();
+        RawPeer {
+            mesh_pub: mesh
+                .publisher_builder()
+                .initial_max_slice_len(64)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .unwrap(),
+            mesh_notify: ev(&names.mesh).notifier_builder().create().unwrap(),
+            state_pub: state
+                .publisher_builder()
+                .initial_max_slice_len(64)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .unwrap(),
+            state_notify: ev(&names.state).notifier_builder().create().unwrap(),
+            corr_sub: corr.subscriber_builder().create().unwrap(),
+            corr_listen: ev(&names.corrections).listener_builder().create().unwrap(),
+            _node: node,
+        }
+    }
+
+    /// Waits for the answer to (`generation`, `frame`): its status code and reason.
+    fn answer(&self, generation: u64, frame: u64) -> (u32, String) {
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            while let Some(c) = self.corr_sub.receive().unwrap() {
+                let h = c.user_header();
+                if h.frame == frame && h.generation == generation {
+                    return (h.status, h.reason());
+                }
+            }
+            let now = Instant::now();
+            assert!(
+                now < deadline,
+                "no answer to generation {generation} frame {frame}"
+            );
+            let _ = self.corr_listen.timed_wait(|_| {}, deadline - now);
+        }
+    }
+
+    /// Sends a state sample and returns the status code and reason of the answer to its frame.
+    pub fn send_state(&self, header: StateHeader, payload: &[f32]) -> (u32, String) {
+        let mut s = self.state_pub.loan_slice_uninit(payload.len()).unwrap();
+        *s.user_header_mut() = header;
+        s.write_from_slice(payload).send().unwrap();
+        self.state_notify
+            .notify_with_custom_event_id(EventId::new(event::STATE_SENT))
+            .unwrap();
+        self.answer(header.generation, header.frame)
+    }
+
+    /// Sends a mesh sample and returns the status code and reason of the answer to it.
+    pub fn send_mesh(&self, header: MeshHeader, payload: &[u32]) -> (u32, String) {
+        let mut s = self.mesh_pub.loan_slice_uninit(payload.len()).unwrap();
+        *s.user_header_mut() = header;
+        s.write_from_slice(payload).send().unwrap();
+        self.mesh_notify
+            .notify_with_custom_event_id(EventId::new(event::MESH_SENT))
+            .unwrap();
+        self.answer(header.generation, MESH_ACK_FRAME)
+    }
+}
+
+/// The payload of a per-vertex-uv mesh sample: triangles, then uvs as f32 bits.
+pub fn mesh_words(tris: &[[u32; 3]], uvs: &[[f32; 2]]) -> Vec<u32> {
+    tris.iter()
+        .flatten()
+        .copied()
+        .chain(uvs.iter().flatten().map(|x| x.to_bits()))
+        .collect()
+}

@@ -1,0 +1,132 @@
+//! Issue 4, point 5, end to end: `untangle serve --session S` and `untangle mock --session S
+//! --scene X --size N --frames F --json` as two processes. With the daemon, the mock cloth's
+//! tangles reach zero and stay there (every one of the last `TAIL` frames clean); with
+//! `--no-untangle` they do not.
+//!
+//! The matrix is every mock scene at two sizes where this holds with the daemon's default
+//! response settings. Where it does not hold yet (other sizes; see RELIABILITY.md, "mock
+//! convergence"), it is not asserted here.
+
+mod common;
+
+use common::ipc::{bin, session, Daemon};
+use std::process::{Command, Stdio};
+
+/// Frames simulated per run (10 s of simulated time at 60 frames a second).
+const FRAMES: usize = 600;
+/// The last frames that must all be clean (with the daemon) or all tangled (without).
+const TAIL: usize = 100;
+
+/// Runs the mock against a fresh daemon: per-frame intersecting pairs, and the summary.
+fn run(scene: &str, size: usize, untangle: bool) -> (Vec<u64>, serde_json::Value) {
+    let s = session(&format!("{scene}-{size}"));
+    let _d = Daemon::start(&s, None);
+    let size_arg = size.to_string();
+    let frames_arg = FRAMES.to_string();
+    let mut args = vec![
+        "mock",
+        "--session",
+        &s,
+        "--scene",
+        scene,
+        "--size",
+        &size_arg,
+        "--frames",
+        &frames_arg,
+        "--json",
+    ];
+    if !untangle {
+        args.push("--no-untangle");
+    }
+    let out = Command::new(bin())
+        .args(&args)
+        .env("RUST_LOG", "error")
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("run untangle mock");
+    assert!(
+        out.status.success(),
+        "mock {args:?} failed: {:?}",
+        out.status
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let (summary, frames) = lines.split_last().expect("frame lines and a summary");
+    assert_eq!(frames.len(), FRAMES, "{summary}");
+    for (i, l) in frames.iter().enumerate() {
+        assert_eq!(l["frame"], i as u64);
+        assert_eq!(l["status"], "ok", "frame {i}: {l}");
+    }
+    assert_eq!(summary["frames"], FRAMES as u64);
+    assert_eq!(
+        (&summary["bad"], &summary["skipped"]),
+        (&0.into(), &0.into())
+    );
+    let pairs = frames
+        .iter()
+        .map(|l| l["intersecting_pairs"].as_u64().unwrap())
+        .collect();
+    (pairs, summary.clone())
+}
+
+/// With the daemon: the cloth tangled, then the tangles reached zero and stayed there.
+fn untangles_and_stays(scene: &str, size: usize) {
+    let (pairs, summary) = run(scene, size, true);
+    assert!(
+        summary["max_intersecting_pairs"].as_u64().unwrap() > 0,
+        "{scene} {size} never tangled: {summary}"
+    );
+    assert_eq!(summary["final_intersecting_pairs"], 0, "{summary}");
+    let tail = &pairs[FRAMES - TAIL..];
+    assert!(
+        tail.iter().all(|&p| p == 0),
+        "{scene} {size}: tangles in the last {TAIL} frames: {tail:?}"
+    );
+}
+
+/// Without the daemon's corrections: tangled at the end and in every one of the last frames.
+fn stays_tangled_without_the_daemon(scene: &str, size: usize) {
+    let (pairs, summary) = run(scene, size, false);
+    assert!(
+        summary["final_intersecting_pairs"].as_u64().unwrap() > 0,
+        "{summary}"
+    );
+    let tail = &pairs[FRAMES - TAIL..];
+    assert!(
+        tail.iter().all(|&p| p > 0),
+        "{scene} {size} untangled by itself: {tail:?}"
+    );
+}
+
+#[test]
+fn drape_8_untangles_and_stays_untangled() {
+    untangles_and_stays("drape", 8);
+}
+
+#[test]
+fn drape_16_untangles_and_stays_untangled() {
+    untangles_and_stays("drape", 16);
+}
+
+#[test]
+fn offset_6_untangles_and_stays_untangled() {
+    untangles_and_stays("offset", 6);
+}
+
+#[test]
+fn offset_12_untangles_and_stays_untangled() {
+    untangles_and_stays("offset", 12);
+}
+
+#[test]
+fn drape_8_stays_tangled_with_no_untangle() {
+    stays_tangled_without_the_daemon("drape", 8);
+}
+
+#[test]
+fn offset_12_stays_tangled_with_no_untangle() {
+    stays_tangled_without_the_daemon("offset", 12);
+}
