@@ -3,14 +3,24 @@
 //!
 //! - iceoryx2's event wake-up latency (notifier -> listener in another thread, half a ping-pong
 //!   round trip), measured in the same run as the reference;
-//! - the daemon's own overhead per frame, excluding the analysis (`NullProcessor`): the
-//!   corrections header's "daemon total" (receive to publish: validation, f32 -> f64 load,
-//!   corrections written into shared memory), at 10k and 100k vertices;
+//! - the daemon's own overhead per frame, excluding the analysis: everything the daemon does for
+//!   a frame from before it receives the sample until the clients are notified (receive,
+//!   validation, the f32 -> f64 load, the corrections written into shared memory, send, notify:
+//!   the `daemon_ns` of its "answered" debug event, caught here by a tracing layer) minus the
+//!   processor's own time (`timings_ms[6]`, zero for `NullProcessor`), at 10k and 100k vertices;
 //! - round trip from the client's publish to its corrections received, p50 and p99, without and
-//!   with the analysis (`GiaProcessor`).
+//!   with the analysis (`GiaProcessor`);
+//! - the memory floor of that overhead: the bytes a frame must touch (positions read as f32 and
+//!   written as f64) over this machine's copy bandwidth, measured in the same run.
+//!
+//! Arguments: `--quick` (fewer frames); any other word keeps only the rows whose name contains it
+//! (`no-analysis`, `with-analysis`).
 
 use iceoryx2::prelude::*;
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::Layer;
 use untangle::mock::{build_scene, percentile};
 use untangle::serve::{
     serve, FrameProcessor, GiaProcessor, NullProcessor, ServeSettings, Shutdown,
@@ -62,10 +72,71 @@ fn event_wakeup_us(rounds: usize) -> (f64, f64) {
     pct(v)
 }
 
+/// `(daemon_ns, load_ns)` of every "answered" event, in order.
+static DAEMON_NS: Mutex<Vec<(u64, u64)>> = Mutex::new(Vec::new());
+
+/// Catches the `daemon_ns` and `load_ns` fields of the daemon's "answered" events.
+struct DaemonNs;
+
+impl<S: tracing::Subscriber> Layer<S> for DaemonNs {
+    fn on_event(&self, event: &tracing::Event<'_>, _: tracing_subscriber::layer::Context<'_, S>) {
+        struct V(Option<u64>, u64);
+        impl tracing::field::Visit for V {
+            fn record_u64(&mut self, f: &tracing::field::Field, v: u64) {
+                match f.name() {
+                    "daemon_ns" => self.0 = Some(v),
+                    "load_ns" => self.1 = v,
+                    _ => {}
+                }
+            }
+            fn record_debug(&mut self, _: &tracing::field::Field, _: &dyn std::fmt::Debug) {}
+        }
+        let mut v = V(None, 0);
+        event.record(&mut v);
+        if let Some(ns) = v.0 {
+            DAEMON_NS.lock().unwrap().push((ns, v.1));
+        }
+    }
+}
+
+/// Errors to stderr; the daemon's "answered" debug events (only those) to [`DaemonNs`].
+fn init_tracing() {
+    let answered = tracing_subscriber::filter::filter_fn(|m| {
+        m.is_event() && m.fields().field("daemon_ns").is_some()
+    });
+    let subscriber = tracing_subscriber::registry()
+        .with(
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::io::stderr)
+                .with_filter(tracing_subscriber::filter::LevelFilter::ERROR),
+        )
+        .with(DaemonNs.with_filter(answered));
+    tracing::subscriber::set_global_default(subscriber).unwrap();
+    iceoryx2_log::set_log_level(iceoryx2_log::LogLevel::Error);
+}
+
+/// Copy bandwidth (bytes read + written per second) of a `bytes`-sized buffer: the median of
+/// `rounds` copies.
+fn copy_bandwidth(bytes: usize, rounds: usize) -> f64 {
+    let src = vec![1.0f64; bytes / 8];
+    let mut dst = vec![0.0f64; bytes / 8];
+    let mut v = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let t0 = Instant::now();
+        dst.copy_from_slice(std::hint::black_box(&src));
+        std::hint::black_box(&mut dst);
+        v.push(t0.elapsed().as_secs_f64());
+    }
+    let (p50, _) = pct(v);
+    2.0 * bytes as f64 / p50
+}
+
 struct Row {
     what: String,
     vertices: usize,
     daemon_us: (f64, f64),
+    written_us: (f64, f64),
+    load_us: (f64, f64),
     round_trip_us: (f64, f64),
     analysis_ms: (f64, f64),
 }
@@ -75,11 +146,12 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     side: usize,
     frames: usize,
     processor: P,
+    parallel_load: bool,
 ) -> Row {
     let session = format!(
         "bench-{}-{side}-{}",
         std::process::id(),
-        what.replace(' ', "-")
+        what.replace([' ', ','], "-")
     );
     let shutdown = Shutdown::new();
     let flag = shutdown.clone();
@@ -89,6 +161,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         let mut p = processor;
         let settings = ServeSettings {
             expected_vertices: n,
+            parallel_load,
             ..ServeSettings::default()
         };
         serve(&name, &settings, &mut p, &flag).unwrap()
@@ -107,7 +180,13 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         }
     };
     client.set_mesh(&scene.triangles, &scene.uvs).unwrap();
+    {
+        let mut d = DAEMON_NS.lock().unwrap();
+        d.clear();
+        d.reserve(frames);
+    }
     let (mut daemon_us, mut rtt_us, mut analysis_ms) = (vec![], vec![], vec![]);
+    let mut written_us = vec![];
     for f in 0..frames as u64 {
         let t0 = Instant::now();
         let a = client.step(f, &scene.cloth.positions).unwrap();
@@ -115,8 +194,9 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         let rtt = (a.received_at() - t0).as_secs_f64() * 1e6;
         if f >= 5 {
             rtt_us.push(rtt);
-            daemon_us.push(a.header().timings_ms[7] as f64 * 1e3);
-            analysis_ms.push(a.header().timings_ms[6] as f64);
+            let t = a.header().timings_ms;
+            analysis_ms.push(t[6] as f64);
+            written_us.push(((t[7] - t[6]) as f64 * 1e3).max(0.0));
         }
         drop(a);
         if f % 10 == 0 {
@@ -126,39 +206,86 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     drop(client);
     shutdown.trigger();
     daemon.join().unwrap();
+    let ns = std::mem::take(&mut *DAEMON_NS.lock().unwrap());
+    assert_eq!(ns.len(), frames, "one answered event per frame");
+    let mut load_us = vec![];
+    for (&(ns, load), &a) in ns[5..].iter().zip(&analysis_ms) {
+        daemon_us.push((ns as f64 * 1e-3 - a * 1e3).max(0.0));
+        load_us.push(load as f64 * 1e-3);
+    }
     Row {
         what: what.to_string(),
         vertices: n,
         daemon_us: pct(daemon_us),
+        written_us: pct(written_us),
+        load_us: pct(load_us),
         round_trip_us: pct(rtt_us),
         analysis_ms: pct(analysis_ms),
     }
 }
 
 fn main() {
-    let quick = std::env::args().any(|a| a == "--quick");
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    let quick = args.iter().any(|a| a == "--quick");
+    let filters: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
+    let keep = |what: &str| {
+        let name = what.replace([' ', ','], "-");
+        filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()))
+    };
     let frames = if quick { 60 } else { 300 };
-    untangle::serve::init_tracing("error");
+    init_tracing();
     let (ev50, ev99) = event_wakeup_us(if quick { 500 } else { 5000 });
-    let rows = [
-        run_frames("no analysis", 100, frames, NullProcessor::default()),
-        run_frames("no analysis", 317, frames, NullProcessor::default()),
-        run_frames("with analysis", 100, frames, GiaProcessor::default()),
-        run_frames("with analysis", 317, frames, GiaProcessor::default()),
-    ];
+    let mut rows = vec![];
+    // (name, side, analysis, parallel_load): the parallel-load row is the same daemon with
+    // `parallel_load` on, for comparison in the same run.
+    for (what, side, analysis, par) in [
+        ("no analysis", 100, false, false),
+        ("no analysis", 317, false, false),
+        ("no analysis, parallel load", 317, false, true),
+        ("with analysis", 100, true, false),
+        ("with analysis", 317, true, false),
+    ] {
+        if !keep(what) {
+            continue;
+        }
+        rows.push(if analysis {
+            run_frames(what, side, frames, GiaProcessor::default(), par)
+        } else {
+            run_frames(what, side, frames, NullProcessor::default(), par)
+        });
+    }
     println!(
         "iceoryx2 event wake-up (one way, thread to thread): p50 {ev50:.1} us, p99 {ev99:.1} us"
     );
+    // The floor: a frame of n vertices is read as f32 (12 n bytes) and written as f64 (24 n).
+    let n_big = 317 * 317;
+    let touched = 36 * n_big;
+    let bw = copy_bandwidth(24 * n_big, if quick { 100 } else { 500 });
+    println!(
+        "memory floor at {n_big} vertices: {:.2} MB touched per frame / copy bandwidth {:.1} GB/s \
+         (median copy of {:.1} MB, same run) = {:.0} us",
+        touched as f64 / 1e6,
+        bw / 1e9,
+        24.0 * n_big as f64 / 1e6,
+        touched as f64 / bw * 1e6
+    );
     println!();
-    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | round trip p50 / p99 (us) | analysis p50 / p99 (ms) |");
-    println!("|---|---|---|---|---|");
+    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | of it: until the sample is written p50 / p99 (us) | the f32 -> f64 load p50 / p99 (us) | round trip p50 / p99 (us) | analysis p50 / p99 (ms) |");
+    println!("|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} / {:.2} |",
+            "| {} | {} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} / {:.2} |",
             r.what,
             r.vertices,
             r.daemon_us.0,
             r.daemon_us.1,
+            r.written_us.0,
+            r.written_us.1,
+            r.load_us.0,
+            r.load_us.1,
             r.round_trip_us.0,
             r.round_trip_us.1,
             r.analysis_ms.0,

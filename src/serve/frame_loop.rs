@@ -160,12 +160,14 @@ pub fn serve(
 }
 
 /// Loans a corrections sample, writes `header` and (when given) one correction per vertex of
-/// `out`, sends it and wakes the clients. Failures are logged: the daemon keeps serving.
+/// `out`, stamps the header's "daemon total" (`timings_ms[7]`, from `t0` to the sample ready to
+/// send), sends it and wakes the clients. Failures are logged: the daemon keeps serving.
 fn publish_corrections(
     ports: &DaemonPorts,
     writer: &mut CorrectionsWriter,
     header: &CorrectionsHeader,
     out: Option<&FrameOutput>,
+    t0: Instant,
 ) {
     let n = out.map_or(0, |o| o.forces.len());
     let sample = match ports.corr_pub.loan_slice_uninit(n) {
@@ -178,7 +180,8 @@ fn publish_corrections(
     let mut sample = sample;
     *sample.user_header_mut() = *header;
     sample.user_header_mut().vertex_count = n as u32;
-    let sample = writer.write(sample, out);
+    let mut sample = writer.write(sample, out);
+    sample.user_header_mut().timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
     if let Err(e) = sample.send() {
         warn!("sending corrections failed: {e:?}");
         return;
@@ -236,12 +239,13 @@ impl Daemon<'_> {
                 ..CorrectionsHeader::default()
             };
             header.set_reason(&reason);
-            header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
-            publish_corrections(&self.ports, &mut self.writer, &header, None);
+            publish_corrections(&self.ports, &mut self.writer, &header, None, t0);
         }
     }
 
     fn serve_newest_state(&mut self) {
+        // The daemon's time for a frame starts before it is received.
+        let t0 = Instant::now();
         let mut newest = None;
         loop {
             match self.ports.state_sub.receive() {
@@ -261,7 +265,7 @@ impl Daemon<'_> {
             }
         }
         let Some(sample) = newest else { return };
-        let t0 = Instant::now();
+        let mut load_ns = 0;
         let h: StateHeader = *sample.user_header();
         let _span = info_span!("frame", generation = h.generation, frame = h.frame).entered();
         let mut header = CorrectionsHeader {
@@ -277,7 +281,9 @@ impl Daemon<'_> {
                     got: h.generation,
                     have: None,
                 })?;
-                state.load(sample.payload())?;
+                let t_load = Instant::now();
+                state.load(sample.payload(), self.settings.parallel_load)?;
+                load_ns = t_load.elapsed().as_nanos() as u64;
                 self.processor.process(&state.mesh, &state.topo)
             });
         match result {
@@ -299,9 +305,12 @@ impl Daemon<'_> {
                 self.counters.answered += 1;
                 self.last_frame = h.frame;
                 header.frames_skipped = self.counters.skipped;
-                header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
-                debug!(pairs = out.intersecting_pairs, "answered");
-                publish_corrections(&self.ports, &mut self.writer, &header, Some(out));
+                let pairs = out.intersecting_pairs;
+                publish_corrections(&self.ports, &mut self.writer, &header, Some(out), t0);
+                // Receive to notified: everything the daemon did for this frame, and of it the
+                // f32 -> f64 load (the overhead benchmark reads these from this event).
+                let daemon_ns = t0.elapsed().as_nanos() as u64;
+                debug!(pairs, daemon_ns, load_ns, "answered");
             }
             Err(e) => {
                 drop(sample);
@@ -309,9 +318,8 @@ impl Daemon<'_> {
                 header.status = e.status().code();
                 header.set_reason(&e.to_string());
                 header.frames_skipped = self.counters.skipped;
-                header.timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
                 warn!("bad frame: {e}");
-                publish_corrections(&self.ports, &mut self.writer, &header, None);
+                publish_corrections(&self.ports, &mut self.writer, &header, None, t0);
             }
         }
         self.maybe_log();

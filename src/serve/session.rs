@@ -38,8 +38,9 @@ impl MeshState {
         (self.generation, self.mesh.vertex_count())
     }
 
-    /// Loads a frame's positions into the reused buffer.
-    pub fn load(&mut self, flat: &[f32]) -> Result<(), FrameError> {
-        load_positions(flat, &mut self.mesh)
+    /// Loads a frame's positions into the reused buffer (a large frame on the rayon pool when
+    /// `parallel`).
+    pub fn load(&mut self, flat: &[f32], parallel: bool) -> Result<(), FrameError> {
+        load_positions(flat, &mut self.mesh, parallel)
     }
 }

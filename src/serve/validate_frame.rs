@@ -124,21 +124,48 @@ pub fn check_state(
     Ok(())
 }
 
+/// Coordinates per parallel work item of [`load_positions`] (48 KB read, 96 KB written).
+const LOAD_CHUNK: usize = 3 * 4096;
+
+/// Frames smaller than this are loaded on the calling thread even when `parallel` is asked for
+/// (waking a helper costs more than it saves).
+const PARALLEL_MIN_VERTICES: usize = 32_768;
+
+/// Widens `src` into `dst` (same length) exactly; true if any value is NaN or infinite. Runs
+/// over flat coordinates with no branch so that the compiler vectorises it (finite iff the
+/// exponent bits are not all ones).
+fn widen_checked(src: &[f32], dst: &mut [f64]) -> bool {
+    let mut bad = 0u32;
+    for (d, &x) in dst.iter_mut().zip(src) {
+        bad |= u32::from(x.to_bits() & 0x7f80_0000 == 0x7f80_0000);
+        *d = f64::from(x);
+    }
+    bad != 0
+}
+
 /// Copies positions (`3 * n` floats) into `mesh.positions` (same length, reused), converting to
 /// f64 exactly and rejecting NaN and infinities.
-pub fn load_positions(flat: &[f32], mesh: &mut Mesh) -> Result<(), FrameError> {
-    debug_assert_eq!(flat.len(), mesh.positions.len() * 3);
-    // One pass that widens and checks: finite iff the exponent bits are not all ones
-    // (branch-free; this pass is the daemon's largest per-frame cost, ~0.12 ms at 100k vertices).
-    let mut bad = 0u32;
-    for (p, c) in mesh.positions.iter_mut().zip(flat.chunks_exact(3)) {
-        let c = [c[0], c[1], c[2]];
-        for x in c {
-            bad |= u32::from(x.to_bits() & 0x7f80_0000 == 0x7f80_0000);
-        }
-        *p = [c[0] as f64, c[1] as f64, c[2] as f64];
-    }
-    if bad != 0 {
+///
+/// This pass is the daemon's largest per-frame cost: it reads `12 n` bytes and writes `24 n`, and
+/// is bound by one core's memory bandwidth (`cargo bench --bench serve` prints both). With
+/// `parallel`, a large frame is split over the rayon pool (the analysis' threads, idle at this
+/// point).
+pub fn load_positions(flat: &[f32], mesh: &mut Mesh, parallel: bool) -> Result<(), FrameError> {
+    let parallel = parallel
+        && mesh.positions.len() >= PARALLEL_MIN_VERTICES
+        && rayon::current_num_threads() > 1;
+    let out = mesh.positions.as_flattened_mut();
+    debug_assert_eq!(flat.len(), out.len());
+    let bad = if parallel {
+        use rayon::prelude::*;
+        out.par_chunks_mut(LOAD_CHUNK)
+            .zip(flat.par_chunks(LOAD_CHUNK))
+            .map(|(d, s)| widen_checked(s, d))
+            .reduce(|| false, |a, b| a | b)
+    } else {
+        widen_checked(flat, out)
+    };
+    if bad {
         // Only on the error path: find the first offender for the reason.
         if let Some(i) = flat.iter().position(|x| !x.is_finite()) {
             return Err(FrameError::NonFinite {
@@ -389,7 +416,8 @@ mod tests {
             positions: vec![[0.0; 3]; 2],
             ..Mesh::default()
         };
-        let e = load_positions(&[0.0, 1.0, 2.0, 3.0, f32::INFINITY, 5.0], &mut m).unwrap_err();
+        let e =
+            load_positions(&[0.0, 1.0, 2.0, 3.0, f32::INFINITY, 5.0], &mut m, false).unwrap_err();
         assert_eq!(
             e,
             FrameError::NonFinite {
@@ -398,7 +426,7 @@ mod tests {
                 value: f32::INFINITY
             }
         );
-        load_positions(&[0.5, 1.0, 2.0, 3.0, 4.0, 5.0], &mut m).unwrap();
+        load_positions(&[0.5, 1.0, 2.0, 3.0, 4.0, 5.0], &mut m, false).unwrap();
         assert_eq!(m.positions[1], [3.0, 4.0, 5.0]);
     }
 }
