@@ -8,6 +8,10 @@
 //!   validation, the f32 -> f64 load, the corrections written into shared memory, send, notify:
 //!   the `daemon_ns` of its "answered" debug event, caught here by a tracing layer) minus the
 //!   processor's own time (`timings_ms[6]`, zero for `NullProcessor`), at 10k and 100k vertices;
+//!   beside it the same until the corrections sample is written (the header's "daemon total",
+//!   `timings_ms[7]`), the load alone, and how often per frame the daemon's thread was preempted
+//!   (its involuntary context switches: the notify wakes the client, which may take its core);
+//!   the 100k row once more with `parallel_load`;
 //! - round trip from the client's publish to its corrections received, p50 and p99, without and
 //!   with the analysis (`GiaProcessor`);
 //! - the memory floor of that overhead: the bytes a frame must touch (positions read as f32 and
@@ -139,6 +143,18 @@ struct Row {
     load_us: (f64, f64),
     round_trip_us: (f64, f64),
     analysis_ms: (f64, f64),
+    /// Times per frame the daemon's thread was preempted (involuntary context switches).
+    preempted: f64,
+}
+
+/// Involuntary context switches of thread `tid` of this process so far.
+fn preemptions(tid: i32) -> i64 {
+    let status = std::fs::read_to_string(format!("/proc/self/task/{tid}/status")).unwrap();
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("nonvoluntary_ctxt_switches:"))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap()
 }
 
 fn run_frames<P: FrameProcessor + Send + 'static>(
@@ -157,7 +173,9 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     let flag = shutdown.clone();
     let name = session.clone();
     let n = side * side;
+    let (tid_tx, tid_rx) = std::sync::mpsc::channel();
     let daemon = std::thread::spawn(move || {
+        tid_tx.send(unsafe { libc::gettid() }).unwrap();
         let mut p = processor;
         let settings = ServeSettings {
             expected_vertices: n,
@@ -180,6 +198,8 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         }
     };
     client.set_mesh(&scene.triangles, &scene.uvs).unwrap();
+    let tid = tid_rx.recv().unwrap();
+    let mut preempted = 0;
     {
         let mut d = DAEMON_NS.lock().unwrap();
         d.clear();
@@ -192,6 +212,9 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         let a = client.step(f, &scene.cloth.positions).unwrap();
         assert!(a.is_ok(), "{}", a.reason());
         let rtt = (a.received_at() - t0).as_secs_f64() * 1e6;
+        if f == 4 {
+            preempted = -preemptions(tid);
+        }
         if f >= 5 {
             rtt_us.push(rtt);
             let t = a.header().timings_ms;
@@ -203,6 +226,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
             scene.cloth.step(None);
         }
     }
+    preempted += preemptions(tid);
     drop(client);
     shutdown.trigger();
     daemon.join().unwrap();
@@ -221,6 +245,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         load_us: pct(load_us),
         round_trip_us: pct(rtt_us),
         analysis_ms: pct(analysis_ms),
+        preempted: preempted as f64 / (frames - 5) as f64,
     }
 }
 
@@ -273,11 +298,11 @@ fn main() {
         touched as f64 / bw * 1e6
     );
     println!();
-    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | of it: until the sample is written p50 / p99 (us) | the f32 -> f64 load p50 / p99 (us) | round trip p50 / p99 (us) | analysis p50 / p99 (ms) |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | of it: until the sample is written p50 / p99 (us) | the f32 -> f64 load p50 / p99 (us) | daemon preempted per frame | round trip p50 / p99 (us) | analysis p50 / p99 (ms) |");
+    println!("|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} / {:.2} |",
+            "| {} | {} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.0} / {:.0} | {:.2} / {:.2} |",
             r.what,
             r.vertices,
             r.daemon_us.0,
@@ -286,6 +311,7 @@ fn main() {
             r.written_us.1,
             r.load_us.0,
             r.load_us.1,
+            r.preempted,
             r.round_trip_us.0,
             r.round_trip_us.1,
             r.analysis_ms.0,

@@ -370,6 +370,34 @@ mod tests {
         assert!(e.to_string().contains("triangle 0"), "{e}");
     }
 
+    #[test]
+    fn a_large_frame_loads_the_same_in_parallel_and_names_the_first_bad_vertex() {
+        let n = PARALLEL_MIN_VERTICES + 1000;
+        let flat: Vec<f32> = (0..3 * n).map(|i| i as f32 * 0.25 - 7.0).collect();
+        let mut seq = Mesh {
+            positions: vec![[0.0; 3]; n],
+            ..Mesh::default()
+        };
+        let mut par = seq.clone();
+        load_positions(&flat, &mut seq, false).unwrap();
+        load_positions(&flat, &mut par, true).unwrap();
+        assert_eq!(seq.positions, par.positions);
+        assert_eq!(par.positions[n - 1][2], f64::from(flat[3 * n - 1]));
+        // Offenders in two different chunks: the first one is named.
+        let mut bad = flat.clone();
+        bad[3 * (n - 10) + 1] = f32::NAN;
+        bad[3 * 20_000 + 2] = f32::NEG_INFINITY;
+        let e = load_positions(&bad, &mut par, true).unwrap_err();
+        assert_eq!(
+            e,
+            FrameError::NonFinite {
+                what: "position of vertex",
+                index: 20_000,
+                value: f32::NEG_INFINITY
+            }
+        );
+    }
+
     proptest::proptest! {
         /// Any header and payload: an error or a mesh whose topology builds, never a panic.
         #[test]
