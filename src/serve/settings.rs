@@ -39,7 +39,7 @@ pub struct ServeSettings {
     pub expected_vertices: usize,
     /// Widen the positions of large frames (32k vertices or more) to f64 on the rayon pool
     /// instead of the daemon's thread. The pass is bound by one core's memory bandwidth, so with
-    /// a core to spare this halves it; on a machine whose cores are all busy a preempted helper
+    /// a core to spare this can halve it; on a machine whose cores are all busy a preempted helper
     /// stalls the frame (the README's serve table has both). Off by default.
     pub parallel_load: bool,
     /// Gains of the response (the `[response]` table; see `ResponseSettings`). Forces are in the
