@@ -10,7 +10,10 @@
 //! Rows: `cold` is a fresh [`Analyzer`] (clusters, tree and all, as `untangle analyze` runs);
 //! `warm` is [`Analyzer::run_full`] on a kept analyzer (the tree refitted, every pair retested:
 //! a simulator frame where everything moved); `incremental` moves a patch of the flap (about 5%
-//! of the vertices) each frame and runs [`Analyzer::run`]. Medians of `REPS` runs.
+//! of the vertices) each frame and runs [`Analyzer::run`]; `drift` moves every vertex each frame
+//! by about 1% of an edge along a slow wave ([`scenes::drift`]: a sheet in slow motion everywhere,
+//! as a simulator sends it) and runs [`Analyzer::run`], median and mean over `DRIFT` frames (the
+//! mean includes the frames where vertices leave their boxes). Medians of `REPS` runs.
 
 use std::time::Instant;
 use untangle::gia::Analyzer;
@@ -18,6 +21,7 @@ use untangle::mesh::{validate, Topology};
 use untangle::scenes;
 
 const REPS: usize = 15;
+const DRIFT: usize = 40;
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -36,8 +40,17 @@ fn main() {
     if !json {
         println!("GIA on tangled_sheet, {threads} threads, median of {REPS} runs (ms)");
         println!(
-            "{:>9} {:>6} {:>8} {:>9} {:>9} {:>9} {:>12} {:>9}",
-            "triangles", "paths", "segments", "cold", "warm", "broad", "incremental", "moved"
+            "{:>9} {:>6} {:>8} {:>9} {:>9} {:>9} {:>12} {:>9} {:>9} {:>10}",
+            "triangles",
+            "paths",
+            "segments",
+            "cold",
+            "warm",
+            "broad",
+            "incremental",
+            "moved",
+            "drift",
+            "drift mean"
         );
     }
     for &n in sizes {
@@ -100,6 +113,19 @@ fn main() {
             incremental.push(t.elapsed().as_secs_f64() * 1e3);
             moved = inc.moved_triangles();
         }
+        // Drift: every vertex moves a little every frame.
+        let mut drifting = mesh.clone();
+        let mut an = Analyzer::default();
+        an.run(&drifting, &topo).expect("analysis");
+        let mut drift = Vec::new();
+        for f in 0..DRIFT {
+            scenes::drift(&mut drifting, f);
+            let t = Instant::now();
+            an.run(&drifting, &topo).expect("analysis");
+            drift.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        let drift_mean = drift.iter().sum::<f64>() / drift.len() as f64;
+        let drift = median(drift);
         let (c, w, b, i) = (
             median(cold),
             median(warm),
@@ -108,12 +134,12 @@ fn main() {
         );
         if json {
             println!(
-                "{{\"size\": {n}, \"triangles\": {}, \"paths\": {}, \"segments\": {}, \"cold_ms\": {c:.3}, \"warm_ms\": {w:.3}, \"broad_ms\": {b:.3}, \"incremental_ms\": {i:.3}, \"moved_triangles\": {moved}, \"threads\": {threads}}}",
+                "{{\"size\": {n}, \"triangles\": {}, \"paths\": {}, \"segments\": {}, \"cold_ms\": {c:.3}, \"warm_ms\": {w:.3}, \"broad_ms\": {b:.3}, \"incremental_ms\": {i:.3}, \"moved_triangles\": {moved}, \"drift_ms\": {drift:.3}, \"drift_mean_ms\": {drift_mean:.3}, \"threads\": {threads}}}",
                 mesh.triangle_count(), a.paths.len(), a.segments.len()
             );
         } else {
             println!(
-                "{:>9} {:>6} {:>8} {:>9.2} {:>9.2} {:>9.2} {:>12.2} {:>9}",
+                "{:>9} {:>6} {:>8} {:>9.2} {:>9.2} {:>9.2} {:>12.2} {:>9} {:>9.2} {:>10.2}",
                 mesh.triangle_count(),
                 a.paths.len(),
                 a.segments.len(),
@@ -121,7 +147,9 @@ fn main() {
                 w,
                 b,
                 i,
-                moved
+                moved,
+                drift,
+                drift_mean
             );
         }
     }

@@ -45,8 +45,8 @@ def main():
     import pymeshlab
     import meshlib.mrmeshpy as mr
 
-    print("| triangles | paths | untangle cold ms | untangle warm ms | incremental ms | MeshLab ms | MeshLib tris ms | MeshLib precise+contours ms | contours | vs MeshLab | vs MeshLib | vs paper |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| triangles | paths | untangle cold ms | untangle warm ms | incremental ms | drift ms (mean) | MeshLab ms | MeshLib tris ms | MeshLib precise+contours ms | contours | vs MeshLab | vs MeshLib | vs paper |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for r in rows:
             obj = os.path.join(tmp, f"sheet{r['size']}.obj")
@@ -69,6 +69,7 @@ def main():
             paper = PAPER_MS.get(r["triangles"])
             print(
                 f"| {r['triangles']} | {r['paths']} | {r['cold_ms']:.2f} | {r['warm_ms']:.2f} | {r['incremental_ms']:.2f} "
+                f"| {r['drift_ms']:.2f} ({r['drift_mean_ms']:.2f}) "
                 f"| {meshlab:.1f} | {tris:.1f} | {prec:.1f} | {contours[-1]} "
                 f"| {meshlab / ours:.1f}x | {prec / ours:.1f}x | {'%.0fx' % (paper / ours) if paper else '-'} |"
             )
