@@ -8,7 +8,8 @@
 //! - `ports`: the services the daemon creates and its ports on them.
 //! - `frame_loop`: the WaitSet loop (mesh, state, control events and a housekeeping interval).
 //! - `session`: the mesh generation held, its topology and reused buffers.
-//! - `validate_frame`: header, limit, payload and finiteness checks, each mapped to a status.
+//! - `validate_frame`: header, limit, payload and finiteness checks, each mapped to a status
+//!   (re-exported, so the fuzz targets in `fuzz/` can drive them directly).
 //! - `counters`: frames in, answered, skipped, bad.
 //! - `process`: the analysis + response seam.
 //! - `write_corrections`: corrections into recycled shared-memory samples, sparsely.
@@ -32,7 +33,7 @@ pub use logging::init_tracing;
 pub use process::{FrameOutput, FrameProcessor, GiaProcessor, NullProcessor};
 pub use settings::{Limits, ServeSettings, SettingsError};
 pub use shutdown::Shutdown;
-pub use validate_frame::FrameError;
+pub use validate_frame::{check_state, check_tag, decode_mesh, load_positions, FrameError};
 
 /// Why the daemon could not start or had to stop.
 #[derive(Debug, thiserror::Error)]
