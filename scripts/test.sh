@@ -63,6 +63,15 @@ if [ -f scripts/test_clients.sh ]; then
     failed=$((failed + ${pf:-0}))
 fi
 
+# Every unsafe block, fn and impl has a SAFETY comment (text scan, checks itself first).
+if [ -f scripts/check_unsafe.sh ]; then
+    run_check "every unsafe has a SAFETY comment" bash scripts/check_unsafe.sh
+fi
+# A bounded cargo-fuzz run of each target (its own instrumented build; FUZZ_SECONDS a target).
+if [ -f scripts/fuzz_bounded.sh ]; then
+    run_check "bounded fuzzing (cargo-fuzz)" bash scripts/fuzz_bounded.sh
+fi
+
 echo
 echo "tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

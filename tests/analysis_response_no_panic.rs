@@ -12,7 +12,7 @@ use proptest::prelude::*;
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 100_000,
+        cases: 50_000,
         failure_persistence: None,
         ..ProptestConfig::default()
     })]

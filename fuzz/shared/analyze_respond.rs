@@ -3,6 +3,9 @@
 //! a small mesh built from arbitrary bytes, and the whole analysis + response run on it with
 //! the invariants a user relies on checked.
 //!
+//! Every triangle pair is also tested on its own with `intersect_triangles`, so a pair the
+//! broad phase or a shortcut missed shows up as a difference.
+//!
 //! The meshes are small and live on a small integer grid, so coplanar triangles, shared
 //! vertices, touching edges and other degenerate contacts are common (the cases exact
 //! predicates with symbolic perturbation exist for). Two shapes:
@@ -12,7 +15,9 @@
 //! - *soup*: a few vertices on a 4 × 4 × 4 grid and triangles with arbitrary indices and
 //!   arbitrary per-corner uvs: mostly rejected by validation, which must then say why.
 
-use untangle::gia::{Analysis, Analyzer, GiaError, PathKind, Timings};
+use untangle::gia::{
+    intersect_triangles, Analysis, Analyzer, GiaError, PathKind, Segment, Timings,
+};
 use untangle::mesh::{validate, Mesh, Topology};
 use untangle::response::{respond, Responder, ResponseSettings, BOUNDARY_PUSH, INSIDE, NEAR_PATH};
 
@@ -262,6 +267,51 @@ pub fn check_analysis(mesh: &Mesh, topo: &Topology, a: &Analysis) -> Result<(), 
     for s in &a.segments {
         if s.points.iter().flatten().any(|x| !x.is_finite()) {
             return Err(format!("segment {:?}: non-finite point", s.tris));
+        }
+    }
+    // Every triangle pair, tested on its own (no broad phase, no flat-fan shortcut): it
+    // intersects iff the analysis lists it, the test is symmetric, and the analysis' segment
+    // is the pair's segment (the broad phase misses nothing).
+    let ends = |s: &Segment| {
+        let mut e = s.ends;
+        e.sort();
+        e
+    };
+    for p in 0..nt as u32 {
+        for q in p + 1..nt as u32 {
+            let pq = intersect_triangles(mesh, topo, p, q);
+            let qp = intersect_triangles(mesh, topo, q, p);
+            if pq.as_ref().map(|s| (s.tris, ends(s))) != qp.as_ref().map(|s| (s.tris, ends(s))) {
+                return Err(format!(
+                    "intersect_triangles({p}, {q}) is not symmetric: {pq:?} vs {qp:?}"
+                ));
+            }
+            let listed = a.intersecting_pairs.binary_search(&[p, q]).is_ok();
+            match pq {
+                Some(s) if !listed => {
+                    return Err(format!(
+                        "pair [{p}, {q}] intersects ({s:?}) but is not listed"
+                    ))
+                }
+                None if listed => {
+                    return Err(format!("pair [{p}, {q}] is listed but does not intersect"))
+                }
+                Some(s) => {
+                    if s.tris != [p, q] {
+                        return Err(format!("pair [{p}, {q}]: segment of {:?}", s.tris));
+                    }
+                    let found = a.segments.iter().filter(|t| t.tris == [p, q]).count();
+                    if found != 1
+                        || !a
+                            .segments
+                            .iter()
+                            .any(|t| t.tris == [p, q] && ends(t) == ends(&s))
+                    {
+                        return Err(format!("pair [{p}, {q}]: {found} segments in the analysis, none with the pair's own ends {:?}", s.ends));
+                    }
+                }
+                None => {}
+            }
         }
     }
     for (i, p) in a.paths.iter().enumerate() {
