@@ -175,7 +175,9 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     let n = side * side;
     let (tid_tx, tid_rx) = std::sync::mpsc::channel();
     let daemon = std::thread::spawn(move || {
-        tid_tx.send(unsafe { libc::gettid() }).unwrap();
+        // SAFETY: gettid has no preconditions; it only returns the calling thread's id.
+        let tid = unsafe { libc::gettid() };
+        tid_tx.send(tid).unwrap();
         let mut p = processor;
         let settings = ServeSettings {
             expected_vertices: n,
