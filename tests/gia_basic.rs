@@ -263,3 +263,35 @@ fn incremental_runs_equal_full_runs_when_every_vertex_moves() {
     }
     assert!(tangled > 30, "the sheet must stay tangled ({tangled})");
 }
+
+#[test]
+fn a_reset_analyzer_serves_a_new_topology_with_the_same_counts() {
+    use untangle::gia::{Analysis, Analyzer};
+    use untangle::mesh::Topology;
+    let strip = |a: &Analysis| {
+        let mut a = a.clone();
+        a.timings = Default::default();
+        a
+    };
+    let a = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
+    // The same cloth with its vertices renumbered (reversed): same counts, another topology.
+    let n = a.vertex_count() as u32;
+    let mut b = a.clone();
+    b.positions.reverse();
+    for t in &mut b.triangles {
+        *t = t.map(|v| n - 1 - v);
+    }
+    // (Corners keep their uvs: triangle t still has the same corners, renamed.)
+    let mut inc = Analyzer::default();
+    for mut m in [a, b] {
+        let topo = Topology::build(&m).unwrap();
+        inc.reset();
+        for frame in 0..4 {
+            untangle::scenes::drift(&mut m, frame);
+            let got = inc.run(&m, &topo).unwrap();
+            let full = Analyzer::default().run_full(&m, &topo).unwrap();
+            assert_eq!(strip(&got), strip(&full), "frame {frame}");
+            assert!(!got.segments.is_empty());
+        }
+    }
+}

@@ -29,7 +29,8 @@ pub(crate) struct FlatFans {
 }
 
 impl FlatFans {
-    /// Every vertex's flag, from scratch (no flag is kept for the next frame).
+    /// Every vertex's flag, from scratch (no flag is kept for the next frame; call it first for a
+    /// new topology).
     pub(crate) fn compute(&mut self, mesh: &Mesh, topo: &Topology) {
         let nv = mesh.vertex_count();
         self.flat.clear();
@@ -41,6 +42,8 @@ impl FlatFans {
         );
         self.radius.clear();
         self.radius.resize(nv, 0.0);
+        // The fans' rims are rebuilt at the next update (the topology may be a new one).
+        self.reference.clear();
     }
 
     /// Recomputes the flags of the vertices marked in `touched` (a triangle of their fan moved),
