@@ -11,7 +11,8 @@
 //! middle vertex of the upper half, as `benches/gia_table.rs` does) and runs the incremental
 //! [`untangle::gia::Analyzer::run`]. With `--drift`, every vertex moves each frame, by about 1% of
 //! the mean edge length along a slow wave (a sheet in slow motion everywhere), before the
-//! incremental run.
+//! incremental run. `--motion-only` (with `--incremental` or `--drift`) only moves the vertices,
+//! so that `scripts/count_instructions.sh` can subtract the motion's cost.
 
 use std::path::Path;
 
@@ -27,6 +28,8 @@ fn main() {
         .unwrap_or(20)
         .max(1);
     let drift = std::env::args().any(|a| a == "--drift");
+    // The motion alone, without the analyses (to subtract its cost from instruction counts).
+    let motion_only = std::env::args().any(|a| a == "--motion-only");
     let incremental = drift || std::env::args().any(|a| a == "--incremental");
     let (mut mesh, topo) = match untangle::io::load_mesh(Path::new(&path)) {
         Ok(m) => m,
@@ -54,6 +57,9 @@ fn main() {
                     mesh.positions[i][2] += dz;
                 }
             }
+            if motion_only {
+                continue;
+            }
             analyzer.run(&mesh, &topo)
         } else {
             analyzer.run_full(&mesh, &topo)
@@ -65,6 +71,9 @@ fn main() {
                 std::process::exit(1);
             }
         }
+    }
+    if motion_only {
+        return;
     }
     frames.sort_by(|a, b| a.total.total_cmp(&b.total));
     let t = frames[frames.len() / 2];

@@ -165,9 +165,7 @@ fn incremental_runs_equal_full_runs_on_a_moving_tangle() {
         let full = Analyzer::default().run_full(&m, &topo).unwrap();
         assert_eq!(strip(&a), strip(&full), "frame {frame}");
         seen_kinds += a.paths.len();
-        if frame > 0 {
-            assert!(inc.moved_triangles() < m.triangle_count());
-        }
+        // (Half the vertices move every frame, so the analyzer may take frames as full ones.)
     }
     assert!(seen_kinds > 0, "the bump must cut through at some frame");
 }
@@ -210,6 +208,10 @@ fn incremental_runs_equal_full_runs_when_one_tangle_moves_and_the_others_stay() 
         assert_eq!(strip(&a), strip(&full), "frame {frame}");
         if frame > 0 {
             reused += inc.reused_regions();
+            assert!(
+                inc.moved_triangles() < m.triangle_count() / 4,
+                "frame {frame}"
+            );
         }
         regions += a
             .paths

@@ -1,6 +1,6 @@
 //! The whole analysis, stage after stage, with timings.
 
-use super::broad_phase::BroadPhase;
+use super::broad_phase::{BoxMargins, BroadPhase};
 use super::predicates::PlaneFilter;
 use super::tri_tri::{self, NarrowContext};
 use super::{chains, classify, regions, Analysis, GiaError, Segment, Timings};
@@ -56,6 +56,14 @@ pub struct Analyzer {
 }
 
 impl Analyzer {
+    /// An analyzer with other box margins for its incremental frames (performance only: the
+    /// results do not depend on them).
+    pub fn with_box_margins(margins: BoxMargins) -> Self {
+        let mut a = Analyzer::default();
+        a.broad.margins = margins;
+        a
+    }
+
     /// Forgets everything kept for the current mesh generation; call it when the topology changes.
     pub fn reset(&mut self) {
         self.broad.reset();
@@ -81,7 +89,8 @@ impl Analyzer {
         self.regions.reused
     }
 
-    /// Number of triangles that moved in the last incremental run (all of them after a full one).
+    /// Number of triangles retested in the last run: those that moved, or all of them after a full
+    /// run or a frame where most vertices left their boxes (see [`BoxMargins`]).
     pub fn moved_triangles(&self) -> usize {
         self.moved_tri.iter().filter(|&&m| m).count()
     }
@@ -101,6 +110,9 @@ impl Analyzer {
             && self.moved_tri.len() == n;
         let previous = incremental.then_some(self.prev_positions.as_slice());
         let incremental = self.broad.update_boxes(mesh, topo, previous) && incremental;
+        // A frame where most of the cloth left its boxes (fast motion) costs least as a full
+        // one; the boxes just given keep their margins for the frames after it.
+        let incremental = incremental && !self.broad.mostly_escaped();
         if incremental {
             let prev = &self.prev_positions;
             self.moved_vertex.clear();

@@ -57,13 +57,18 @@ pub(crate) struct BroadPhase {
     vhi: Vec<[f32; 3]>,
     /// Vertices that left their fat box this frame, and the triangles at them.
     escaped: Vec<bool>,
+    /// Vertices whose box has no margin (after a full run, or moving fast).
+    fast: Vec<bool>,
+    /// How many vertices left their box in the last [`Self::update_boxes`].
+    escaped_count: usize,
     reboxed: Vec<bool>,
     /// The pairs without a shared vertex whose (fat) boxes overlap, `a < b`: those that may
     /// touch, and those whose boxes are separated along another direction (asleep).
     disjoint: Vec<[u32; 2]>,
     sleeping: Vec<[u32; 2]>,
     fresh: Vec<[u32; 2]>,
-    /// The least margin of a fat box (from the mean edge length).
+    /// The mesh's mean edge length (margins are fractions of it), found at the first
+    /// incremental frame of a mesh generation.
     min_margin: Option<f64>,
     pub(crate) margins: BoxMargins,
 }
@@ -80,6 +85,10 @@ pub struct BoxMargins {
     /// When more than this fraction of the clusters have a vertex out of its box, the pairs are
     /// listed from scratch (a self-traversal of the tree) instead of by one query a cluster.
     pub rescan_fraction: f64,
+    /// A vertex that moved so fast that its margin would exceed this fraction of the mean edge
+    /// length gets no margin at all (it will leave any box at the next frame anyway, and a box
+    /// that large would list too many pairs); pairs at such a vertex are not put to sleep.
+    pub max_edge_fraction: f64,
 }
 
 impl Default for BoxMargins {
@@ -88,6 +97,7 @@ impl Default for BoxMargins {
             edge_fraction: 0.1,
             frames_ahead: 8.0,
             rescan_fraction: 0.25,
+            max_edge_fraction: 0.3,
         }
     }
 }
@@ -248,7 +258,14 @@ impl BroadPhase {
             previous = None;
         }
         self.update_vertex_boxes(mesh, previous);
+        self.escaped_count = self.escaped.par_iter().filter(|&&e| e).count();
         previous.is_some()
+    }
+
+    /// Whether so many vertices left their boxes that the frame is best analysed as a full one
+    /// (the boxes stay as they are).
+    pub(crate) fn mostly_escaped(&self) -> bool {
+        self.escaped_count as f64 > self.margins.rescan_fraction * self.escaped.len() as f64
     }
 
     /// All triangle pairs `[a, b]`, `a < b`, whose boxes overlap and that may cross, after
@@ -387,21 +404,29 @@ impl BroadPhase {
                 |i, j| full || reboxed[order[i] as usize] || reboxed[order[j] as usize],
                 &mut self.fresh,
             );
+            // Pairs whose boxes are separated along some direction stay apart while their
+            // vertices stay in their boxes: they sleep until one of them gets a new box. (Not
+            // at vertices without a margin: they leave their box at the next frame.)
+            let (vlo, vhi, fast) = (&self.vlo, &self.vhi, &self.fast);
+            let slow = |t: u32| {
+                mesh.triangles[t as usize]
+                    .iter()
+                    .all(|&v| !fast[v as usize])
+            };
+            let (asleep, awake): (Vec<[u32; 2]>, Vec<[u32; 2]>) =
+                self.fresh.par_drain(..).partition(|&[a, b]| {
+                    if !slow(a) || !slow(b) {
+                        return false;
+                    }
+                    let corners = |t: u32| {
+                        mesh.triangles[t as usize].map(|v| (vlo[v as usize], vhi[v as usize]))
+                    };
+                    boxes_separated(&corners(a), &corners(b))
+                });
             if full {
-                // A full run's boxes are points, left at the next frame: none sleeps.
-                std::mem::swap(&mut self.disjoint, &mut self.fresh);
-                self.sleeping.clear();
+                self.disjoint = awake;
+                self.sleeping = asleep;
             } else {
-                // Pairs whose boxes are separated along some direction stay apart while their
-                // vertices stay in their boxes: they sleep until one of them gets a new box.
-                let (vlo, vhi) = (&self.vlo, &self.vhi);
-                let (asleep, awake): (Vec<[u32; 2]>, Vec<[u32; 2]>) =
-                    self.fresh.par_drain(..).partition(|&[a, b]| {
-                        let corners = |t: u32| {
-                            mesh.triangles[t as usize].map(|v| (vlo[v as usize], vhi[v as usize]))
-                        };
-                        boxes_separated(&corners(a), &corners(b))
-                    });
                 let keep = |&[a, b]: &[u32; 2]| !reboxed[a as usize] && !reboxed[b as usize];
                 self.disjoint.retain(keep);
                 self.sleeping.retain(keep);
@@ -440,7 +465,9 @@ impl BroadPhase {
         self.vlo.resize(nv, [0.0; 3]);
         self.vhi.resize(nv, [0.0; 3]);
         self.escaped.resize(nv, true);
+        self.fast.resize(nv, true);
         let Some(prev) = previous else {
+            self.fast.fill(true);
             self.vlo
                 .par_iter_mut()
                 .zip(self.vhi.par_iter_mut())
@@ -454,23 +481,25 @@ impl BroadPhase {
                 });
             return;
         };
-        let least = *self.min_margin.get_or_insert_with(|| {
-            let m = self.margins.edge_fraction * mean_edge_length(mesh);
+        let edge = *self.min_margin.get_or_insert_with(|| {
+            let m = mean_edge_length(mesh);
             if m.is_finite() {
                 m
             } else {
                 0.0
             }
         });
+        let least = self.margins.edge_fraction * edge;
+        let cap = self.margins.max_edge_fraction * edge;
         let ahead = self.margins.frames_ahead;
         self.vlo
             .par_iter_mut()
             .zip(self.vhi.par_iter_mut())
-            .zip(self.escaped.par_iter_mut())
+            .zip(self.escaped.par_iter_mut().zip(self.fast.par_iter_mut()))
             .zip(mesh.positions.par_iter().zip(prev.par_iter()))
             .enumerate()
             .with_min_len(4096)
-            .for_each(|(v, (((lo, hi), e), (p, q)))| {
+            .for_each(|(v, (((lo, hi), (e, fast)), (p, q)))| {
                 let inside = (0..3).all(|k| lo[k] as f64 <= p[k] && p[k] <= hi[k] as f64);
                 *e = !inside;
                 if inside {
@@ -480,7 +509,8 @@ impl BroadPhase {
                 // Each vertex's margin is scaled by its own factor in [1, 2), so that vertices
                 // moving alike do not all leave their boxes in the same frame.
                 let m = (ahead * d).max(least) * (1.0 + spread(v));
-                let m = if m.is_finite() { m } else { 0.0 };
+                let m = if m.is_finite() && m <= cap { m } else { 0.0 };
+                *fast = m == 0.0;
                 for k in 0..3 {
                     lo[k] = f32_down(p[k] - m).min(f32_down(p[k]));
                     hi[k] = f32_up(p[k] + m).max(f32_up(p[k]));

@@ -12,6 +12,7 @@
 //! - `analyze`: the [`Analyzer`] that runs them, incrementally between frames.
 
 pub(crate) mod broad_phase;
+pub use broad_phase::BoxMargins;
 pub(crate) mod chains;
 pub(crate) mod classify;
 pub(crate) mod flat_fans;
