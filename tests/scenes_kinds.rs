@@ -395,6 +395,98 @@ fn slotted_cards_are_a_bi_bi_pair() {
     }
 }
 
+/// `f(x) == y` for an increasing `f` on `[lo, hi]`, by bisection.
+fn solve(f: impl Fn(f64) -> f64, y: f64, mut lo: f64, mut hi: f64) -> f64 {
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < y {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn cone_is_one_bli_path_at_its_apex() {
+    use std::f64::consts::TAU;
+    // The construction (see src/scenes/cone.rs): wound 400 degrees, slope s, radius factor R,
+    // spoke bend g, uv angle 0.8 phi and uv radius r / 2.
+    let total = TAU * 400.0 / 360.0;
+    let e = total - TAU;
+    let slope = |p: f64| {
+        if p <= e {
+            0.5 - 0.15 * (p - e / 2.0)
+        } else if p <= TAU {
+            0.5 - 0.15 * e / 2.0
+        } else {
+            0.5 + 0.15 * (p - TAU - e / 2.0)
+        }
+    };
+    let big_r = |p: f64| 1.0 + 0.15 * p / total;
+    let g = |r: f64| r * (1.0 + 0.15 * r);
+    // Near the apex (g(r) ~ r) the ends cross where s / R agree; at the first end's rim, where
+    // its height equals that of the last end's point over it (at ring parameter rb(psi)).
+    let psi0 = solve(
+        |p| slope(p + TAU) * big_r(p) - slope(p) * big_r(p + TAU),
+        0.0,
+        0.0,
+        e,
+    );
+    let rb = |p: f64| solve(g, g(1.0) * big_r(p) / big_r(p + TAU), 0.0, 1.0);
+    let psi1 = solve(|p| rb(p) * slope(p + TAU) - slope(p), 0.0, 0.0, e);
+    let r1 = rb(psi1);
+    assert!(psi0 > 0.1 * e && psi0 < 0.9 * e && psi1 > 0.1 * e && psi1 < 0.9 * e);
+    for size in [None, Some(6), Some(13)] {
+        let (s, topo, a) = run("cone", size);
+        assert_eq!(a.paths.len(), 1, "one BLI path: {:?}", kinds(&a));
+        let p = &a.paths[0];
+        assert_eq!((p.kind, p.partner, p.split_from), (PathKind::BLI, 0, None));
+        assert_eq!(p.loop_vertices, vec![0], "the apex is the loop vertex");
+        assert!(
+            is_boundary_vertex(&topo, 0),
+            "the apex is where the cut edges meet"
+        );
+        assert_eq!(p.boundary_ends, 1, "the far end is on the first end's rim");
+        // The inside region: the disc around the apex (uv radius r1 / 2, the inside end's) cut
+        // by the path, on the side of the cut: spokes before the crossing on the first end,
+        // after it on the last end. A ring within a fifth of a ring of r1 is ambiguous (the
+        // path's inside end is on a triangle of that ring) and not checked.
+        let rings = size.unwrap_or(10) - 1;
+        let step = total / ((s.mesh.vertex_count() - 1) / rings - 1) as f64;
+        let uv = s.mesh.vertex_uvs();
+        let mut want = BTreeSet::new();
+        let mut ambiguous = BTreeSet::new();
+        for v in 1..s.mesh.vertex_count() {
+            let (du, dv) = (uv[v][0] - 0.5, uv[v][1] - 0.5);
+            let r = 2.0 * du.hypot(dv);
+            let phi = dv.atan2(du).rem_euclid(TAU) / 0.8;
+            for c in [psi0.min(psi1), psi0.max(psi1)] {
+                for q in [c, c + TAU] {
+                    assert!(
+                        (phi - q).abs() > 0.2 * step,
+                        "{size:?}: vertex {v} too near the path"
+                    );
+                }
+            }
+            let wedge = phi < psi0.min(psi1) || phi > TAU + psi0.max(psi1);
+            if (r - r1).abs() < 0.2 / rings as f64 {
+                ambiguous.insert(v as u32);
+                assert!(
+                    wedge || !p.inside_vertices.contains(&(v as u32)),
+                    "{size:?}: {v}"
+                );
+            } else if r < r1 && wedge {
+                want.insert(v as u32);
+            }
+        }
+        let got: BTreeSet<u32> = inside(p).difference(&ambiguous).copied().collect();
+        assert!(!want.is_empty());
+        assert_eq!(got, want, "{size:?}: inside region");
+    }
+}
+
 #[test]
 fn crease_bli_is_one_bli_path_at_a_crease_vertex() {
     for size in [None, Some(10), Some(15)] {

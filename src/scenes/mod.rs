@@ -20,6 +20,7 @@
 //! | `crease_eight` | closed, through one crease (loop) vertex | EIGHT, split into a CLOSED pair |
 //! | `crease_cross` | two curves from one crease vertex to the free edge | CROSS, split into BB/II |
 //! | `crease_bli` | one curve from a crease (loop) vertex to the free edge | one BLI |
+//! | `cone` | one ray from the apex (loop vertex) of a cone wound 400 degrees to its rim | one BLI |
 //! | `tangled_sheet` | 3 closed curves, 2 free-edge dips | 3 CLOSED pairs, 2 BB/II pairs |
 //! | `flat_floor` | none | none |
 //! | `two_layers_same_grid` | degenerate: edges on edges | consistent paths, whatever they are |
@@ -29,6 +30,7 @@
 //! inside regions from the construction (with exact predicates) rather than from the analysis.
 
 mod cards;
+mod cone;
 mod crease;
 mod crease_bli;
 mod crease_cross;
@@ -99,6 +101,7 @@ pub const NAMES: &[&str] = &[
     "crease_eight",
     "crease_cross",
     "crease_bli",
+    "cone",
     "tangled_sheet",
     "flat_floor",
     "two_layers_same_grid",
@@ -124,6 +127,7 @@ pub fn sizes(name: &str) -> Result<(usize, usize), SceneError> {
         "crease_eight" => (12, 8),
         "crease_cross" => (12, 8),
         "crease_bli" => (12, 10),
+        "cone" => (10, 4),
         "flat_floor" => (16, 2),
         "two_layers_same_grid" => (9, 5),
         _ => return Err(SceneError::Unknown(name.to_string())),
@@ -162,6 +166,7 @@ pub fn build_detailed(name: &str, size: Option<usize>) -> Result<Scene, SceneErr
         "crease_eight" => crease_eight::build(size),
         "crease_cross" => crease_cross::build(size),
         "crease_bli" => crease_bli::build(size),
+        "cone" => cone::build(size),
         "flat_floor" => degenerate::flat_floor(size),
         "two_layers_same_grid" => degenerate::two_layers_same_grid(size),
         _ => return Err(SceneError::Unknown(name.to_string())),
