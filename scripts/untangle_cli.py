@@ -16,6 +16,7 @@ SCENES = [
     ("flap_edge_dip", False),
     ("slotted_cards", False),
     ("crease_bli", False),
+    ("cone", False),
     ("fold_through_itself", False),
     ("crease_eight", False),
     ("crease_cross", False),

@@ -458,14 +458,14 @@ fn cone_is_one_bli_path_at_its_apex() {
         let uv = s.mesh.vertex_uvs();
         let mut want = BTreeSet::new();
         let mut ambiguous = BTreeSet::new();
-        for v in 1..s.mesh.vertex_count() {
-            let (du, dv) = (uv[v][0] - 0.5, uv[v][1] - 0.5);
+        for (v, q) in uv.iter().enumerate().skip(1) {
+            let (du, dv) = (q[0] - 0.5, q[1] - 0.5);
             let r = 2.0 * du.hypot(dv);
             let phi = dv.atan2(du).rem_euclid(TAU) / 0.8;
             for c in [psi0.min(psi1), psi0.max(psi1)] {
-                for q in [c, c + TAU] {
+                for w in [c, c + TAU] {
                     assert!(
-                        (phi - q).abs() > 0.2 * step,
+                        (phi - w).abs() > 0.2 * step,
                         "{size:?}: vertex {v} too near the path"
                     );
                 }

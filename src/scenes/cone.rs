@@ -26,7 +26,7 @@
 //! issue's bounds (5% RMS edge-length change, 5% of the diagonal RMS displacement), in both
 //! modes: an overwound cone embeds without self-intersection as a spiral cone (one end carried
 //! over the other across the overlap). Measured at the default size 10: forces 0.9% edge
-//! change, 1.0% displacement; displace 1.1% and 1.2%. A 420-degree cone with four spokes a size
+//! change, 1.0% displacement; displace 1.1% and 1.1%. A 420-degree cone with four spokes a size
 //! needed 4% and 33% edge change (forces, displace), and larger excesses more: the resolve's
 //! BLI correspondence reflects the path's two halves, right for a fold, not for a winding, so
 //! the narrow ring triangles of a finely spoked cone are stretched; the spoke count
