@@ -3,7 +3,7 @@
 //! tangles reach zero and stay there (every one of the last `TAIL` frames clean); with
 //! `--no-untangle` they do not.
 //!
-//! The matrix is every mock scene at two sizes where this holds with the daemon's default
+//! The matrix is every mock scene at sizes where this holds with the daemon's default
 //! response settings. Where it does not hold yet (other sizes; see RELIABILITY.md, "mock
 //! convergence"), it is not asserted here.
 
@@ -112,6 +112,16 @@ fn drape_16_untangles_and_stays_untangled() {
 }
 
 #[test]
+fn drape_24_the_default_demo_untangles_and_stays_untangled() {
+    untangles_and_stays("drape", 24);
+}
+
+#[test]
+fn offset_16_untangles_and_stays_untangled() {
+    untangles_and_stays("offset", 16);
+}
+
+#[test]
 fn offset_6_untangles_and_stays_untangled() {
     untangles_and_stays("offset", 6);
 }
@@ -129,4 +139,9 @@ fn drape_8_stays_tangled_with_no_untangle() {
 #[test]
 fn offset_12_stays_tangled_with_no_untangle() {
     stays_tangled_without_the_daemon("offset", 12);
+}
+
+#[test]
+fn drape_24_stays_tangled_with_no_untangle() {
+    stays_tangled_without_the_daemon("drape", 24);
 }

@@ -10,7 +10,9 @@
 //! point's displacement is spread to the corners as the least-norm corner displacements that
 //! move the point that far.
 
-use super::{geom, sampling::SplitMix64, RbfFit, ResponseSettings, Target, Touched, UvLocator};
+use super::{
+    geom, sampling::SplitMix64, Location, RbfFit, ResponseSettings, Target, Touched, UvLocator,
+};
 use crate::gia::Path;
 use crate::mesh::{Mesh, Topology};
 
@@ -23,6 +25,39 @@ pub fn penalty_force(x: [f64; 3], p: [f64; 3], stiffness: f64, max_force: f64) -
     }
     let m = (stiffness * len).min(max_force) / len;
     [d[0] * m, d[1] * m, d[2] * m]
+}
+
+/// The point the force on `x` aims at: its target `p` on the partner triangle `at`, moved
+/// `overshoot` mean edge lengths of that triangle past the partner surface, along the triangle's
+/// normal on the side away from `x` (so the force's fixed point is past contact, not at it).
+/// `p` itself when `overshoot` is 0 or the side is undecided (`x` exactly in the triangle's
+/// plane, or a degenerate triangle).
+pub(crate) fn aim_past(
+    mesh: &Mesh,
+    at: &Location,
+    x: [f64; 3],
+    p: [f64; 3],
+    overshoot: f64,
+) -> [f64; 3] {
+    if overshoot <= 0.0 {
+        return p;
+    }
+    let [a, b, c] = mesh.triangle_points(at.tri as usize);
+    let (e0, e1, e2) = (geom::sub3(b, a), geom::sub3(c, b), geom::sub3(a, c));
+    let n = [
+        e0[1] * e2[2] - e0[2] * e2[1],
+        e0[2] * e2[0] - e0[0] * e2[2],
+        e0[0] * e2[1] - e0[1] * e2[0],
+    ];
+    let nl = geom::norm3(n);
+    let h = (geom::norm3(e0) + geom::norm3(e1) + geom::norm3(e2)) / 3.0;
+    let side = geom::sub3(p, x);
+    let s = side[0] * n[0] + side[1] * n[1] + side[2] * n[2];
+    if !(nl > 0.0 && nl.is_finite() && s != 0.0 && s.is_finite()) {
+        return p;
+    }
+    let m = s.signum() * overshoot * h / nl;
+    [p[0] + m * n[0], p[1] + m * n[1], p[2] + m * n[2]]
 }
 
 /// Per-vertex force sums and the list of vertices they touch (so a frame clears only those).
@@ -62,7 +97,8 @@ pub(crate) fn apply_target_forces(
 ) {
     for t in targets {
         let x = mesh.positions[t.vertex as usize];
-        let f = penalty_force(x, t.world, settings.stiffness, settings.max_force);
+        let aim = aim_past(mesh, &t.at, x, t.world, settings.overshoot);
+        let f = penalty_force(x, aim, settings.stiffness, settings.max_force);
         add(acc, t.vertex, f, 1.0);
         add_on_tri(acc, mesh, t.at.tri, t.at.bary, [-f[0], -f[1], -f[2]]);
     }
@@ -124,7 +160,8 @@ pub(crate) fn apply_sample_forces(
             };
             let x = geom::blend3(&mesh.triangle_points(t as usize), w);
             let p = UvLocator::world(mesh, &at);
-            let f = penalty_force(x, p, settings.stiffness, settings.max_force);
+            let aim = aim_past(mesh, &at, x, p, settings.overshoot);
+            let f = penalty_force(x, aim, settings.stiffness, settings.max_force);
             add_on_tri(acc, mesh, t, w, f);
             add_on_tri(acc, mesh, at.tri, at.bary, [-f[0], -f[1], -f[2]]);
             // Direct separation of the sample point: the least-norm corner displacements
@@ -157,5 +194,37 @@ mod tests {
         let f = penalty_force([0.0; 3], [3.0, 4.0, 0.0], 100.0, 10.0);
         assert!((f[0] - 6.0).abs() < 1e-12 && (f[1] - 8.0).abs() < 1e-12);
         assert_eq!(penalty_force([1.0; 3], [1.0; 3], 100.0, 10.0), [0.0; 3]);
+    }
+
+    #[test]
+    fn the_aim_is_past_the_partner_surface_on_the_far_side() {
+        // Sheet B (component 1) is flat at z = 1; its grid spacing is 2 / 4, so its triangles'
+        // mean edge length is (0.5 + 0.5 + 0.5 * 2^0.5) / 3.
+        let mesh = crate::response::test_meshes::two_sheets(5, 0.0);
+        let topo = Topology::build(&mesh).unwrap();
+        let at = UvLocator::build(&mesh)
+            .locate(&mesh, &topo, [0.3, 0.55], 1)
+            .unwrap();
+        let p = UvLocator::world(&mesh, &at);
+        let h = (1.0 + 0.5 * 2f64.sqrt()) / 3.0;
+        for (x_z, aim_z) in [
+            (0.5, 1.0 + 0.8 * h),
+            (1.0 - 1e-9, 1.0 + 0.8 * h),
+            (1.7, 1.0 - 0.8 * h),
+        ] {
+            let x = [0.1, 0.2, x_z];
+            let aim = aim_past(&mesh, &at, x, p, 0.8);
+            assert!((aim[2] - aim_z).abs() < 1e-12, "{x:?}: {aim:?}");
+            assert_eq!([aim[0], aim[1]], [p[0], p[1]]);
+            assert_eq!(aim_past(&mesh, &at, x, p, 0.0), p);
+        }
+        // Undecided side (the point in the partner's plane): the target itself.
+        assert_eq!(aim_past(&mesh, &at, [0.1, 0.2, 1.0], p, 0.8), p);
+        // The root cause this fixes: as a point reaches its target, eq. 4 toward the target
+        // itself vanishes; toward the aim past it, it stays `stiffness * overshoot * h`.
+        let x = [p[0], p[1], 1.0 - 1e-9];
+        assert!(penalty_force(x, p, 100.0, 10.0)[2] < 1e-6);
+        let f = penalty_force(x, aim_past(&mesh, &at, x, p, 0.8), 100.0, 1e9);
+        assert!((f[2] - 100.0 * 0.8 * h).abs() < 1e-6, "{f:?}");
     }
 }

@@ -26,6 +26,14 @@ pub struct ResponseSettings {
     pub stiffness: f64,
     /// `F_max` of eq. 4: the largest force magnitude on one point (force units).
     pub max_force: f64,
+    /// Eq. 4 aims past contact: each inside point's force pulls it toward its target moved this
+    /// many mean edge lengths (of the target triangle, in world units) beyond the partner
+    /// surface, along that triangle's normal on the far side from the point. With `0` (the
+    /// paper's eq. 4) the forces vanish where the two sheets meet, so a simulator whose cloth
+    /// does not carry momentum through stops at contact with the tangle left. The reaction at
+    /// the target is still `-F` (forces sum to zero). Direct-separation displacements are not
+    /// affected.
+    pub overshoot: f64,
     /// `k` of the boundary push (eq. 6): force per uv unit of distance to the cloth boundary
     /// (force units / uv unit).
     pub boundary_stiffness: f64,
@@ -117,6 +125,7 @@ impl Default for ResponseSettings {
         ResponseSettings {
             stiffness: 100.0,
             max_force: 10.0,
+            overshoot: 1.0,
             boundary_stiffness: 100.0,
             boundary_max_force: 10.0,
             band_rings: 1,
@@ -197,6 +206,7 @@ impl ResponseSettings {
         };
         nonneg("stiffness", self.stiffness)?;
         nonneg("max_force", self.max_force)?;
+        nonneg("overshoot", self.overshoot)?;
         nonneg("boundary_stiffness", self.boundary_stiffness)?;
         nonneg("boundary_max_force", self.boundary_max_force)?;
         nonneg("band_width", self.band_width)?;
