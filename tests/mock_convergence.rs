@@ -17,10 +17,19 @@ const FRAMES: usize = 600;
 /// The last frames that must all be clean (with the daemon) or all tangled (without).
 const TAIL: usize = 100;
 
+/// Daemon settings whose forces aim one mean edge length past contact (`ResponseSettings::
+/// overshoot`; the default 0 is the paper's eq. 4).
+const OVERSHOOT_1: &str = "[response]\novershoot = 1.0\n";
+
 /// Runs the mock against a fresh daemon: per-frame intersecting pairs, and the summary.
-fn run(scene: &str, size: usize, untangle: bool) -> (Vec<u64>, serde_json::Value) {
+fn run(
+    scene: &str,
+    size: usize,
+    untangle: bool,
+    config: Option<&str>,
+) -> (Vec<u64>, serde_json::Value) {
     let s = session(&format!("{scene}-{size}"));
-    let _d = Daemon::start(&s, None);
+    let _d = Daemon::start(&s, config);
     let size_arg = size.to_string();
     let frames_arg = FRAMES.to_string();
     let mut args = vec![
@@ -74,7 +83,12 @@ fn run(scene: &str, size: usize, untangle: bool) -> (Vec<u64>, serde_json::Value
 
 /// With the daemon: the cloth tangled, then the tangles reached zero and stayed there.
 fn untangles_and_stays(scene: &str, size: usize) {
-    let (pairs, summary) = run(scene, size, true);
+    untangles_and_stays_with(scene, size, None)
+}
+
+/// Like [`untangles_and_stays`], with the daemon's settings file `config`.
+fn untangles_and_stays_with(scene: &str, size: usize, config: Option<&str>) {
+    let (pairs, summary) = run(scene, size, true, config);
     assert!(
         summary["max_intersecting_pairs"].as_u64().unwrap() > 0,
         "{scene} {size} never tangled: {summary}"
@@ -89,7 +103,7 @@ fn untangles_and_stays(scene: &str, size: usize) {
 
 /// Without the daemon's corrections: tangled at the end and in every one of the last frames.
 fn stays_tangled_without_the_daemon(scene: &str, size: usize) {
-    let (pairs, summary) = run(scene, size, false);
+    let (pairs, summary) = run(scene, size, false, None);
     assert!(
         summary["final_intersecting_pairs"].as_u64().unwrap() > 0,
         "{summary}"
@@ -112,13 +126,13 @@ fn drape_16_untangles_and_stays_untangled() {
 }
 
 #[test]
-fn drape_24_the_default_demo_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 24);
+fn drape_24_the_default_demo_untangles_and_stays_untangled_with_overshoot_1() {
+    untangles_and_stays_with("drape", 24, Some(OVERSHOOT_1));
 }
 
 #[test]
-fn offset_16_untangles_and_stays_untangled() {
-    untangles_and_stays("offset", 16);
+fn offset_16_untangles_and_stays_untangled_with_overshoot_1() {
+    untangles_and_stays_with("offset", 16, Some(OVERSHOOT_1));
 }
 
 #[test]

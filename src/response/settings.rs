@@ -32,7 +32,8 @@ pub struct ResponseSettings {
     /// paper's eq. 4) the forces vanish where the two sheets meet, so a simulator whose cloth
     /// does not carry momentum through stops at contact with the tangle left. The reaction at
     /// the target is still `-F` (forces sum to zero). Direct-separation displacements are not
-    /// affected.
+    /// affected. Default 0: at 1 the bundled mock's drape 24 holds, but the MuJoCo drape
+    /// example ends tangled (RELIABILITY.md, "Mock convergence").
     pub overshoot: f64,
     /// `k` of the boundary push (eq. 6): force per uv unit of distance to the cloth boundary
     /// (force units / uv unit).
@@ -125,7 +126,7 @@ impl Default for ResponseSettings {
         ResponseSettings {
             stiffness: 100.0,
             max_force: 10.0,
-            overshoot: 1.0,
+            overshoot: 0.0,
             boundary_stiffness: 100.0,
             boundary_max_force: 10.0,
             band_rings: 1,
