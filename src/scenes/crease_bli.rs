@@ -16,8 +16,9 @@
 //! `p_0..=p_3` and the A vertices under the pushed part of B, as far as the disc reaches. The
 //! tucked part is the smaller side for every size of at least 10 (4 of the `n` columns).
 //!
-//! This replaces the double-wound `cone` of earlier versions, which cannot be untangled within
-//! the resolve bounds (see the README, "Why there is no cone scene").
+//! It came in when the double-wound `cone` of earlier versions, which cannot be untangled within
+//! the resolve bounds, was dropped (see the README, "The cone scene, and why it is wound 400
+//! degrees, not twice").
 
 use super::{crease, Scene};
 
