@@ -145,7 +145,7 @@ fuzz_target!(|data: &[u8]| {
             if mesh.positions.len() != nv {
                 return; // `held` was made up, not the decoded mesh
             }
-            match load_positions(&flat, &mut mesh) {
+            match load_positions(&flat, &mut mesh, false) {
                 Ok(()) => {
                     for (p, c) in mesh.positions.iter().zip(flat.chunks_exact(3)) {
                         assert_eq!(*p, [c[0] as f64, c[1] as f64, c[2] as f64]);
