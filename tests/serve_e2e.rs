@@ -2,218 +2,18 @@
 //! processes; hostile frames come from a raw iceoryx2 publisher. Each test uses its own session.
 //! The binary is `CARGO_BIN_EXE_untangle`, or `UNTANGLE_BIN` when set.
 
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::Publisher;
-use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+
+mod common;
+
+use common::ipc::{
+    bin, grid, session, sigterm, status_name, vm_rss_kib, wait_exit, Daemon, RawPeer,
+};
 use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 use untangle_client::{Client, ClientError, ClientOptions};
-use untangle_proto::{
-    event, qos, CorrectionsHeader, ServiceNames, StateHeader, Status, VertexCorrection, MAGIC,
-    PROTOCOL_VERSION,
-};
-
-fn bin() -> PathBuf {
-    std::env::var_os("UNTANGLE_BIN")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_untangle")))
-}
-
-fn session(name: &str) -> String {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    format!(
-        "e2e-{}-{}-{name}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::SeqCst)
-    )
-}
-
-fn sigterm(child: &Child) {
-    // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot have been reused).
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGTERM);
-    }
-}
-
-/// Waits for a child to exit, at most `timeout`; kills it if it does not.
-fn wait_exit(child: &mut Child, timeout: Duration) -> Option<std::process::ExitStatus> {
-    let deadline = Instant::now() + timeout;
-    while Instant::now() < deadline {
-        if let Ok(Some(s)) = child.try_wait() {
-            return Some(s);
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
-    None
-}
-
-/// A daemon process, stopped with SIGTERM when dropped.
-struct Daemon {
-    child: Option<Child>,
-    session: String,
-}
-
-impl Daemon {
-    fn start(session: &str, config: Option<&str>) -> Daemon {
-        Daemon::start_with(session, config, &[])
-    }
-
-    fn start_with(session: &str, config: Option<&str>, extra: &[&str]) -> Daemon {
-        let mut cmd = Command::new(bin());
-        cmd.args(["serve", "--session", session]).args(extra);
-        if let Some(text) = config {
-            let path = std::env::temp_dir().join(format!("{session}.toml"));
-            std::fs::write(&path, text).unwrap();
-            cmd.arg("--config").arg(path);
-        }
-        let child = cmd
-            .env("RUST_LOG", "warn")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn untangle serve");
-        let d = Daemon {
-            child: Some(child),
-            session: session.to_string(),
-        };
-        // Ready when a client can open the services.
-        let deadline = Instant::now() + Duration::from_secs(20);
-        loop {
-            match Client::connect(session, ClientOptions::default()) {
-                Ok(_) => break,
-                Err(_) if Instant::now() < deadline => {
-                    std::thread::sleep(Duration::from_millis(50))
-                }
-                Err(e) => panic!("daemon did not come up: {e}"),
-            }
-        }
-        d
-    }
-
-    fn client(&self) -> Client {
-        Client::connect(
-            &self.session,
-            ClientOptions {
-                timeout: Duration::from_secs(5),
-                expected_vertices: 64,
-            },
-        )
-        .unwrap()
-    }
-
-    fn stop(&mut self) -> Option<std::process::ExitStatus> {
-        let mut child = self.child.take()?;
-        sigterm(&child);
-        wait_exit(&mut child, Duration::from_secs(10))
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        self.stop();
-    }
-}
-
-/// Triangles, uvs and positions of a test mesh.
-type TestMesh = (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>);
-
-/// A 3 x 3 vertex grid: 8 triangles, per-vertex uvs.
-fn grid() -> TestMesh {
-    let mut tris = Vec::new();
-    for j in 0..2u32 {
-        for i in 0..2u32 {
-            let a = j * 3 + i;
-            tris.push([a, a + 1, a + 4]);
-            tris.push([a, a + 4, a + 3]);
-        }
-    }
-    let uvs = (0..9)
-        .map(|k| [(k % 3) as f32 / 2.0, (k / 3) as f32 / 2.0])
-        .collect();
-    let pos = (0..9)
-        .map(|k| [(k % 3) as f32, (k / 3) as f32, 0.0])
-        .collect();
-    (tris, uvs, pos)
-}
-
-/// A raw peer that writes state samples with any header and payload, and reads corrections.
-struct RawPeer {
-    state_pub: Publisher<ipc::Service, [f32], StateHeader>,
-    state_notify: Notifier<ipc::Service>,
-    corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
-    corr_listen: Listener<ipc::Service>,
-    _node: Node<ipc::Service>,
-}
-
-impl RawPeer {
-    fn open(session: &str) -> RawPeer {
-        let names = ServiceNames::new(session).unwrap();
-        let node = NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .unwrap();
-        let n = |s: &str| -> ServiceName { s.try_into().unwrap() };
-        let state = node
-            .service_builder(&n(&names.state))
-            .publish_subscribe::<[f32]>()
-            .user_header::<StateHeader>()
-            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .open()
-            .unwrap();
-        let corr = node
-            .service_builder(&n(&names.corrections))
-            .publish_subscribe::<[VertexCorrection]>()
-            .user_header::<CorrectionsHeader>()
-            .open()
-            .unwrap();
-        let ev = |s: &str| node.service_builder(&n(s)).event().open().unwrap();
-        RawPeer {
-            state_pub: state
-                .publisher_builder()
-                .initial_max_slice_len(64)
-                .allocation_strategy(AllocationStrategy::PowerOfTwo)
-                .create()
-                .unwrap(),
-            state_notify: ev(&names.state).notifier_builder().create().unwrap(),
-            corr_sub: corr.subscriber_builder().create().unwrap(),
-            corr_listen: ev(&names.corrections).listener_builder().create().unwrap(),
-            _node: node,
-        }
-    }
-
-    /// Sends a state sample and returns the status code and reason of the answer to its frame.
-    fn send(&self, header: StateHeader, payload: &[f32]) -> (u32, String) {
-        let mut s = self.state_pub.loan_slice_uninit(payload.len()).unwrap();
-        *s.user_header_mut() = header;
-        s.write_from_slice(payload).send().unwrap();
-        self.state_notify
-            .notify_with_custom_event_id(EventId::new(event::STATE_SENT))
-            .unwrap();
-        let deadline = Instant::now() + Duration::from_secs(5);
-        loop {
-            while let Some(c) = self.corr_sub.receive().unwrap() {
-                let h = c.user_header();
-                if h.frame == header.frame && h.generation == header.generation {
-                    return (h.status, h.reason());
-                }
-            }
-            let now = Instant::now();
-            assert!(now < deadline, "no answer to frame {}", header.frame);
-            let _ = self.corr_listen.timed_wait(|_| {}, deadline - now);
-        }
-    }
-}
-
-fn status_name(code: u32) -> &'static str {
-    Status::from_code(code).map_or("unknown", |s| s.name())
-}
+use untangle_proto::{StateHeader, VertexCorrection, MAGIC, PROTOCOL_VERSION};
 
 #[test]
 fn mock_frames_are_answered_across_processes() {
@@ -274,43 +74,43 @@ fn bad_frames_get_error_statuses_and_the_next_good_frame_is_answered() {
     let flat: Vec<f32> = pos.iter().flatten().copied().collect();
     let good = |frame| StateHeader::new(generation, frame, 9, 0, 0);
 
-    let (st, _) = raw.send(good(1), &flat);
+    let (st, _) = raw.send_state(good(1), &flat);
     assert_eq!(status_name(st), "ok");
 
     let mut nan = flat.clone();
     nan[7] = f32::NAN;
-    let (st, reason) = raw.send(good(2), &nan);
+    let (st, reason) = raw.send_state(good(2), &nan);
     assert_eq!(status_name(st), "non_finite");
     assert!(reason.contains("vertex 2"), "{reason}");
     let mut inf = flat.clone();
     inf[0] = f32::NEG_INFINITY;
-    assert_eq!(status_name(raw.send(good(3), &inf).0), "non_finite");
+    assert_eq!(status_name(raw.send_state(good(3), &inf).0), "non_finite");
 
     let mut h = good(4);
     h.magic = 0xdead_beef;
-    let (st, reason) = raw.send(h, &flat);
+    let (st, reason) = raw.send_state(h, &flat);
     assert_eq!(status_name(st), "bad_magic");
     assert!(reason.contains("magic"), "{reason}");
 
     let mut h = good(5);
     h.version = PROTOCOL_VERSION + 1;
-    assert_eq!(status_name(raw.send(h, &flat).0), "bad_version");
+    assert_eq!(status_name(raw.send_state(h, &flat).0), "bad_version");
 
     let mut h = good(6);
     h.generation = generation ^ 0x5555;
-    let (st, reason) = raw.send(h, &flat);
+    let (st, reason) = raw.send_state(h, &flat);
     assert_eq!(status_name(st), "unknown_generation");
     assert!(reason.contains("send the mesh"), "{reason}");
 
     let mut h = good(7);
     h.vertex_count = 8;
     assert_eq!(
-        status_name(raw.send(h, &flat[..24]).0),
+        status_name(raw.send_state(h, &flat[..24]).0),
         "vertex_count_mismatch"
     );
 
     assert_eq!(
-        status_name(raw.send(good(8), &flat[..26]).0),
+        status_name(raw.send_state(good(8), &flat[..26]).0),
         "payload_size_mismatch"
     );
 
@@ -886,16 +686,6 @@ fn a_daemon_killed_mid_stream_is_taken_over_by_a_restarted_one_and_the_client_re
     assert!(client.step(frame + 21, &pos).unwrap().is_ok());
     sigterm(&restarted);
     wait_exit(&mut restarted, Duration::from_secs(10)).expect("restarted daemon stops");
-}
-
-/// Resident memory of process `pid` in KiB (VmRSS of /proc/PID/status).
-fn vm_rss_kib(pid: u32) -> u64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("VmRSS in /proc/PID/status")
 }
 
 /// Soak: a Rust client in lockstep with a daemon process (with its analysis) for 100,000 frames
