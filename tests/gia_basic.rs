@@ -240,7 +240,7 @@ fn incremental_runs_equal_full_runs_when_every_vertex_moves() {
     // of the sheet keeps its own.
     let mut m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
     let topo = Topology::build(&m).unwrap();
-    let edge = untangle::scenes::mean_edge_length(&m);
+    let edge = m.mean_edge_length();
     let c = m.positions[m.vertex_count() / 2];
     let patch: Vec<usize> = (0..m.vertex_count())
         .filter(|&i| {

@@ -69,7 +69,7 @@ pub(crate) struct BroadPhase {
     fresh: Vec<[u32; 2]>,
     /// The mesh's mean edge length (margins are fractions of it), found at the first
     /// incremental frame of a mesh generation.
-    min_margin: Option<f64>,
+    mean_edge: Option<f64>,
     pub(crate) margins: BoxMargins,
 }
 
@@ -233,7 +233,7 @@ impl BroadPhase {
             .collect();
         self.bvh = None;
         self.made_for = n;
-        self.min_margin = None;
+        self.mean_edge = None;
     }
 
     /// Updates the vertices' boxes for a new frame: kept from the last frame where the vertex is
@@ -481,8 +481,8 @@ impl BroadPhase {
                 });
             return;
         };
-        let edge = *self.min_margin.get_or_insert_with(|| {
-            let m = mean_edge_length(mesh);
+        let edge = *self.mean_edge.get_or_insert_with(|| {
+            let m = mesh.mean_edge_length();
             if m.is_finite() {
                 m
             } else {
@@ -524,28 +524,6 @@ impl BroadPhase {
 fn spread(v: usize) -> f64 {
     let h = (v as u64 ^ 0x9e37_79b9_7f4a_7c15).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     (h >> 11) as f64 / (1u64 << 53) as f64
-}
-
-/// The mean length of the triangles' edges (each interior edge counted twice).
-fn mean_edge_length(mesh: &Mesh) -> f64 {
-    let n = mesh.triangle_count();
-    if n == 0 {
-        return 0.0;
-    }
-    let total: f64 = (0..n)
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(|t| {
-            let p = mesh.triangle_points(t);
-            (0..3)
-                .map(|k| {
-                    let (a, b) = (p[k], p[(k + 1) % 3]);
-                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-                })
-                .sum::<f64>()
-        })
-        .sum();
-    total / (3 * n) as f64
 }
 
 /// The pairs of the fan `tris` that share only its vertex (the others share an edge), with a

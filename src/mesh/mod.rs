@@ -43,6 +43,31 @@ impl Mesh {
         self.triangles.len()
     }
 
+    /// The mean length of the triangles' edges (an interior edge counts once for each of its two
+    /// triangles); 0 without triangles.
+    pub fn mean_edge_length(&self) -> f64 {
+        use rayon::prelude::*;
+        let n = self.triangle_count();
+        if n == 0 {
+            return 0.0;
+        }
+        let total: f64 = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|t| {
+                let p = self.triangle_points(t);
+                (0..3)
+                    .map(|k| {
+                        let (a, b) = (p[k], p[(k + 1) % 3]);
+                        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2))
+                            .sqrt()
+                    })
+                    .sum::<f64>()
+            })
+            .sum();
+        total / (3 * n) as f64
+    }
+
     /// The world positions of triangle `t`'s corners.
     #[inline]
     pub fn triangle_points(&self, t: usize) -> [[f64; 3]; 3] {

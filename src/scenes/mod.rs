@@ -174,7 +174,7 @@ pub fn build_detailed(name: &str, size: Option<usize>) -> Result<Scene, SceneErr
 }
 
 mod motion;
-pub use motion::{drift, mean_edge_length};
+pub use motion::drift;
 
 #[cfg(test)]
 mod tests {

@@ -6,7 +6,7 @@ use crate::mesh::Mesh;
 /// with `frame` (directions vary smoothly over the cloth and in time): a cloth where everything
 /// moves a little every frame, as in a simulator.
 pub fn drift(mesh: &mut Mesh, frame: usize) {
-    let step = 0.01 * mean_edge_length(mesh);
+    let step = 0.01 * mesh.mean_edge_length();
     let f = frame as f64;
     for p in &mut mesh.positions {
         let [x, y, _] = *p;
@@ -19,21 +19,4 @@ pub fn drift(mesh: &mut Mesh, frame: usize) {
             p[k] += step * d[k] / 3f64.sqrt();
         }
     }
-}
-
-/// The mean length of the triangles' edges.
-pub fn mean_edge_length(mesh: &Mesh) -> f64 {
-    let n = mesh.triangle_count();
-    if n == 0 {
-        return 0.0;
-    }
-    let mut total = 0.0;
-    for t in 0..n {
-        let p = mesh.triangle_points(t);
-        for k in 0..3 {
-            let (a, b) = (p[k], p[(k + 1) % 3]);
-            total += ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-        }
-    }
-    total / (3 * n) as f64
 }
