@@ -3,19 +3,20 @@
 //!
 //! - iceoryx2's event wake-up latency (notifier -> listener in another thread, half a ping-pong
 //!   round trip), measured in the same run as the reference;
-//! - the daemon's own overhead per frame, excluding the analysis: everything the daemon does for
-//!   a frame from before it receives the sample until the clients are notified (receive,
-//!   validation, the f32 -> f64 load, the corrections written into shared memory, send, notify:
-//!   the `daemon_ns` of its "answered" debug event, caught here by a tracing layer) minus the
-//!   processor's own time (`timings_ms[6]`, zero for `NullProcessor`), at 10k and 100k vertices;
-//!   beside it the same until the corrections sample is written (the header's "daemon total",
-//!   `timings_ms[7]`), the load alone, and how often per frame the daemon's thread was preempted
-//!   (its involuntary context switches: the notify wakes the client, which may take its core);
-//!   the 100k row once more with `parallel_load`;
+//! - the daemon's own overhead per frame, excluding the processor: everything the daemon does for
+//!   a frame from before it receives the sample until the clients are notified (receive, header
+//!   checks, the corrections written into shared memory, send, notify: the `daemon_ns` of its
+//!   "answered" debug event, caught here by a tracing layer) minus the processor's own time
+//!   (`timings_ms[6]`), at 10k and 100k vertices; beside it the same until the corrections
+//!   sample is written (the header's "daemon total", `timings_ms[7]`), the processor's load of
+//!   the positions (`timings_ms[0]`: `NullProcessor` checks them for NaN, `GiaProcessor` widens,
+//!   checks and compares them with the last frame), and how often per frame the daemon's thread
+//!   was preempted (its involuntary context switches: the notify wakes the client, which may take
+//!   its core); the 100k analysis row once more with `parallel_load`;
 //! - round trip from the client's publish to its corrections received, p50 and p99, without and
 //!   with the analysis (`GiaProcessor`);
-//! - the memory floor of that overhead: the bytes a frame must touch (positions read as f32 and
-//!   written as f64) over this machine's copy bandwidth, measured in the same run.
+//! - the old daemon's floor for reference: a frame widened to f64 in the daemon (12 bytes read and
+//!   24 written a vertex) over this machine's copy bandwidth, measured in the same run.
 //!
 //! Arguments: `--quick` (fewer frames); any other word keeps only the rows whose name contains it
 //! (`no-analysis`, `with-analysis`).
@@ -162,7 +163,6 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     side: usize,
     frames: usize,
     processor: P,
-    parallel_load: bool,
 ) -> Row {
     let session = format!(
         "bench-{}-{side}-{}",
@@ -181,7 +181,6 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         let mut p = processor;
         let settings = ServeSettings {
             expected_vertices: n,
-            parallel_load,
             ..ServeSettings::default()
         };
         serve(&name, &settings, &mut p, &flag).unwrap()
@@ -208,7 +207,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         d.reserve(frames);
     }
     let (mut daemon_us, mut rtt_us, mut analysis_ms) = (vec![], vec![], vec![]);
-    let mut written_us = vec![];
+    let (mut written_us, mut load_us) = (vec![], vec![]);
     for f in 0..frames as u64 {
         let t0 = Instant::now();
         let a = client.step(f, &scene.cloth.positions).unwrap();
@@ -221,6 +220,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
             rtt_us.push(rtt);
             let t = a.header().timings_ms;
             analysis_ms.push(t[6] as f64);
+            load_us.push(t[0] as f64 * 1e3);
             written_us.push(((t[7] - t[6]) as f64 * 1e3).max(0.0));
         }
         drop(a);
@@ -234,10 +234,8 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     daemon.join().unwrap();
     let ns = std::mem::take(&mut *DAEMON_NS.lock().unwrap());
     assert_eq!(ns.len(), frames, "one answered event per frame");
-    let mut load_us = vec![];
-    for (&(ns, load), &a) in ns[5..].iter().zip(&analysis_ms) {
+    for (&(ns, _), &a) in ns[5..].iter().zip(&analysis_ms) {
         daemon_us.push((ns as f64 * 1e-3 - a * 1e3).max(0.0));
-        load_us.push(load as f64 * 1e-3);
     }
     Row {
         what: what.to_string(),
@@ -271,36 +269,37 @@ fn main() {
     for (what, side, analysis, par) in [
         ("no analysis", 100, false, false),
         ("no analysis", 317, false, false),
-        ("no analysis, parallel load", 317, false, true),
         ("with analysis", 100, true, false),
         ("with analysis", 317, true, false),
+        ("with analysis, parallel load", 317, true, true),
     ] {
         if !keep(what) {
             continue;
         }
         rows.push(if analysis {
-            run_frames(what, side, frames, GiaProcessor::default(), par)
+            let p = GiaProcessor::default().with_parallel_load(par);
+            run_frames(what, side, frames, p)
         } else {
-            run_frames(what, side, frames, NullProcessor::default(), par)
+            run_frames(what, side, frames, NullProcessor::default())
         });
     }
     println!(
         "iceoryx2 event wake-up (one way, thread to thread): p50 {ev50:.1} us, p99 {ev99:.1} us"
     );
-    // The floor: a frame of n vertices is read as f32 (12 n bytes) and written as f64 (24 n).
+    // The old daemon's floor: a frame of n vertices read as f32 (12 n bytes), written as f64 (24 n).
     let n_big = 317 * 317;
     let touched = 36 * n_big;
     let bw = copy_bandwidth(24 * n_big, if quick { 100 } else { 500 });
     println!(
-        "memory floor at {n_big} vertices: {:.2} MB touched per frame / copy bandwidth {:.1} GB/s \
-         (median copy of {:.1} MB, same run) = {:.0} us",
+        "for reference, widening a frame to f64 in the daemon (as before) at {n_big} vertices: \
+         {:.2} MB touched / copy bandwidth {:.1} GB/s (median copy of {:.1} MB, same run) = {:.0} us",
         touched as f64 / 1e6,
         bw / 1e9,
         24.0 * n_big as f64 / 1e6,
         touched as f64 / bw * 1e6
     );
     println!();
-    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | of it: until the sample is written p50 / p99 (us) | the f32 -> f64 load p50 / p99 (us) | daemon preempted per frame | round trip p50 / p99 (us) | analysis p50 / p99 (ms) |");
+    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | of it: until the sample is written p50 / p99 (us) | the processor's load p50 / p99 (us) | daemon preempted per frame | round trip p50 / p99 (us) | analysis p50 / p99 (ms) |");
     println!("|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(

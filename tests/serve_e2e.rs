@@ -285,7 +285,8 @@ impl untangle::serve::FrameProcessor for OneVertexProcessor {
     fn set_mesh(&mut self, _: &untangle::mesh::Mesh, _: &untangle::mesh::Topology) {}
     fn process(
         &mut self,
-        mesh: &untangle::mesh::Mesh,
+        _: &[f32],
+        mesh: &mut untangle::mesh::Mesh,
         _: &untangle::mesh::Topology,
     ) -> Result<&untangle::serve::FrameOutput, untangle::serve::FrameError> {
         let n = mesh.vertex_count();

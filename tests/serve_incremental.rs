@@ -45,11 +45,16 @@ fn incremental_frames_equal_full_analyses_on_a_recorded_stream() {
                 processor.set_mesh(&mesh, &topo);
             }
             Record::Frame { frame, positions } => {
-                for (p, q) in mesh.positions.iter_mut().zip(positions) {
+                // The processor loads the frame as it lies on the wire (f32) into its mesh; the
+                // full analysis gets the same positions widened.
+                let flat: Vec<f32> = positions.iter().flatten().copied().collect();
+                let mut widened = mesh.clone();
+                for (p, q) in widened.positions.iter_mut().zip(positions) {
                     *p = [q[0] as f64, q[1] as f64, q[2] as f64];
                 }
-                let full = analyze_with_topology(&mesh, &topo).unwrap();
-                let out = processor.process(&mesh, &topo).unwrap();
+                let full = analyze_with_topology(&widened, &topo).unwrap();
+                let out = processor.process(&flat, &mut mesh, &topo).unwrap();
+                assert_eq!(mesh.positions, widened.positions, "frame {frame}: loaded");
                 assert_eq!(
                     out.intersecting_pairs as usize,
                     full.intersecting_pairs.len(),

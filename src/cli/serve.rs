@@ -43,7 +43,8 @@ pub fn run(args: &ServeArgs) -> ExitCode {
         serve::serve(
             &args.session,
             &settings,
-            &mut GiaProcessor::with_settings(settings.response.clone()),
+            &mut GiaProcessor::with_settings(settings.response.clone())
+                .with_parallel_load(settings.parallel_load),
             &shutdown,
         )
     };

@@ -1,10 +1,11 @@
 //! The whole analysis, stage after stage, with timings.
 
-use super::broad_phase::{BoxMargins, BroadPhase};
+use super::broad_phase::{BoxMargins, BroadPhase, Previous};
+use super::frame_load;
 use super::predicates::PlaneFilter;
 use super::tri_tri::{self, NarrowContext};
 use super::{chains, classify, regions, Analysis, GiaError, Segment, Timings};
-use crate::mesh::{validate, Mesh, Topology};
+use crate::mesh::{validate, Mesh, MeshError, Topology};
 use std::time::Instant;
 
 /// Analyses one mesh state from scratch: validates, builds the topology, runs every stage.
@@ -45,14 +46,44 @@ pub struct Analyzer {
     candidates: Vec<[u32; 2]>,
     planes: Vec<PlaneFilter>,
     flat: super::flat_fans::FlatFans,
+    /// The last analysed frame's positions, as f64 (after a frame given to [`Analyzer::run`] as
+    /// it is) or as f32 in `wire_prev` (after one loaded by [`Analyzer::load_frame`]).
     prev_positions: Vec<[f64; 3]>,
+    wire_prev: Vec<f32>,
+    prev_kind: PrevKind,
+    /// `moved_vertex` holds this frame's moved vertices, found by [`Analyzer::load_frame`].
+    loaded: bool,
     moved_vertex: Vec<bool>,
     moved_tri: Vec<bool>,
     touched: Vec<bool>,
     segments: Vec<Segment>,
     fresh: Vec<Segment>,
     regions: regions::RegionCache,
-    has_previous: bool,
+}
+
+/// The last analysed frame's positions (the copy `kind` names), if there is one for `nv`
+/// vertices.
+fn previous<'a>(
+    kind: PrevKind,
+    f64s: &'a [[f64; 3]],
+    f32s: &'a [f32],
+    nv: usize,
+) -> Option<Previous<'a>> {
+    let p = match kind {
+        PrevKind::None => return None,
+        PrevKind::F64 => Previous::F64(f64s),
+        PrevKind::F32 => Previous::F32(f32s),
+    };
+    (p.len() == nv).then_some(p)
+}
+
+/// Which copy of the last analysed frame's positions the analyzer holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum PrevKind {
+    #[default]
+    None,
+    F64,
+    F32,
 }
 
 impl Analyzer {
@@ -67,9 +98,65 @@ impl Analyzer {
     /// Forgets everything kept for the current mesh generation; call it when the topology changes.
     pub fn reset(&mut self) {
         self.broad.reset();
-        self.has_previous = false;
+        self.prev_kind = PrevKind::None;
+        self.loaded = false;
         self.segments.clear();
         self.regions.clear();
+    }
+
+    /// Loads a frame's positions as a simulator sends them (`flat`: x, y, z per vertex as f32,
+    /// `3 * mesh.vertex_count()` values) into `mesh.positions`, widened exactly to f64, and checks
+    /// them: every value finite, and no triangle that moved since the last analysed frame with
+    /// collinear or repeated corners (decided exactly; the others were checked when that frame
+    /// was loaded). One pass reads the frame and the last frame's f32 copy and writes the f64
+    /// positions, noting which vertices moved, so the [`Analyzer::run`] that follows does not
+    /// compare positions again and keeps the frame as f32 (half the bytes). With `parallel`, a
+    /// large frame's pass is split over the rayon pool.
+    ///
+    /// Call [`Analyzer::run`] (or [`Analyzer::run_full`]) next with the same `mesh`, its
+    /// positions untouched. `mesh` must have valid indices (as [`validate`] checks); its uvs are
+    /// not looked at. On an error the positions are partly loaded, and the next frame is compared
+    /// with the last analysed one.
+    pub fn load_frame(
+        &mut self,
+        flat: &[f32],
+        mesh: &mut Mesh,
+        parallel: bool,
+    ) -> Result<(), MeshError> {
+        self.loaded = false;
+        let nv = mesh.vertex_count();
+        if flat.len() != 3 * nv {
+            return Err(MeshError::PositionCountMismatch {
+                values: flat.len(),
+                vertices: nv,
+            });
+        }
+        self.moved_vertex.resize(nv, true);
+        let previous = previous(self.prev_kind, &self.prev_positions, &self.wire_prev, nv);
+        let bad = frame_load::widen_compare(
+            flat,
+            previous,
+            &mut mesh.positions,
+            &mut self.moved_vertex,
+            parallel,
+        );
+        if bad {
+            // Only on the error path: the first offender, for the reason.
+            let i = flat.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(MeshError::NonFinite {
+                what: "vertex",
+                index: i / 3,
+                value: flat.get(i).map_or(String::new(), |x| x.to_string()),
+            });
+        }
+        if let Some(t) = frame_load::first_degenerate_moved(mesh, &self.moved_vertex) {
+            return Err(MeshError::ZeroArea {
+                triangle: t,
+                vertices: mesh.triangles[t],
+            });
+        }
+        self.loaded = true;
+        Ok(())
     }
 
     /// Analyses `mesh` (validated, with topology `topo`), reusing what did not move since the last
@@ -104,24 +191,26 @@ impl Analyzer {
         use rayon::prelude::*;
         let t0 = Instant::now();
         let n = mesh.triangle_count();
-        let incremental = incremental
-            && self.has_previous
-            && self.prev_positions.len() == mesh.vertex_count()
-            && self.moved_tri.len() == n;
-        let previous = incremental.then_some(self.prev_positions.as_slice());
-        let incremental = self.broad.update_boxes(mesh, topo, previous) && incremental;
+        let nv = mesh.vertex_count();
+        // Whether `moved_vertex` is this frame's (found while loading it).
+        let loaded = std::mem::take(&mut self.loaded) && self.moved_vertex.len() == nv;
+        let previous = previous(self.prev_kind, &self.prev_positions, &self.wire_prev, nv)
+            .filter(|_| incremental && self.moved_tri.len() == n);
+        let incremental = self.broad.update_boxes(mesh, topo, previous) && previous.is_some();
         // A frame where most of the cloth left its boxes (fast motion) costs least as a full
         // one; the boxes just given keep their margins for the frames after it.
         let incremental = incremental && !self.broad.mostly_escaped();
         if incremental {
-            let prev = &self.prev_positions;
-            self.moved_vertex.clear();
-            self.moved_vertex.par_extend(
-                mesh.positions
-                    .par_iter()
-                    .zip(prev.par_iter())
-                    .map(|(a, b)| a.map(f64::to_bits) != b.map(f64::to_bits)),
-            );
+            if !loaded {
+                let prev = previous.expect("incremental frames have a previous one");
+                self.moved_vertex.clear();
+                self.moved_vertex.par_extend(
+                    mesh.positions
+                        .par_iter()
+                        .enumerate()
+                        .map(|(v, a)| a.map(f64::to_bits) != prev.get(v).map(f64::to_bits)),
+                );
+            }
             let mv = &self.moved_vertex;
             self.moved_tri.clear();
             self.moved_tri.par_extend(
@@ -180,9 +269,18 @@ impl Analyzer {
         let t4 = Instant::now();
         let mut intersecting_pairs: Vec<[u32; 2]> = segments.iter().map(|s| s.tris).collect();
         intersecting_pairs.dedup();
-        self.prev_positions.clear();
-        self.prev_positions.extend_from_slice(&mesh.positions);
-        self.has_previous = true;
+        if loaded {
+            // Every position is an f32 widened: keep the frame as f32, rewriting only the
+            // vertices that moved when the last frame was kept that way too.
+            let same_kind = incremental && self.prev_kind == PrevKind::F32;
+            let moved = same_kind.then_some(self.moved_vertex.as_slice());
+            frame_load::store_f32(&mesh.positions, moved, &mut self.wire_prev);
+            self.prev_kind = PrevKind::F32;
+        } else {
+            self.prev_positions.clear();
+            self.prev_positions.extend_from_slice(&mesh.positions);
+            self.prev_kind = PrevKind::F64;
+        }
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         Ok(Analysis {
             vertices: mesh.vertex_count(),

@@ -244,7 +244,7 @@ impl BroadPhase {
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
-        previous: Option<&[[f64; 3]]>,
+        previous: Option<Previous<'_>>,
     ) -> bool {
         let (n, nv) = (mesh.triangle_count(), mesh.vertex_count());
         let mut previous = previous.filter(|p| p.len() == nv);
@@ -460,7 +460,7 @@ impl BroadPhase {
     /// Updates the vertices' fat boxes: exact point boxes without `previous` (every vertex then
     /// counts as escaped); else a vertex still inside its box keeps it, and one outside gets a
     /// new box around it, grown by its motion since `previous`.
-    fn update_vertex_boxes(&mut self, mesh: &Mesh, previous: Option<&[[f64; 3]]>) {
+    fn update_vertex_boxes(&mut self, mesh: &Mesh, previous: Option<Previous<'_>>) {
         let nv = mesh.vertex_count();
         self.vlo.resize(nv, [0.0; 3]);
         self.vhi.resize(nv, [0.0; 3]);
@@ -496,15 +496,16 @@ impl BroadPhase {
             .par_iter_mut()
             .zip(self.vhi.par_iter_mut())
             .zip(self.escaped.par_iter_mut().zip(self.fast.par_iter_mut()))
-            .zip(mesh.positions.par_iter().zip(prev.par_iter()))
+            .zip(mesh.positions.par_iter())
             .enumerate()
             .with_min_len(4096)
-            .for_each(|(v, (((lo, hi), (e, fast)), (p, q)))| {
+            .for_each(|(v, (((lo, hi), (e, fast)), p))| {
                 let inside = (0..3).all(|k| lo[k] as f64 <= p[k] && p[k] <= hi[k] as f64);
                 *e = !inside;
                 if inside {
                     return;
                 }
+                let q = prev.get(v);
                 let d = (0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0, f64::max);
                 // Each vertex's margin is scaled by its own factor in [1, 2), so that vertices
                 // moving alike do not all leave their boxes in the same frame.
@@ -516,6 +517,42 @@ impl BroadPhase {
                     hi[k] = f32_up(p[k] + m).max(f32_up(p[k]));
                 }
             });
+    }
+}
+
+/// The last analysed frame's positions: as f64, or as the f32 they arrived in (a frame loaded by
+/// `Analyzer::load_frame`; widening is exact, so both give the same numbers).
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Previous<'a> {
+    F64(&'a [[f64; 3]]),
+    /// x, y, z per vertex.
+    F32(&'a [f32]),
+}
+
+impl Previous<'_> {
+    /// Number of vertices.
+    pub(crate) fn len(&self) -> usize {
+        match self {
+            Previous::F64(p) => p.len(),
+            Previous::F32(p) => p.len() / 3,
+        }
+    }
+
+    /// Vertices `range` only.
+    pub(crate) fn slice(self, range: std::ops::Range<usize>) -> Self {
+        match self {
+            Previous::F64(p) => Previous::F64(&p[range]),
+            Previous::F32(p) => Previous::F32(&p[3 * range.start..3 * range.end]),
+        }
+    }
+
+    /// Vertex `v`'s position.
+    #[inline]
+    pub(crate) fn get(&self, v: usize) -> [f64; 3] {
+        match self {
+            Previous::F64(p) => p[v],
+            Previous::F32(p) => [p[3 * v] as f64, p[3 * v + 1] as f64, p[3 * v + 2] as f64],
+        }
     }
 }
 

@@ -4,6 +4,7 @@
 //! One file a stage, in the order a frame flows through them:
 //! - [`predicates`]: exact orientation tests with symbolic perturbation (simulation of simplicity).
 //! - `flat_fans`: vertices whose fan provably cannot self-intersect (most of the cloth).
+//! - `frame_load`: a frame's f32 positions widened, checked and compared with the last frame's.
 //! - `broad_phase`: candidate triangle pairs from parry's BVH over clusters of triangles.
 //! - `tri_tri`: exact triangle/triangle intersection segments with labelled end points.
 //! - `chains`: path assembly: segments joined by their end point labels (one hash lookup each).
@@ -16,6 +17,7 @@ pub use broad_phase::BoxMargins;
 pub(crate) mod chains;
 pub(crate) mod classify;
 pub(crate) mod flat_fans;
+pub(crate) mod frame_load;
 pub mod predicates;
 pub(crate) mod regions;
 pub(crate) mod tri_tri;

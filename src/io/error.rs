@@ -147,6 +147,7 @@ impl SourceMap {
         match e {
             MeshError::Empty
             | MeshError::UvTriangleMismatch { .. }
+            | MeshError::PositionCountMismatch { .. }
             | MeshError::TooLarge { .. } => Location::File,
             MeshError::VertexIndexOutOfRange { triangle, .. }
             | MeshError::UvIndexOutOfRange { triangle, .. }

@@ -17,6 +17,7 @@ mod topology;
 mod validate;
 
 pub use topology::{EdgeId, Topology, NO_FACE};
+pub(crate) use validate::is_degenerate;
 pub use validate::{validate, MeshError};
 
 /// A triangle mesh with a 2D parameterization given per corner.

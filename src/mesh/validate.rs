@@ -45,6 +45,9 @@ pub enum MeshError {
         "{triangles} triangles but {tri_uvs} uv triples: every triangle needs its three corner uvs"
     )]
     UvTriangleMismatch { triangles: usize, tri_uvs: usize },
+    /// A frame's positions do not match the mesh's vertices.
+    #[error("{values} position values for a mesh of {vertices} vertices: send x, y, z for every vertex ({} values)", 3 * vertices)]
+    PositionCountMismatch { values: usize, vertices: usize },
     /// Too large for the configured limits.
     #[error("mesh too large: {what} {count} exceeds the limit of {limit}")]
     TooLarge {

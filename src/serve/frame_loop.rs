@@ -265,7 +265,6 @@ impl Daemon<'_> {
             }
         }
         let Some(sample) = newest else { return };
-        let mut load_ns = 0;
         let h: StateHeader = *sample.user_header();
         let _span = info_span!("frame", generation = h.generation, frame = h.frame).entered();
         let mut header = CorrectionsHeader {
@@ -281,10 +280,8 @@ impl Daemon<'_> {
                     got: h.generation,
                     have: None,
                 })?;
-                let t_load = Instant::now();
-                state.load(sample.payload(), self.settings.parallel_load)?;
-                load_ns = t_load.elapsed().as_nanos() as u64;
-                self.processor.process(&state.mesh, &state.topo)
+                self.processor
+                    .process(sample.payload(), &mut state.mesh, &state.topo)
             });
         match result {
             Ok(out) => {
@@ -306,9 +303,11 @@ impl Daemon<'_> {
                 self.last_frame = h.frame;
                 header.frames_skipped = self.counters.skipped;
                 let pairs = out.intersecting_pairs;
+                // The processor's load of the positions (part of its time).
+                let load_ns = (out.timings_ms[0] as f64 * 1e6) as u64;
                 publish_corrections(&self.ports, &mut self.writer, &header, Some(out), t0);
-                // Receive to notified: everything the daemon did for this frame, and of it the
-                // f32 -> f64 load (the overhead benchmark reads these from this event).
+                // Receive to notified: everything the daemon did for this frame, the processor's
+                // time included (the overhead benchmark reads these from this event).
                 let daemon_ns = t0.elapsed().as_nanos() as u64;
                 debug!(pairs, daemon_ns, load_ns, "answered");
             }

@@ -1,14 +1,15 @@
 //! The one call per frame that the daemon makes into the engine: analysis + response.
 //!
-//! [`FrameProcessor`] is the seam: the daemon owns the ports, the validation and the mesh state,
-//! and hands each validated frame to a processor that returns per-vertex forces, displacements
-//! and flags with the report numbers. [`GiaProcessor`] is the real one (the incremental
+//! [`FrameProcessor`] is the seam: the daemon owns the ports, the header checks and the mesh
+//! state, and hands each frame's positions, as they lie in shared memory, to a processor that
+//! loads and checks them and returns per-vertex forces, displacements and flags with the report
+//! numbers. [`GiaProcessor`] is the real one (the incremental
 //! [`Analyzer`](crate::gia::Analyzer), then the response); tests and the overhead benchmark use
 //! [`NullProcessor`].
 
-use super::validate_frame::FrameError;
+use super::validate_frame::{check_finite, FrameError};
 use crate::gia::{Analysis, Analyzer, GiaError};
-use crate::mesh::{validate, Mesh, Topology};
+use crate::mesh::{validate, Mesh, MeshError, Topology};
 use crate::response::{Responder, ResponseSettings};
 use std::time::Instant;
 
@@ -27,7 +28,8 @@ pub struct FrameOutput {
     pub segments: u32,
     /// Paths per kind, in `PathKind::ALL` order.
     pub path_counts: [u32; 7],
-    /// Milliseconds: validate, broad, narrow, paths, regions, response, total.
+    /// Milliseconds: load (positions widened and checked), broad, narrow, paths, regions,
+    /// response, total.
     pub timings_ms: [f32; 7],
     /// When `sparse`: the only vertices whose force, displacement or flags may be nonzero (all
     /// others are zero). The daemon then writes only these (and clears last time's) into a reused
@@ -110,11 +112,20 @@ impl FrameOutput {
 pub trait FrameProcessor {
     /// A new mesh generation begins: drop per-mesh state (the BVH, caches).
     fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology);
-    /// Processes the current positions of `mesh` (validated counts, finite).
-    fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError>;
+    /// Processes one frame: `flat` is its positions as sent (x, y, z per vertex as f32, exactly
+    /// `3 * mesh.vertex_count()` values: the daemon checked the count, not the values). The
+    /// processor checks them (NaN and infinities are a [`FrameError::NonFinite`]) and loads them
+    /// into `mesh.positions` as far as it needs them.
+    fn process(
+        &mut self,
+        flat: &[f32],
+        mesh: &mut Mesh,
+        topo: &Topology,
+    ) -> Result<&FrameOutput, FrameError>;
 }
 
-/// No analysis: zero corrections. For measuring the daemon's own overhead.
+/// No analysis: checks that the positions are finite (without loading them) and answers zero
+/// corrections. For measuring the daemon's own overhead, and for clients testing their coupling.
 #[derive(Default)]
 pub struct NullProcessor {
     out: FrameOutput,
@@ -122,19 +133,37 @@ pub struct NullProcessor {
 
 impl FrameProcessor for NullProcessor {
     fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {}
-    fn process(&mut self, mesh: &Mesh, _topo: &Topology) -> Result<&FrameOutput, FrameError> {
+    fn process(
+        &mut self,
+        flat: &[f32],
+        mesh: &mut Mesh,
+        _topo: &Topology,
+    ) -> Result<&FrameOutput, FrameError> {
+        let t0 = Instant::now();
         self.out.reset_touched(mesh.vertex_count());
+        check_finite(flat)?;
+        let ms = t0.elapsed().as_secs_f64() as f32 * 1e3;
+        self.out.timings_ms[0] = ms;
+        self.out.timings_ms[6] = ms;
         Ok(&self.out)
     }
 }
 
-/// The engine: exact validation, the incremental GIA, then the response (RBF correspondence,
-/// forces, boundary push, CCD masks, displacements).
+/// The engine: the positions loaded and checked exactly, the incremental GIA, then the response
+/// (RBF correspondence, forces, boundary push, CCD masks, displacements).
+///
+/// The load is the analysis' own first stage ([`Analyzer::load_frame`]): one pass over the
+/// frame in shared memory widens it to f64, checks it is finite and finds the vertices that
+/// moved since the last frame, so that only their triangles are checked for zero area and
+/// retested; the whole mesh is validated once a generation, on its first frame.
 #[derive(Default)]
 pub struct GiaProcessor {
     analyzer: Analyzer,
     responder: Responder,
     settings: ResponseSettings,
+    parallel_load: bool,
+    /// Whether this generation's mesh passed [`validate`] (on its first good frame).
+    validated: bool,
     out: FrameOutput,
 }
 
@@ -147,18 +176,40 @@ impl GiaProcessor {
             ..Default::default()
         }
     }
+
+    /// Splits the load of large frames over the rayon pool (`ServeSettings::parallel_load`).
+    pub fn with_parallel_load(mut self, parallel: bool) -> Self {
+        self.parallel_load = parallel;
+        self
+    }
 }
 
 impl FrameProcessor for GiaProcessor {
     fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology) {
         self.analyzer.reset();
         self.responder.set_mesh(mesh, topo);
+        self.validated = false;
     }
 
-    fn process(&mut self, mesh: &Mesh, topo: &Topology) -> Result<&FrameOutput, FrameError> {
+    fn process(
+        &mut self,
+        flat: &[f32],
+        mesh: &mut Mesh,
+        topo: &Topology,
+    ) -> Result<&FrameOutput, FrameError> {
         let t0 = Instant::now();
         self.out.reset_touched(mesh.vertex_count());
-        validate(mesh)?;
+        self.analyzer
+            .load_frame(flat, mesh, self.parallel_load)
+            .map_err(|e| match e {
+                // The wire's own error, with the offending value.
+                MeshError::NonFinite { .. } => check_finite(flat).err().unwrap_or_else(|| e.into()),
+                e => e.into(),
+            })?;
+        if !self.validated {
+            validate(mesh)?;
+            self.validated = true;
+        }
         let t1 = Instant::now();
         let analysis = self.analyzer.run(mesh, topo).map_err(|e| match e {
             GiaError::Mesh(m) => FrameError::InvalidMesh(m),

@@ -1,9 +1,10 @@
-//! Per-mesh state kept across frames: the decoded mesh (its positions buffer reused every frame),
+//! Per-mesh state kept across frames: the decoded mesh (its positions buffer reused every frame,
+//! loaded by the processor),
 //! its topology (built once per generation) and the processor's incremental state.
 
 use super::process::FrameProcessor;
 use super::settings::Limits;
-use super::validate_frame::{decode_mesh, load_positions, FrameError};
+use super::validate_frame::{decode_mesh, FrameError};
 use crate::mesh::{Mesh, Topology};
 use untangle_proto::MeshHeader;
 
@@ -36,11 +37,5 @@ impl MeshState {
     /// `(generation, vertex count)`.
     pub fn key(&self) -> (u64, usize) {
         (self.generation, self.mesh.vertex_count())
-    }
-
-    /// Loads a frame's positions into the reused buffer (a large frame on the rayon pool when
-    /// `parallel`).
-    pub fn load(&mut self, flat: &[f32], parallel: bool) -> Result<(), FrameError> {
-        load_positions(flat, &mut self.mesh, parallel)
     }
 }

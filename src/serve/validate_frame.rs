@@ -73,6 +73,9 @@ impl FrameError {
                 MeshError::VertexIndexOutOfRange { .. } | MeshError::UvIndexOutOfRange { .. },
             ) => Status::IndexOutOfRange,
             FrameError::InvalidMesh(MeshError::TooLarge { .. }) => Status::MeshTooLarge,
+            FrameError::InvalidMesh(MeshError::PositionCountMismatch { .. }) => {
+                Status::VertexCountMismatch
+            }
             FrameError::InvalidMesh(_) => Status::InvalidMesh,
             FrameError::AnalysisFailed(_) => Status::AnalysisFailed,
         }
@@ -143,13 +146,36 @@ fn widen_checked(src: &[f32], dst: &mut [f64]) -> bool {
     bad != 0
 }
 
+/// Checks that every position value is finite (without copying them): the first NaN or infinity
+/// is the error, named by its vertex.
+pub fn check_finite(flat: &[f32]) -> Result<(), FrameError> {
+    // Branch-free over blocks, so that the compiler vectorises it; the first offender is looked
+    // for only on the error path.
+    let bad = flat.chunks(1024).any(|c| {
+        c.iter().fold(0u32, |b, x| {
+            b | u32::from(x.to_bits() & 0x7f80_0000 == 0x7f80_0000)
+        }) != 0
+    });
+    match bad
+        .then(|| flat.iter().position(|x| !x.is_finite()))
+        .flatten()
+    {
+        Some(i) => Err(FrameError::NonFinite {
+            what: "position of vertex",
+            index: i / 3,
+            value: flat[i],
+        }),
+        None => Ok(()),
+    }
+}
+
 /// Copies positions (`3 * n` floats) into `mesh.positions` (same length, reused), converting to
-/// f64 exactly and rejecting NaN and infinities.
+/// f64 exactly and rejecting NaN and infinities: the load for a processor that needs the
+/// positions as f64 but keeps no incremental state (the GIA processor loads frames with
+/// `Analyzer::load_frame` instead, which also finds the vertices that moved).
 ///
-/// This pass is the daemon's largest per-frame cost: it reads `12 n` bytes and writes `24 n`, and
-/// is bound by one core's memory bandwidth (`cargo bench --bench serve` prints both). With
-/// `parallel`, a large frame is split over the rayon pool (the analysis' threads, idle at this
-/// point).
+/// It reads `12 n` bytes and writes `24 n`, bound by one core's memory bandwidth (`cargo bench
+/// --bench serve` prints it). With `parallel`, a large frame is split over the rayon pool.
 pub fn load_positions(flat: &[f32], mesh: &mut Mesh, parallel: bool) -> Result<(), FrameError> {
     let parallel = parallel
         && mesh.positions.len() >= PARALLEL_MIN_VERTICES

@@ -1,0 +1,135 @@
+//! A frame's positions as a simulator sends them (f32, x, y, z per vertex) loaded into the mesh:
+//! one pass that widens them exactly to f64, checks that they are finite and notes which vertices
+//! moved since the last analysed frame; then the exact zero-area check of the triangles that
+//! moved. The first stage of an incremental frame in the daemon (see `Analyzer::load_frame`).
+
+use super::broad_phase::Previous;
+use crate::mesh::{is_degenerate, Mesh};
+use rayon::prelude::*;
+
+/// Vertices per parallel work item (96 KB read, 192 KB written).
+const CHUNK: usize = 8192;
+/// The exponent bits of an f32: all set for NaN and the infinities.
+const EXPONENT: u32 = 0x7f80_0000;
+
+#[inline(always)]
+fn non_finite(p: &[f32]) -> u32 {
+    u32::from(p[0].to_bits() & EXPONENT == EXPONENT)
+        | u32::from(p[1].to_bits() & EXPONENT == EXPONENT)
+        | u32::from(p[2].to_bits() & EXPONENT == EXPONENT)
+}
+
+#[inline(always)]
+fn widen(p: &[f32]) -> [f64; 3] {
+    [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]
+}
+
+/// Writes `w` into `o` only if it differs bitwise: a frame that did not move only reads the
+/// positions (no cache line is dirtied).
+#[inline(always)]
+fn store_if_changed(o: &mut [f64; 3], w: [f64; 3]) {
+    if o.map(f64::to_bits) != w.map(f64::to_bits) {
+        *o = w;
+    }
+}
+
+/// One chunk of [`widen_compare`]: `flat` has 3 values per entry of `out` and `moved`.
+fn widen_compare_chunk(
+    flat: &[f32],
+    previous: Option<Previous<'_>>,
+    out: &mut [[f64; 3]],
+    moved: &mut [bool],
+) -> bool {
+    let mut bad = 0u32;
+    let dst = out.iter_mut().zip(moved.iter_mut());
+    match previous {
+        Some(Previous::F32(q)) => {
+            for ((p, q), (o, m)) in flat.chunks_exact(3).zip(q.chunks_exact(3)).zip(dst) {
+                bad |= non_finite(p);
+                *m = (p[0].to_bits() != q[0].to_bits())
+                    | (p[1].to_bits() != q[1].to_bits())
+                    | (p[2].to_bits() != q[2].to_bits());
+                store_if_changed(o, widen(p));
+            }
+        }
+        Some(Previous::F64(q)) => {
+            for ((p, q), (o, m)) in flat.chunks_exact(3).zip(q).zip(dst) {
+                bad |= non_finite(p);
+                let w = widen(p);
+                *m = w.map(f64::to_bits) != q.map(f64::to_bits);
+                store_if_changed(o, w);
+            }
+        }
+        None => {
+            for (p, (o, m)) in flat.chunks_exact(3).zip(dst) {
+                bad |= non_finite(p);
+                *m = true;
+                *o = widen(p);
+            }
+        }
+    }
+    bad != 0
+}
+
+/// Widens `flat` (3 values per entry of `out`) into `out` exactly and sets `moved[v]` where
+/// vertex `v` differs bitwise from `previous` (every vertex without it); returns whether any value
+/// is NaN or infinite. With `parallel`, large frames are split over the rayon pool.
+pub(crate) fn widen_compare(
+    flat: &[f32],
+    previous: Option<Previous<'_>>,
+    out: &mut [[f64; 3]],
+    moved: &mut [bool],
+    parallel: bool,
+) -> bool {
+    debug_assert_eq!(flat.len(), 3 * out.len());
+    debug_assert_eq!(out.len(), moved.len());
+    let previous = previous.filter(|p| p.len() == out.len());
+    if !parallel || out.len() < 4 * CHUNK || rayon::current_num_threads() < 2 {
+        return widen_compare_chunk(flat, previous, out, moved);
+    }
+    out.par_chunks_mut(CHUNK)
+        .zip(moved.par_chunks_mut(CHUNK))
+        .zip(flat.par_chunks(3 * CHUNK))
+        .enumerate()
+        .map(|(c, ((o, m), f))| {
+            let range = c * CHUNK..c * CHUNK + o.len();
+            widen_compare_chunk(f, previous.map(|p| p.slice(range)), o, m)
+        })
+        .reduce(|| false, |a, b| a | b)
+}
+
+/// The first triangle with a vertex flagged in `moved` whose corners are collinear or repeated
+/// (decided exactly), in triangle order.
+pub(crate) fn first_degenerate_moved(mesh: &Mesh, moved: &[bool]) -> Option<usize> {
+    mesh.triangles
+        .par_iter()
+        .enumerate()
+        .with_min_len(4096)
+        .find_first(|(t, tri)| {
+            tri.iter()
+                .any(|&v| moved.get(v as usize).copied().unwrap_or(true))
+                && is_degenerate(&mesh.triangle_points(*t))
+        })
+        .map(|(t, _)| t)
+}
+
+/// Narrows `positions` (each an f32 widened exactly) back into `wire` (3 values a vertex), all of
+/// them, or only where `moved` is set.
+pub(crate) fn store_f32(positions: &[[f64; 3]], moved: Option<&[bool]>, wire: &mut Vec<f32>) {
+    match moved {
+        Some(moved) if wire.len() == 3 * positions.len() && moved.len() == positions.len() => {
+            for ((w, p), _) in wire
+                .chunks_exact_mut(3)
+                .zip(positions)
+                .zip(moved)
+                .filter(|(_, &m)| m)
+            {
+                w.copy_from_slice(&p.map(|x| x as f32));
+            }
+        }
+        _ => {
+            wire.clear();
+            wire.extend(positions.iter().flat_map(|p| p.map(|x| x as f32)));
+        }
+    }
+}

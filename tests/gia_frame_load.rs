@@ -1,0 +1,139 @@
+//! Frames given to the analyzer as a simulator sends them (f32 positions, `Analyzer::load_frame`)
+//! are analysed exactly as the same positions widened and analysed from scratch, every frame,
+//! whatever moved; bad frames are named and lose nothing.
+
+use untangle::gia::{Analysis, Analyzer};
+use untangle::mesh::{Mesh, MeshError, Topology};
+
+fn strip(a: &Analysis) -> Analysis {
+    let mut a = a.clone();
+    a.timings = Default::default();
+    a
+}
+
+/// The positions as a simulator would send them: f32, x, y, z per vertex.
+fn wire(m: &Mesh) -> Vec<f32> {
+    m.positions
+        .iter()
+        .flat_map(|p| p.map(|x| x as f32))
+        .collect()
+}
+
+/// `m` with its positions as the f64 widening of `flat`.
+fn widened(m: &Mesh, flat: &[f32]) -> Mesh {
+    let mut w = m.clone();
+    for (p, q) in w.positions.iter_mut().zip(flat.chunks_exact(3)) {
+        *p = [q[0] as f64, q[1] as f64, q[2] as f64];
+    }
+    w
+}
+
+#[test]
+fn frames_loaded_as_f32_equal_full_analyses_of_the_same_positions() {
+    // The tangled benchmark sheet: every vertex drifts a little every frame, a patch moves fast
+    // from frame 10 on, every fifth frame repeats the last one, and from frame 30 to 34 the frames
+    // come as f64 (`run` without a load) before f32 frames resume.
+    let mut m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let edge = m.mean_edge_length();
+    let c = m.positions[m.vertex_count() / 2];
+    let patch: Vec<usize> = (0..m.vertex_count())
+        .filter(|&i| {
+            let p = m.positions[i];
+            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) < (6.0 * edge).powi(2)
+        })
+        .collect();
+    let mut inc = Analyzer::default();
+    let mut loaded = Mesh {
+        positions: vec![[0.0; 3]; m.vertex_count()],
+        ..m.clone()
+    };
+    let (mut tangled, mut repeats) = (0, 0);
+    let mut flat = wire(&m);
+    for frame in 0..45 {
+        let repeat = frame > 0 && frame % 5 == 0;
+        if !repeat {
+            untangle::scenes::drift(&mut m, frame);
+            if frame >= 10 {
+                for &i in &patch {
+                    m.positions[i][2] += 0.3 * edge * ((frame as f64) * 0.7).sin();
+                }
+            }
+            flat = wire(&m);
+        }
+        let expected = widened(&m, &flat);
+        let got = if (30..35).contains(&frame) {
+            loaded.positions.clone_from(&expected.positions);
+            inc.run(&loaded, &topo).unwrap()
+        } else {
+            inc.load_frame(&flat, &mut loaded, frame % 2 == 0).unwrap();
+            assert_eq!(
+                loaded.positions, expected.positions,
+                "frame {frame}: loaded"
+            );
+            inc.run(&loaded, &topo).unwrap()
+        };
+        let full = Analyzer::default().run_full(&expected, &topo).unwrap();
+        assert_eq!(strip(&got), strip(&full), "frame {frame}");
+        if repeat && frame != 30 {
+            assert_eq!(inc.moved_triangles(), 0, "frame {frame} repeats the last");
+            repeats += 1;
+        }
+        tangled += usize::from(!got.segments.is_empty());
+    }
+    assert!(tangled > 40, "the sheet must stay tangled ({tangled})");
+    assert!(repeats >= 7);
+}
+
+#[test]
+fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
+    let m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let mut inc = Analyzer::default();
+    let mut loaded = m.clone();
+    let good = wire(&m);
+    inc.load_frame(&good, &mut loaded, false).unwrap();
+    inc.run(&loaded, &topo).unwrap();
+
+    // A NaN names its vertex.
+    let mut bad = good.clone();
+    bad[3 * 7 + 1] = f32::NAN;
+    let e = inc.load_frame(&bad, &mut loaded, false).unwrap_err();
+    assert!(matches!(e, MeshError::NonFinite { index: 7, .. }), "{e:?}");
+
+    // A triangle collapsed by moving one corner onto another is named exactly.
+    let [a, b, _] = m.triangles[40];
+    let mut collapsed = good.clone();
+    for k in 0..3 {
+        collapsed[3 * a as usize + k] = collapsed[3 * b as usize + k];
+    }
+    let first = m
+        .triangles
+        .iter()
+        .position(|t| t.contains(&a) && t.contains(&b))
+        .unwrap();
+    match inc.load_frame(&collapsed, &mut loaded, false).unwrap_err() {
+        MeshError::ZeroArea { triangle, .. } => assert_eq!(triangle, first),
+        e => panic!("{e:?}"),
+    }
+
+    // A wrong count is named, not a panic.
+    let e = inc.load_frame(&good[..good.len() - 3], &mut loaded, false);
+    assert!(matches!(
+        e,
+        Err(MeshError::PositionCountMismatch { vertices, .. }) if vertices == m.vertex_count()
+    ));
+
+    // The next good frame (vertex 7 moved a little) is analysed exactly, compared with the last
+    // good frame: only the triangles around vertex 7 are retested.
+    let mut next = good.clone();
+    next[3 * 7 + 2] += 1e-3;
+    inc.load_frame(&next, &mut loaded, false).unwrap();
+    let got = inc.run(&loaded, &topo).unwrap();
+    let full = Analyzer::default()
+        .run_full(&widened(&m, &next), &topo)
+        .unwrap();
+    assert_eq!(strip(&got), strip(&full));
+    let around_7 = m.triangles.iter().filter(|t| t.contains(&7)).count();
+    assert_eq!(inc.moved_triangles(), around_7);
+}
