@@ -65,6 +65,15 @@ fn frames_loaded_as_f32_equal_full_analyses_of_the_same_positions() {
         let got = if (30..35).contains(&frame) {
             loaded.positions.clone_from(&expected.positions);
             inc.run(&loaded, &topo).unwrap()
+        } else if frame == 40 {
+            // Another mesh buffer, holding stale positions: it is written in full.
+            let mut other = m.clone();
+            other.positions.iter_mut().for_each(|p| p[0] += 1.0);
+            inc.load_frame(&flat, &mut other, false).unwrap();
+            assert_eq!(other.positions, expected.positions, "frame {frame}: loaded");
+            let a = inc.run(&other, &topo).unwrap();
+            loaded = other;
+            a
         } else {
             inc.load_frame(&flat, &mut loaded, frame % 2 == 0).unwrap();
             assert_eq!(
@@ -129,6 +138,8 @@ fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
     let mut next = good.clone();
     next[3 * 7 + 2] += 1e-3;
     inc.load_frame(&next, &mut loaded, false).unwrap();
+    // Every vertex the bad frames wrote is written back, not only the one that moved.
+    assert_eq!(loaded.positions, widened(&m, &next).positions);
     let got = inc.run(&loaded, &topo).unwrap();
     let full = Analyzer::default()
         .run_full(&widened(&m, &next), &topo)

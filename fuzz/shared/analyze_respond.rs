@@ -194,6 +194,7 @@ pub fn run(data: &[u8]) -> Result<Outcome, String> {
         ));
     }
     check_analysis(&moved, &topo, &full)?;
+    wire_frames_match(&mesh, &moved, &topo, &full)?;
     let reused = responder
         .run(&moved, &topo, &full, &settings)
         .map_err(|e| format!("second frame's response failed: {e}"))?
@@ -208,6 +209,40 @@ pub fn run(data: &[u8]) -> Result<Outcome, String> {
         return Err("a reused responder differs from a fresh one on the second frame".into());
     }
     Ok(outcome)
+}
+
+/// The daemon's path: both frames loaded as f32 (`Analyzer::load_frame`, the positions are
+/// small integers, exact in f32) into one mesh buffer, as the daemon does, must give the fresh
+/// analysis of the second frame.
+fn wire_frames_match(
+    first: &Mesh,
+    second: &Mesh,
+    topo: &Topology,
+    full: &Analysis,
+) -> Result<(), String> {
+    let wire = |m: &Mesh| -> Vec<f32> {
+        m.positions
+            .iter()
+            .flat_map(|p| p.map(|x| x as f32))
+            .collect()
+    };
+    let mut analyzer = Analyzer::default();
+    let mut held = first.clone();
+    for (k, m) in [first, second].into_iter().enumerate() {
+        analyzer
+            .load_frame(&wire(m), &mut held, k == 1)
+            .map_err(|e| format!("loading valid frame {k} failed: {e}"))?;
+        if held.positions != m.positions {
+            return Err(format!("frame {k} loaded other positions"));
+        }
+        let a = analyzer
+            .run(&held, topo)
+            .map_err(|e| format!("loaded frame {k}: {e}"))?;
+        if k == 1 && !same_analysis(&a, full) {
+            return Err("a loaded frame's analysis differs from a fresh one".into());
+        }
+    }
+    Ok(())
 }
 
 fn validated(mesh: &Mesh) -> Option<Topology> {

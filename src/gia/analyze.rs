@@ -53,6 +53,9 @@ pub struct Analyzer {
     prev_kind: PrevKind,
     /// `moved_vertex` holds this frame's moved vertices, found by [`Analyzer::load_frame`].
     loaded: bool,
+    /// The positions buffer (address, length) that holds the last analysed frame exactly: it was
+    /// loaded by [`Analyzer::load_frame`] and analysed, and nothing failed since.
+    in_sync: Option<(usize, usize)>,
     moved_vertex: Vec<bool>,
     moved_tri: Vec<bool>,
     touched: Vec<bool>,
@@ -75,6 +78,11 @@ fn previous<'a>(
         PrevKind::F32 => Previous::F32(f32s),
     };
     (p.len() == nv).then_some(p)
+}
+
+/// Identifies a mesh's positions buffer (its address and length).
+fn positions_id(mesh: &Mesh) -> (usize, usize) {
+    (mesh.positions.as_ptr() as usize, mesh.positions.len())
 }
 
 /// Which copy of the last analysed frame's positions the analyzer holds.
@@ -100,6 +108,7 @@ impl Analyzer {
         self.broad.reset();
         self.prev_kind = PrevKind::None;
         self.loaded = false;
+        self.in_sync = None;
         self.segments.clear();
         self.regions.clear();
     }
@@ -114,9 +123,13 @@ impl Analyzer {
     /// large frame's pass is split over the rayon pool.
     ///
     /// Call [`Analyzer::run`] (or [`Analyzer::run_full`]) next with the same `mesh`, its
-    /// positions untouched. `mesh` must have valid indices (as [`validate`] checks); its uvs are
-    /// not looked at. On an error the positions are partly loaded, and the next frame is compared
-    /// with the last analysed one.
+    /// positions untouched. When `mesh` is the one the last analysed frame was loaded into (as
+    /// in the daemon, which keeps one mesh a generation), only the vertices that moved are
+    /// written, so a resting cloth costs two reads of the frame's size: change its positions
+    /// between frames only through this call (or [`Analyzer::reset`] after changing them).
+    /// `mesh` must have valid indices (as [`validate`] checks); its uvs are not looked at. On an
+    /// error the positions are partly loaded, and the next frame is compared with the last
+    /// analysed one and written in full.
     pub fn load_frame(
         &mut self,
         flat: &[f32],
@@ -133,14 +146,18 @@ impl Analyzer {
         }
         self.moved_vertex.resize(nv, true);
         let previous = previous(self.prev_kind, &self.prev_positions, &self.wire_prev, nv);
-        let bad = frame_load::widen_compare(
+        // The positions hold the last analysed frame exactly if that frame was loaded into this
+        // same buffer and analysed (and nothing failed since).
+        let in_sync = std::mem::take(&mut self.in_sync) == Some(positions_id(mesh));
+        let scan = frame_load::widen_compare(
             flat,
             previous,
+            in_sync,
             &mut mesh.positions,
             &mut self.moved_vertex,
             parallel,
         );
-        if bad {
+        if scan.bad {
             // Only on the error path: the first offender, for the reason.
             let i = flat.iter().position(|x| !x.is_finite()).unwrap_or(0);
             return Err(MeshError::NonFinite {
@@ -149,11 +166,13 @@ impl Analyzer {
                 value: flat.get(i).map_or(String::new(), |x| x.to_string()),
             });
         }
-        if let Some(t) = frame_load::first_degenerate_moved(mesh, &self.moved_vertex) {
-            return Err(MeshError::ZeroArea {
-                triangle: t,
-                vertices: mesh.triangles[t],
-            });
+        if scan.moved > 0 {
+            if let Some(t) = frame_load::first_degenerate_moved(mesh, &self.moved_vertex) {
+                return Err(MeshError::ZeroArea {
+                    triangle: t,
+                    vertices: mesh.triangles[t],
+                });
+            }
         }
         self.loaded = true;
         Ok(())
@@ -276,10 +295,12 @@ impl Analyzer {
             let moved = same_kind.then_some(self.moved_vertex.as_slice());
             frame_load::store_f32(&mesh.positions, moved, &mut self.wire_prev);
             self.prev_kind = PrevKind::F32;
+            self.in_sync = Some(positions_id(mesh));
         } else {
             self.prev_positions.clear();
             self.prev_positions.extend_from_slice(&mesh.positions);
             self.prev_kind = PrevKind::F64;
+            self.in_sync = None;
         }
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         Ok(Analysis {

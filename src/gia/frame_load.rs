@@ -33,22 +33,79 @@ fn store_if_changed(o: &mut [f64; 3], w: [f64; 3]) {
     }
 }
 
+/// What a load pass found.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Scan {
+    /// Some value is NaN or infinite.
+    pub(crate) bad: bool,
+    /// Vertices that moved.
+    pub(crate) moved: usize,
+}
+
+impl Scan {
+    fn join(self, o: Scan) -> Scan {
+        Scan {
+            bad: self.bad | o.bad,
+            moved: self.moved + o.moved,
+        }
+    }
+}
+
 /// One chunk of [`widen_compare`]: `flat` has 3 values per entry of `out` and `moved`.
 fn widen_compare_chunk(
     flat: &[f32],
     previous: Option<Previous<'_>>,
+    in_sync: bool,
     out: &mut [[f64; 3]],
     moved: &mut [bool],
-) -> bool {
-    let mut bad = 0u32;
+) -> Scan {
+    let (mut bad, mut count) = (0u32, 0usize);
+    let n = out.len();
     let dst = out.iter_mut().zip(moved.iter_mut());
     match previous {
+        Some(Previous::F32(q)) if in_sync => {
+            // Blocks of vertices that did not move, the resting cloth's case, are found with
+            // whole-block word compares (vectorised); the others go vertex by vertex.
+            const B: usize = 64;
+            let blocks = flat
+                .chunks(3 * B)
+                .zip(q.chunks(3 * B))
+                .zip(out.chunks_mut(B).zip(moved.chunks_mut(B)));
+            for ((pb, qb), (ob, mb)) in blocks {
+                let (mut diff, mut nf) = (0u32, 0u32);
+                for (a, b) in pb.iter().zip(qb) {
+                    let (a, b) = (a.to_bits(), b.to_bits());
+                    diff |= a ^ b;
+                    nf |= u32::from(a & EXPONENT == EXPONENT);
+                }
+                bad |= nf;
+                if diff == 0 {
+                    mb.fill(false);
+                    continue;
+                }
+                for ((p, q), (o, m)) in pb
+                    .chunks_exact(3)
+                    .zip(qb.chunks_exact(3))
+                    .zip(ob.iter_mut().zip(mb.iter_mut()))
+                {
+                    *m = (p[0].to_bits() != q[0].to_bits())
+                        | (p[1].to_bits() != q[1].to_bits())
+                        | (p[2].to_bits() != q[2].to_bits());
+                    count += usize::from(*m);
+                    // `out` holds the last frame: only what moved is written.
+                    if *m {
+                        *o = widen(p);
+                    }
+                }
+            }
+        }
         Some(Previous::F32(q)) => {
             for ((p, q), (o, m)) in flat.chunks_exact(3).zip(q.chunks_exact(3)).zip(dst) {
                 bad |= non_finite(p);
                 *m = (p[0].to_bits() != q[0].to_bits())
                     | (p[1].to_bits() != q[1].to_bits())
                     | (p[2].to_bits() != q[2].to_bits());
+                count += usize::from(*m);
                 store_if_changed(o, widen(p));
             }
         }
@@ -57,6 +114,7 @@ fn widen_compare_chunk(
                 bad |= non_finite(p);
                 let w = widen(p);
                 *m = w.map(f64::to_bits) != q.map(f64::to_bits);
+                count += usize::from(*m);
                 store_if_changed(o, w);
             }
         }
@@ -66,26 +124,32 @@ fn widen_compare_chunk(
                 *m = true;
                 *o = widen(p);
             }
+            count = n;
         }
     }
-    bad != 0
+    Scan {
+        bad: bad != 0,
+        moved: count,
+    }
 }
 
 /// Widens `flat` (3 values per entry of `out`) into `out` exactly and sets `moved[v]` where
-/// vertex `v` differs bitwise from `previous` (every vertex without it); returns whether any value
-/// is NaN or infinite. With `parallel`, large frames are split over the rayon pool.
+/// vertex `v` differs bitwise from `previous` (every vertex without it). `in_sync`: `out` holds
+/// exactly `previous` already (so only moved vertices are written). With `parallel`, large
+/// frames are split over the rayon pool.
 pub(crate) fn widen_compare(
     flat: &[f32],
     previous: Option<Previous<'_>>,
+    in_sync: bool,
     out: &mut [[f64; 3]],
     moved: &mut [bool],
     parallel: bool,
-) -> bool {
+) -> Scan {
     debug_assert_eq!(flat.len(), 3 * out.len());
     debug_assert_eq!(out.len(), moved.len());
     let previous = previous.filter(|p| p.len() == out.len());
     if !parallel || out.len() < 4 * CHUNK || rayon::current_num_threads() < 2 {
-        return widen_compare_chunk(flat, previous, out, moved);
+        return widen_compare_chunk(flat, previous, in_sync, out, moved);
     }
     out.par_chunks_mut(CHUNK)
         .zip(moved.par_chunks_mut(CHUNK))
@@ -93,24 +157,25 @@ pub(crate) fn widen_compare(
         .enumerate()
         .map(|(c, ((o, m), f))| {
             let range = c * CHUNK..c * CHUNK + o.len();
-            widen_compare_chunk(f, previous.map(|p| p.slice(range)), o, m)
+            widen_compare_chunk(f, previous.map(|p| p.slice(range)), in_sync, o, m)
         })
-        .reduce(|| false, |a, b| a | b)
+        .reduce(Scan::default, Scan::join)
 }
 
 /// The first triangle with a vertex flagged in `moved` whose corners are collinear or repeated
 /// (decided exactly), in triangle order.
 pub(crate) fn first_degenerate_moved(mesh: &Mesh, moved: &[bool]) -> Option<usize> {
+    let is_moved = |v: u32| moved.get(v as usize).copied().unwrap_or(true);
     mesh.triangles
-        .par_iter()
+        .par_chunks(8192)
         .enumerate()
-        .with_min_len(4096)
-        .find_first(|(t, tri)| {
-            tri.iter()
-                .any(|&v| moved.get(v as usize).copied().unwrap_or(true))
-                && is_degenerate(&mesh.triangle_points(*t))
+        .find_map_first(|(c, tris)| {
+            tris.iter().enumerate().find_map(|(k, tri)| {
+                let t = c * 8192 + k;
+                (tri.iter().any(|&v| is_moved(v)) && is_degenerate(&mesh.triangle_points(t)))
+                    .then_some(t)
+            })
         })
-        .map(|(t, _)| t)
 }
 
 /// Narrows `positions` (each an f32 widened exactly) back into `wire` (3 values a vertex), all of
