@@ -291,9 +291,9 @@ pub struct CorrectionsHeader {
     pub client_time_ns: u64,
     /// Frames the daemon has skipped so far in this session (newest frame wins).
     pub frames_skipped: u64,
-    /// Milliseconds: validate, broad phase, narrow phase, paths, regions, response, analysis total,
-    /// daemon total (from before the frame is received until this sample is written, just before
-    /// it is sent).
+    /// Milliseconds: load (positions widened and checked), broad phase, narrow phase, paths,
+    /// regions, response, analysis total, daemon total (from before the frame is received until
+    /// this sample is written, just before it is sent).
     pub timings_ms: [f32; 8],
     /// Why the status is not ok: UTF-8, `reason_len` bytes, zero padded.
     pub reason: [u8; REASON_LEN],

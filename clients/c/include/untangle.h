@@ -78,8 +78,8 @@ typedef struct untangle_report {
   uint32_t reserved;
   // Frames the daemon has skipped so far.
   uint64_t frames_skipped;
-  // Milliseconds: validate, broad phase, narrow phase, paths, regions, response, analysis
-  // total, daemon total.
+  // Milliseconds: load (positions widened and checked), broad phase, narrow phase, paths,
+  // regions, response, analysis total, daemon total.
   float timings_ms[8];
   // Milliseconds from publishing the frame to receiving its answer, on this client's clock.
   double roundtrip_ms;

@@ -116,8 +116,8 @@ pub struct UntangleReport {
     pub reserved: u32,
     /// Frames the daemon has skipped so far.
     pub frames_skipped: u64,
-    /// Milliseconds: validate, broad phase, narrow phase, paths, regions, response, analysis
-    /// total, daemon total.
+    /// Milliseconds: load (positions widened and checked), broad phase, narrow phase, paths,
+    /// regions, response, analysis total, daemon total.
     pub timings_ms: [f32; 8],
     /// Milliseconds from publishing the frame to receiving its answer, on this client's clock.
     pub roundtrip_ms: f64,

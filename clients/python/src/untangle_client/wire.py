@@ -20,7 +20,7 @@ MESH_ACK_FRAME: int = 0xFFFF_FFFF_FFFF_FFFF
 REASON_LEN: int = 128
 PATH_KINDS: List[str] = ["CLOSED", "LL", "BLI", "BLB", "BB", "BI", "II"]
 TIMINGS: List[str] = [
-    "validate",
+    "load",
     "broad_phase",
     "narrow_phase",
     "paths",
