@@ -18,6 +18,9 @@
 //! - the old daemon's floor for reference: a frame widened to f64 in the daemon (12 bytes read and
 //!   24 written a vertex) over this machine's copy bandwidth, measured in the same run.
 //!
+//! The sheet moves (one step of the mock's cloth) every 10th frame, so most frames rest, as a
+//! draped cloth does; `--move-every N` changes that (1: every frame moves, a falling cloth).
+//!
 //! Arguments: `--quick` (fewer frames); any other word keeps only the rows whose name contains it
 //! (`no-analysis`, `with-analysis`).
 
@@ -162,6 +165,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     what: &str,
     side: usize,
     frames: usize,
+    move_every: u64,
     processor: P,
 ) -> Row {
     let session = format!(
@@ -224,7 +228,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
             written_us.push(((t[7] - t[6]) as f64 * 1e3).max(0.0));
         }
         drop(a);
-        if f % 10 == 0 {
+        if f % move_every == 0 {
             scene.cloth.step(None);
         }
     }
@@ -255,7 +259,18 @@ fn main() {
         .filter(|a| a != "--bench")
         .collect();
     let quick = args.iter().any(|a| a == "--quick");
-    let filters: Vec<&String> = args.iter().filter(|a| !a.starts_with("--")).collect();
+    let move_every: u64 = args
+        .iter()
+        .position(|a| a == "--move-every")
+        .and_then(|i| args.get(i + 1))
+        .map_or(10, |n| n.parse().expect("--move-every takes a number"))
+        .max(1);
+    let filters: Vec<&String> = args
+        .iter()
+        .enumerate()
+        .filter(|(i, a)| !a.starts_with("--") && (*i == 0 || args[i - 1] != "--move-every"))
+        .map(|(_, a)| a)
+        .collect();
     let keep = |what: &str| {
         let name = what.replace([' ', ','], "-");
         filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()))
@@ -278,14 +293,15 @@ fn main() {
         }
         rows.push(if analysis {
             let p = GiaProcessor::default().with_parallel_load(par);
-            run_frames(what, side, frames, p)
+            run_frames(what, side, frames, move_every, p)
         } else {
-            run_frames(what, side, frames, NullProcessor::default())
+            run_frames(what, side, frames, move_every, NullProcessor::default())
         });
     }
     println!(
         "iceoryx2 event wake-up (one way, thread to thread): p50 {ev50:.1} us, p99 {ev99:.1} us"
     );
+    println!("the sheet moves every {move_every} frame(s)");
     // The old daemon's floor: a frame of n vertices read as f32 (12 n bytes), written as f64 (24 n).
     let n_big = 317 * 317;
     let touched = 36 * n_big;

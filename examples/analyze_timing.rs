@@ -13,6 +13,12 @@
 //! the mean edge length along a slow wave (a sheet in slow motion everywhere), before the
 //! incremental run. `--motion-only` (with `--incremental` or `--drift`) only moves the vertices,
 //! so that `scripts/count_instructions.sh` can subtract the motion's cost.
+//!
+//! `--wire` (with `--incremental` or `--drift`) sends each frame as the daemon gets it: f32
+//! positions loaded by [`untangle::gia::Analyzer::load_frame`] (widened, checked, compared with
+//! the last frame) into one kept mesh, then analysed; `--wire-old` does what the daemon did
+//! before: widen every position into the mesh, [`untangle::mesh::validate`] the whole mesh, then
+//! analyse (comparing positions in the analyzer). Both print the median load time too.
 
 use std::path::Path;
 
@@ -31,6 +37,8 @@ fn main() {
     // The motion alone, without the analyses (to subtract its cost from instruction counts).
     let motion_only = std::env::args().any(|a| a == "--motion-only");
     let incremental = drift || std::env::args().any(|a| a == "--incremental");
+    let wire_new = std::env::args().any(|a| a == "--wire");
+    let wire_old = std::env::args().any(|a| a == "--wire-old");
     let (mut mesh, topo) = match untangle::io::load_mesh(Path::new(&path)) {
         Ok(m) => m,
         Err(e) => {
@@ -47,6 +55,10 @@ fn main() {
         }
     }
     let mut frames = Vec::with_capacity(runs);
+    let mut loads = Vec::with_capacity(runs);
+    // The mesh the daemon would hold, loaded from the wire.
+    let mut held = mesh.clone();
+    let mut flat: Vec<f32> = Vec::new();
     for f in 0..runs {
         let result = if incremental {
             if drift {
@@ -57,10 +69,32 @@ fn main() {
                     mesh.positions[i][2] += dz;
                 }
             }
+            if wire_new || wire_old {
+                flat.clear();
+                flat.extend(mesh.positions.iter().flat_map(|p| p.map(|x| x as f32)));
+            }
             if motion_only {
                 continue;
             }
-            analyzer.run(&mesh, &topo)
+            if wire_new || wire_old {
+                let t = std::time::Instant::now();
+                let loaded = if wire_new {
+                    analyzer.load_frame(&flat, &mut held, false)
+                } else {
+                    for (p, q) in held.positions.iter_mut().zip(flat.chunks_exact(3)) {
+                        *p = [q[0] as f64, q[1] as f64, q[2] as f64];
+                    }
+                    untangle::mesh::validate(&held)
+                };
+                loads.push(t.elapsed().as_secs_f64() * 1e3);
+                if let Err(e) = loaded {
+                    eprintln!("error: {e}");
+                    std::process::exit(1);
+                }
+                analyzer.run(&held, &topo)
+            } else {
+                analyzer.run(&mesh, &topo)
+            }
         } else {
             analyzer.run_full(&mesh, &topo)
         };
@@ -79,6 +113,18 @@ fn main() {
     let t = frames[frames.len() / 2];
     if incremental {
         println!("moved triangles a frame: {}", analyzer.moved_triangles());
+    }
+    if !loads.is_empty() {
+        loads.sort_by(f64::total_cmp);
+        println!(
+            "median load ({}): {:.3} ms",
+            if wire_new {
+                "load_frame"
+            } else {
+                "widen + validate"
+            },
+            loads[loads.len() / 2]
+        );
     }
     println!(
         "median of {runs}: total {:.2} ms (broad {:.2}, narrow {:.2}, paths {:.2}, regions {:.2})",
