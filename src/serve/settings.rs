@@ -37,10 +37,11 @@ pub struct ServeSettings {
     pub log_interval_ms: u64,
     /// Vertices expected, to size the corrections segment up front (it grows as needed).
     pub expected_vertices: usize,
-    /// Widen the positions of large frames (32k vertices or more) to f64 on the rayon pool
-    /// instead of the daemon's thread. The pass is bound by one core's memory bandwidth, so with
-    /// a core to spare this can halve it; on a machine whose cores are all busy a preempted helper
-    /// stalls the frame (the README's serve table has both). Off by default.
+    /// Run the analysis' load of large frames (the positions widened, checked and compared with
+    /// the last frame; 32k vertices or more) on the rayon pool instead of the daemon's thread.
+    /// The pass is bound by one core's memory bandwidth, so with a core to spare this can speed
+    /// it up; on a machine whose cores are all busy a preempted helper stalls the frame (the
+    /// README's serve table has both). Off by default.
     pub parallel_load: bool,
     /// Gains of the response (the `[response]` table; see `ResponseSettings`). Forces are in the
     /// simulator's units; set your simulator's in `[response]` (the bundled mock scales what it
