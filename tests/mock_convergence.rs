@@ -4,8 +4,9 @@
 //! `--no-untangle` they do not.
 //!
 //! The matrix is every mock scene at sizes where this holds with the daemon's default
-//! response settings. Where it does not hold yet (other sizes; see RELIABILITY.md, "mock
-//! convergence"), it is not asserted here.
+//! settings, the default demo (drape 24) among them. Where it does not hold yet (other sizes;
+//! see RELIABILITY.md, "mock convergence"; `examples/mock_sweep.rs` runs the same frames in one
+//! process), it is not asserted here.
 
 mod common;
 
@@ -17,19 +18,10 @@ const FRAMES: usize = 600;
 /// The last frames that must all be clean (with the daemon) or all tangled (without).
 const TAIL: usize = 100;
 
-/// Daemon settings whose forces aim one mean edge length past contact (`ResponseSettings::
-/// overshoot`; the default 0 is the paper's eq. 4).
-const OVERSHOOT_1: &str = "[response]\novershoot = 1.0\n";
-
 /// Runs the mock against a fresh daemon: per-frame intersecting pairs, and the summary.
-fn run(
-    scene: &str,
-    size: usize,
-    untangle: bool,
-    config: Option<&str>,
-) -> (Vec<u64>, serde_json::Value) {
+fn run(scene: &str, size: usize, untangle: bool) -> (Vec<u64>, serde_json::Value) {
     let s = session(&format!("{scene}-{size}"));
-    let _d = Daemon::start(&s, config);
+    let _d = Daemon::start(&s, None);
     let size_arg = size.to_string();
     let frames_arg = FRAMES.to_string();
     let mut args = vec![
@@ -81,14 +73,10 @@ fn run(
     (pairs, summary.clone())
 }
 
-/// With the daemon: the cloth tangled, then the tangles reached zero and stayed there.
+/// With the daemon (default settings): the cloth tangled, then the tangles reached zero and
+/// stayed there.
 fn untangles_and_stays(scene: &str, size: usize) {
-    untangles_and_stays_with(scene, size, None)
-}
-
-/// Like [`untangles_and_stays`], with the daemon's settings file `config`.
-fn untangles_and_stays_with(scene: &str, size: usize, config: Option<&str>) {
-    let (pairs, summary) = run(scene, size, true, config);
+    let (pairs, summary) = run(scene, size, true);
     assert!(
         summary["max_intersecting_pairs"].as_u64().unwrap() > 0,
         "{scene} {size} never tangled: {summary}"
@@ -103,7 +91,7 @@ fn untangles_and_stays_with(scene: &str, size: usize, config: Option<&str>) {
 
 /// Without the daemon's corrections: tangled at the end and in every one of the last frames.
 fn stays_tangled_without_the_daemon(scene: &str, size: usize) {
-    let (pairs, summary) = run(scene, size, false, None);
+    let (pairs, summary) = run(scene, size, false);
     assert!(
         summary["final_intersecting_pairs"].as_u64().unwrap() > 0,
         "{summary}"
@@ -126,13 +114,13 @@ fn drape_16_untangles_and_stays_untangled() {
 }
 
 #[test]
-fn drape_24_the_default_demo_untangles_and_stays_untangled_with_overshoot_1() {
-    untangles_and_stays_with("drape", 24, Some(OVERSHOOT_1));
+fn drape_24_the_default_demo_untangles_and_stays_untangled() {
+    untangles_and_stays("drape", 24);
 }
 
 #[test]
-fn offset_16_untangles_and_stays_untangled_with_overshoot_1() {
-    untangles_and_stays_with("offset", 16, Some(OVERSHOOT_1));
+fn offset_16_untangles_and_stays_untangled() {
+    untangles_and_stays("offset", 16);
 }
 
 #[test]

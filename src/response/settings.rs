@@ -32,8 +32,10 @@ pub struct ResponseSettings {
     /// paper's eq. 4) the forces vanish where the two sheets meet, so a simulator whose cloth
     /// does not carry momentum through stops at contact with the tangle left. The reaction at
     /// the target is still `-F` (forces sum to zero). Direct-separation displacements are not
-    /// affected. Default 0: at 1 the bundled mock's drape 24 holds, but the MuJoCo drape
-    /// example ends tangled (RELIABILITY.md, "Mock convergence").
+    /// affected. Default 0.15: the bundled mock's demo (drape 24) and every cell
+    /// `tests/mock_convergence.rs` asserts hold, and the MuJoCo drape example still reaches 0;
+    /// at 0.25 and above that example ends tangled (its vertices weigh 0.75 g, so the constant
+    /// push throws them through other layers). RELIABILITY.md, "Mock convergence", has the sweep.
     pub overshoot: f64,
     /// `k` of the boundary push (eq. 6): force per uv unit of distance to the cloth boundary
     /// (force units / uv unit).
@@ -126,7 +128,7 @@ impl Default for ResponseSettings {
         ResponseSettings {
             stiffness: 100.0,
             max_force: 10.0,
-            overshoot: 0.0,
+            overshoot: 0.15,
             boundary_stiffness: 100.0,
             boundary_max_force: 10.0,
             band_rings: 1,
