@@ -1,6 +1,7 @@
-//! The bundled mock cloth and the daemon's frame processor (`GiaProcessor`) in one process: the
-//! same frames as `untangle serve` + `untangle mock --json` (the daemon's forces are f32, the
-//! mock applies them the same way), without the IPC, so response settings can be swept fast.
+//! Sweeps of the bundled mock against the daemon's frame processor in one process
+//! (`untangle::mock::run_in_process`: the same frames as `untangle serve` + `untangle mock
+//! --json`, checked by `tests/mock_convergence.rs`), without the IPC, so the response's settings
+//! can be swept fast (the 8 tested cells in ~2 s).
 //!
 //! ```text
 //! cargo run --release --example mock_sweep -- [--frames 600] [--tail 100] [--no-untangle]
@@ -8,27 +9,30 @@
 //! ```
 //!
 //! A `CELL` is `scene:size` (`drape:24`) or `tested` (the cells `tests/mock_convergence.rs`
-//! asserts with the daemon). One line per cell: final and max pairs, last tangled frame, how many
-//! of the last `tail` frames are tangled, and `HOLDS` when the final frame and every one of the
+//! asserts, with the daemon or, with `--no-untangle`, without). One line per cell: final and max
+//! pairs, last tangled frame, how many of the last `tail` frames are tangled, and `HOLDS` when the final frame and every one of the
 //! last `tail` frames are clean (with `--no-untangle`: when every one of them is tangled).
 //! `--cloth` overrides fields of the mock's `ClothSettings` (damping, force_gain,
 //! repulsion_radius, max_external_accel, iterations, substeps).
-//! `--trace` also prints the pairs of every 10th frame and the last 40 tangled frames;
-//! `MOCK_SWEEP_MOTION=1` prints the cloth's internal motion every 50 frames (stderr).
+//! `--trace` also prints the pairs of every 10th frame and the last 40 tangled frames.
 
-use untangle::mesh::{Mesh, Topology};
 use untangle::response::ResponseSettings;
-use untangle::serve::{FrameProcessor, GiaProcessor};
 
 /// The cells `tests/mock_convergence.rs` runs with the daemon.
 const TESTED: &[(&str, usize)] = &[
     ("drape", 8),
+    ("drape", 12),
     ("drape", 16),
     ("drape", 24),
+    ("drape", 32),
     ("offset", 6),
     ("offset", 12),
     ("offset", 16),
 ];
+
+/// The cells `tests/mock_convergence.rs` runs with `--no-untangle`.
+const TESTED_NO_UNTANGLE: &[(&str, usize)] =
+    &[("drape", 8), ("drape", 24), ("drape", 32), ("offset", 12)];
 
 fn fail(msg: &str) -> ! {
     eprintln!("mock_sweep: {msg}");
@@ -57,55 +61,8 @@ fn run(
             _ => fail(&format!("--cloth: unknown field `{k}`")),
         }
     }
-    let nv = sc.cloth.positions.len();
-    let mut mesh = Mesh {
-        positions: vec![[0.0; 3]; nv],
-        uvs: sc.uvs.iter().map(|u| [u[0] as f64, u[1] as f64]).collect(),
-        triangles: sc.triangles.clone(),
-        tri_uvs: sc.triangles.clone(),
-    };
-    let topo = Topology::build(&mesh).unwrap_or_else(|e| fail(&e.to_string()));
-    let mut p = GiaProcessor::with_settings(s.clone());
-    p.set_mesh(&mesh, &topo);
-    let (mut forces, mut flags) = (vec![[0.0f32; 3]; nv], vec![0u32; nv]);
-    let mut pairs = Vec::with_capacity(frames as usize);
-    for frame in 0..frames {
-        for (m, c) in mesh.positions.iter_mut().zip(&sc.cloth.positions) {
-            *m = c.map(f64::from);
-        }
-        let out = p
-            .process(&mesh, &topo)
-            .unwrap_or_else(|e| fail(&format!("{scene} {size} frame {frame}: {e}")));
-        pairs.push(out.intersecting_pairs);
-        if untangle {
-            forces.copy_from_slice(&out.forces);
-            flags.copy_from_slice(&out.flags);
-        }
-        let before = sc.cloth.positions.clone();
-        sc.cloth.step(untangle.then_some((&forces[..], &flags[..])));
-        if std::env::var_os("MOCK_SWEEP_MOTION").is_some() && frame % 50 == 0 {
-            // RMS speed of the vertices relative to the cloth's mean velocity, and the mean z.
-            let n = nv as f64;
-            let d: Vec<[f64; 3]> = before
-                .iter()
-                .zip(&sc.cloth.positions)
-                .map(|(a, b)| [0, 1, 2].map(|k| (b[k] - a[k]) as f64 * 60.0))
-                .collect();
-            let m = [0, 1, 2].map(|k| d.iter().map(|v| v[k]).sum::<f64>() / n);
-            let rms = (d
-                .iter()
-                .map(|v| (0..3).map(|k| (v[k] - m[k]).powi(2)).sum::<f64>())
-                .sum::<f64>()
-                / n)
-                .sqrt();
-            let z = sc.cloth.positions.iter().map(|p| p[2] as f64).sum::<f64>() / n;
-            eprintln!(
-                "  frame {frame:4} pairs {:4} relative rms speed {rms:.4} mean z {z:.2}",
-                pairs[frame as usize]
-            );
-        }
-    }
-    pairs
+    untangle::mock::run_in_process(&mut sc, frames, untangle, s)
+        .unwrap_or_else(|e| fail(&format!("{scene} {size}: {e}")))
 }
 
 fn main() {
@@ -142,7 +99,7 @@ fn main() {
                     cloth.push((k.to_string(), v));
                 }
             }
-            "tested" => cells.extend(TESTED.iter().map(|&(s, n)| (s.to_string(), n))),
+            "tested" => cells.push((String::new(), 0)),
             cell => {
                 let (s, n) = cell
                     .split_once(':')
@@ -154,6 +111,15 @@ fn main() {
             }
         }
     }
+    // `tested` names the daemon's or the baseline's cells, whichever this run is.
+    let tested = if untangle { TESTED } else { TESTED_NO_UNTANGLE };
+    let cells: Vec<(String, usize)> = cells
+        .into_iter()
+        .flat_map(|c| match c.0.is_empty() {
+            true => tested.iter().map(|&(s, n)| (s.to_string(), n)).collect(),
+            false => vec![c],
+        })
+        .collect();
     if cells.is_empty() {
         fail("name at least one cell (drape:24, or `tested`)");
     }

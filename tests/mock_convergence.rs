@@ -109,6 +109,11 @@ fn drape_8_untangles_and_stays_untangled() {
 }
 
 #[test]
+fn drape_12_untangles_and_stays_untangled() {
+    untangles_and_stays("drape", 12);
+}
+
+#[test]
 fn drape_16_untangles_and_stays_untangled() {
     untangles_and_stays("drape", 16);
 }
@@ -116,6 +121,11 @@ fn drape_16_untangles_and_stays_untangled() {
 #[test]
 fn drape_24_the_default_demo_untangles_and_stays_untangled() {
     untangles_and_stays("drape", 24);
+}
+
+#[test]
+fn drape_32_untangles_and_stays_untangled() {
+    untangles_and_stays("drape", 32);
 }
 
 #[test]
@@ -146,4 +156,24 @@ fn offset_12_stays_tangled_with_no_untangle() {
 #[test]
 fn drape_24_stays_tangled_with_no_untangle() {
     stays_tangled_without_the_daemon("drape", 24);
+}
+
+#[test]
+fn drape_32_stays_tangled_with_no_untangle() {
+    stays_tangled_without_the_daemon("drape", 32);
+}
+
+/// `untangle::mock::run_in_process` (the sweeps' harness, `examples/mock_sweep.rs`) sees the
+/// two-process run's frames exactly, with the daemon and without.
+#[test]
+fn the_in_process_harness_reproduces_the_two_process_run() {
+    for untangle in [true, false] {
+        let (pairs, _) = run("drape", 24, untangle);
+        let mut scene = untangle::mock::build_scene("drape", 24).unwrap();
+        let settings = untangle::response::ResponseSettings::default();
+        let local =
+            untangle::mock::run_in_process(&mut scene, FRAMES as u64, untangle, &settings).unwrap();
+        let local: Vec<u64> = local.into_iter().map(u64::from).collect();
+        assert_eq!(local, pairs, "untangle {untangle}");
+    }
 }

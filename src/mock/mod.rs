@@ -4,16 +4,19 @@
 //! - `cloth`: the position-based cloth (gravity, a sphere, no self-collision).
 //! - `scene`: its scenes.
 //! - `run`: the coupled loop.
+//! - `in_process`: the same loop with the daemon's processor in this process (for sweeps).
 //! - `summary`: per-frame lines and the summary.
 //! - `record`: bincode 2 recordings of a stream, for `demo --record` and `replay`.
 
 mod cloth;
+mod in_process;
 mod record;
 mod run;
 mod scene;
 mod summary;
 
 pub use cloth::{Cloth, ClothSettings};
+pub use in_process::{run_in_process, InProcessError};
 pub use record::{read_recording, Record, RecordError, Recorder, RECORDING_MAGIC};
 pub use run::{connect_with_retry, run_mock, MockError, MockOptions};
 pub use scene::{build as build_scene, MockScene, MockSceneError, MOCK_SCENES};

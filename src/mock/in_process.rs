@@ -1,0 +1,66 @@
+//! The mock's loop without the IPC: the cloth and the daemon's frame processor
+//! ([`GiaProcessor`]) in one process. The daemon receives the mock's f32 positions and answers
+//! f32 forces and flags; this does the same conversions, so its frames are the two-process
+//! run's frames (`tests/mock_convergence.rs` checks it), in a fraction of the time: for
+//! sweeping the response's settings (`examples/mock_sweep.rs`).
+
+use super::scene::MockScene;
+use crate::mesh::{Mesh, Topology};
+use crate::response::ResponseSettings;
+use crate::serve::{FrameProcessor, GiaProcessor};
+
+/// Why an in-process run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum InProcessError {
+    #[error("the mock scene's mesh is invalid: {0}")]
+    Mesh(String),
+    #[error("frame {frame}: the daemon's processor rejected it: {message}")]
+    Frame { frame: u64, message: String },
+}
+
+/// Runs `frames` frames of `scene` against a [`GiaProcessor`] with `settings`, applying its
+/// forces and flags when `untangle` (else none, the `--no-untangle` baseline). Returns the
+/// intersecting pairs of every frame, as the daemon reports them.
+pub fn run_in_process(
+    scene: &mut MockScene,
+    frames: u64,
+    untangle: bool,
+    settings: &ResponseSettings,
+) -> Result<Vec<u32>, InProcessError> {
+    let nv = scene.cloth.positions.len();
+    let mut mesh = Mesh {
+        positions: vec![[0.0; 3]; nv],
+        uvs: scene
+            .uvs
+            .iter()
+            .map(|u| [u[0] as f64, u[1] as f64])
+            .collect(),
+        triangles: scene.triangles.clone(),
+        tri_uvs: scene.triangles.clone(),
+    };
+    let topo = Topology::build(&mesh).map_err(|e| InProcessError::Mesh(e.to_string()))?;
+    let mut processor = GiaProcessor::with_settings(settings.clone());
+    processor.set_mesh(&mesh, &topo);
+    let (mut forces, mut flags) = (vec![[0.0f32; 3]; nv], vec![0u32; nv]);
+    let mut pairs = Vec::with_capacity(frames.min(1 << 20) as usize);
+    for frame in 0..frames {
+        for (m, c) in mesh.positions.iter_mut().zip(&scene.cloth.positions) {
+            *m = c.map(f64::from);
+        }
+        let out = processor
+            .process(&mesh, &topo)
+            .map_err(|e| InProcessError::Frame {
+                frame,
+                message: e.to_string(),
+            })?;
+        pairs.push(out.intersecting_pairs);
+        if untangle {
+            forces.copy_from_slice(&out.forces);
+            flags.copy_from_slice(&out.flags);
+        }
+        scene
+            .cloth
+            .step(untangle.then_some((&forces[..], &flags[..])));
+    }
+    Ok(pairs)
+}
