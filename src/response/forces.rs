@@ -1,7 +1,9 @@
 //! Penalty forces, the paper's eq. 4: `F_i = min(k |p_i - x_i|, F_max) (p_i - x_i) / |p_i - x_i|`
 //! on each inside point `x_i` toward its target `p_i`, and `-F_i` on the partner side at the
 //! target (spread to the target triangle's corners by their barycentric weights), so the forces
-//! of the mesh sum to zero and linear momentum is conserved.
+//! of the mesh sum to zero and linear momentum is conserved. `p_i` is moved
+//! [`ResponseSettings::overshoot`] mean edge lengths past the partner surface first
+//! ([`aim_past`]), so that the force does not vanish where the sheets touch.
 //!
 //! An inside region with no vertex (a small loop inside a few triangles) gets sample points
 //! instead: per triangle holding one of the path's segments, a deterministic pseudo-random
