@@ -1,7 +1,7 @@
 //! The mock's loop without the IPC: the cloth and the daemon's frame processor
-//! ([`GiaProcessor`]) in one process. The daemon receives the mock's f32 positions and answers
-//! f32 forces and flags; this does the same conversions, so its frames are the two-process
-//! run's frames (`tests/mock_convergence.rs` checks it), in a fraction of the time: for
+//! ([`GiaProcessor`]) in one process. The daemon hands the mock's f32 positions to the processor
+//! as they arrive and answers its f32 forces and flags; this does the same, so its frames are the
+//! two-process run's frames (`tests/mock_convergence.rs` checks it), in a fraction of the time: for
 //! sweeping the response's settings (`examples/mock_sweep.rs`).
 
 use super::scene::MockScene;
@@ -42,17 +42,19 @@ pub fn run_in_process(
     let mut processor = GiaProcessor::with_settings(settings.clone());
     processor.set_mesh(&mesh, &topo);
     let (mut forces, mut flags) = (vec![[0.0f32; 3]; nv], vec![0u32; nv]);
+    let mut flat = Vec::with_capacity(3 * nv);
     let mut pairs = Vec::with_capacity(frames.min(1 << 20) as usize);
     for frame in 0..frames {
-        for (m, c) in mesh.positions.iter_mut().zip(&scene.cloth.positions) {
-            *m = c.map(f64::from);
-        }
-        let out = processor
-            .process(&mesh, &topo)
-            .map_err(|e| InProcessError::Frame {
-                frame,
-                message: e.to_string(),
-            })?;
+        // The frame as the daemon receives it: x, y, z per vertex, f32.
+        flat.clear();
+        flat.extend(scene.cloth.positions.iter().flatten());
+        let out =
+            processor
+                .process(&flat, &mut mesh, &topo)
+                .map_err(|e| InProcessError::Frame {
+                    frame,
+                    message: e.to_string(),
+                })?;
         pairs.push(out.intersecting_pairs);
         if untangle {
             forces.copy_from_slice(&out.forces);
