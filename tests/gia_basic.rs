@@ -1,5 +1,7 @@
 //! Small hand-built tangles checked against their known paths.
 
+mod common;
+
 use untangle::gia::{analyze, PathKind};
 use untangle::mesh::Mesh;
 
@@ -138,13 +140,9 @@ fn overwound_cone_is_one_bli_path_at_its_apex() {
 
 #[test]
 fn incremental_runs_equal_full_runs_on_a_moving_tangle() {
-    use untangle::gia::{Analysis, Analyzer};
+    use untangle::gia::Analyzer;
     use untangle::mesh::Topology;
-    let strip = |a: &Analysis| {
-        let mut a = a.clone();
-        a.timings = Default::default();
-        a
-    };
+    let strip = common::without_timings;
     let mut m = Mesh::default();
     grid(&mut m, 21, 4.0, [0.0, 0.0], |_, _| 0.0);
     let first_moving = m.positions.len();
@@ -172,13 +170,9 @@ fn incremental_runs_equal_full_runs_on_a_moving_tangle() {
 
 #[test]
 fn incremental_runs_equal_full_runs_when_one_tangle_moves_and_the_others_stay() {
-    use untangle::gia::{Analysis, Analyzer};
+    use untangle::gia::Analyzer;
     use untangle::mesh::Topology;
-    let strip = |a: &Analysis| {
-        let mut a = a.clone();
-        a.timings = Default::default();
-        a
-    };
+    let strip = common::without_timings;
     // The benchmark sheet: a patch around the middle of the flap breathes up and down (and
     // deepens), the rest of the sheet and its tangles stay put.
     let mut m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
@@ -228,26 +222,16 @@ fn incremental_runs_equal_full_runs_when_one_tangle_moves_and_the_others_stay() 
 
 #[test]
 fn incremental_runs_equal_full_runs_when_every_vertex_moves() {
-    use untangle::gia::{Analysis, Analyzer};
+    use untangle::gia::Analyzer;
     use untangle::mesh::Topology;
-    let strip = |a: &Analysis| {
-        let mut a = a.clone();
-        a.timings = Default::default();
-        a
-    };
+    let strip = common::without_timings;
     // Every vertex drifts a little every frame (vertices leave their boxes at different frames);
     // from frame 10 on, a patch also moves fast, so it gets new boxes every frame while the rest
     // of the sheet keeps its own.
     let mut m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
     let topo = Topology::build(&m).unwrap();
     let edge = m.mean_edge_length();
-    let c = m.positions[m.vertex_count() / 2];
-    let patch: Vec<usize> = (0..m.vertex_count())
-        .filter(|&i| {
-            let p = m.positions[i];
-            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) < (6.0 * edge).powi(2)
-        })
-        .collect();
+    let patch = common::patch_around_middle(&m, 6.0);
     assert!(!patch.is_empty() && patch.len() < m.vertex_count() / 10);
     let mut inc = Analyzer::default();
     let mut tangled = 0;
@@ -268,13 +252,9 @@ fn incremental_runs_equal_full_runs_when_every_vertex_moves() {
 
 #[test]
 fn a_reset_analyzer_serves_a_new_topology_with_the_same_counts() {
-    use untangle::gia::{Analysis, Analyzer};
+    use untangle::gia::Analyzer;
     use untangle::mesh::Topology;
-    let strip = |a: &Analysis| {
-        let mut a = a.clone();
-        a.timings = Default::default();
-        a
-    };
+    let strip = common::without_timings;
     let a = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
     // The same cloth with its vertices renumbered (reversed): same counts, another topology.
     let n = a.vertex_count() as u32;

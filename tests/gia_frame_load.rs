@@ -2,14 +2,11 @@
 //! are analysed exactly as the same positions widened and analysed from scratch, every frame,
 //! whatever moved; bad frames are named and lose nothing.
 
-use untangle::gia::{Analysis, Analyzer};
+use untangle::gia::Analyzer;
 use untangle::mesh::{Mesh, MeshError, Topology};
 
-fn strip(a: &Analysis) -> Analysis {
-    let mut a = a.clone();
-    a.timings = Default::default();
-    a
-}
+mod common;
+use common::without_timings as strip;
 
 /// The positions as a simulator would send them: f32, x, y, z per vertex.
 fn wire(m: &Mesh) -> Vec<f32> {
@@ -36,13 +33,7 @@ fn frames_loaded_as_f32_equal_full_analyses_of_the_same_positions() {
     let mut m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
     let topo = Topology::build(&m).unwrap();
     let edge = m.mean_edge_length();
-    let c = m.positions[m.vertex_count() / 2];
-    let patch: Vec<usize> = (0..m.vertex_count())
-        .filter(|&i| {
-            let p = m.positions[i];
-            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) < (6.0 * edge).powi(2)
-        })
-        .collect();
+    let patch = common::patch_around_middle(&m, 6.0);
     let mut inc = Analyzer::default();
     let mut loaded = Mesh {
         positions: vec![[0.0; 3]; m.vertex_count()],

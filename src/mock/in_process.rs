@@ -5,7 +5,7 @@
 //! sweeping the response's settings (`examples/mock_sweep.rs`).
 
 use super::scene::MockScene;
-use crate::mesh::{Mesh, Topology};
+use crate::mesh::Topology;
 use crate::response::ResponseSettings;
 use crate::serve::{FrameProcessor, GiaProcessor};
 
@@ -28,16 +28,8 @@ pub fn run_in_process(
     settings: &ResponseSettings,
 ) -> Result<Vec<u32>, InProcessError> {
     let nv = scene.cloth.positions.len();
-    let mut mesh = Mesh {
-        positions: vec![[0.0; 3]; nv],
-        uvs: scene
-            .uvs
-            .iter()
-            .map(|u| [u[0] as f64, u[1] as f64])
-            .collect(),
-        triangles: scene.triangles.clone(),
-        tri_uvs: scene.triangles.clone(),
-    };
+    // (The processor loads every frame's positions into it.)
+    let mut mesh = scene.mesh();
     let topo = Topology::build(&mesh).map_err(|e| InProcessError::Mesh(e.to_string()))?;
     let mut processor = GiaProcessor::with_settings(settings.clone());
     processor.set_mesh(&mesh, &topo);

@@ -5,7 +5,6 @@
 use super::record::{Record, RecordError, Recorder};
 use super::scene::{build, MockScene, MockSceneError};
 use super::summary::{FrameLine, Summary, SummaryBuilder};
-use crate::mesh::Mesh;
 use std::path::Path;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -69,21 +68,7 @@ fn draw_picture(scene: &MockScene, path: &Path) -> Result<(), MockError> {
         path: path.display().to_string(),
         message,
     };
-    let mesh = Mesh {
-        positions: scene
-            .cloth
-            .positions
-            .iter()
-            .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
-            .collect(),
-        uvs: scene
-            .uvs
-            .iter()
-            .map(|u| [u[0] as f64, u[1] as f64])
-            .collect(),
-        triangles: scene.triangles.clone(),
-        tri_uvs: scene.triangles.clone(),
-    };
+    let mesh = scene.mesh();
     let analysis = crate::gia::analyze(&mesh).map_err(|e| err(e.to_string()))?;
     let png = crate::render::render_png(&mesh, &analysis, &crate::render::RenderOptions::default())
         .map_err(|e| err(e.to_string()))?;

@@ -22,6 +22,24 @@ pub struct MockScene {
     pub cloth: Cloth,
 }
 
+impl MockScene {
+    /// The scene's mesh as the analysis sees it: the cloth's current positions and the uvs,
+    /// widened to f64 exactly.
+    pub fn mesh(&self) -> crate::mesh::Mesh {
+        crate::mesh::Mesh {
+            positions: self
+                .cloth
+                .positions
+                .iter()
+                .map(|p| p.map(f64::from))
+                .collect(),
+            uvs: self.uvs.iter().map(|u| u.map(f64::from)).collect(),
+            triangles: self.triangles.clone(),
+            tri_uvs: self.triangles.clone(),
+        }
+    }
+}
+
 /// Builds scene `name` with `size` vertices along a side.
 ///
 /// - `drape`: a 2 x 2 sheet dropped onto a sphere of radius 0.45 slightly off its centre; the

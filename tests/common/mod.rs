@@ -126,3 +126,22 @@ impl BadInput {
         );
     }
 }
+
+/// `a` without its timings (two analyses of the same positions are then equal).
+pub fn without_timings(a: &untangle::gia::Analysis) -> untangle::gia::Analysis {
+    let mut a = a.clone();
+    a.timings = Default::default();
+    a
+}
+
+/// The vertices within `edges` mean edge lengths (in x, y) of the middle vertex of `m`.
+pub fn patch_around_middle(m: &untangle::mesh::Mesh, edges: f64) -> Vec<usize> {
+    let r = edges * m.mean_edge_length();
+    let c = m.positions[m.vertex_count() / 2];
+    (0..m.vertex_count())
+        .filter(|&i| {
+            let p = m.positions[i];
+            (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) < r * r
+        })
+        .collect()
+}
