@@ -1,9 +1,10 @@
 //! `untangle serve`: the sidecar daemon over iceoryx2.
 //!
 //! A simulator (any language; see `proto/PROTOCOL.md`) sends its mesh once per generation and its
-//! positions every frame; the daemon validates each frame, runs the analysis and response through
-//! a [`FrameProcessor`] that keeps per-mesh state between frames, and publishes per-vertex
-//! corrections back. One file a part:
+//! positions every frame; the daemon checks each frame's header and hands its positions, where
+//! they lie in shared memory, to a [`FrameProcessor`] (the analysis loads, checks and compares
+//! them with the last frame itself, then the response runs), which keeps per-mesh state between
+//! frames; the daemon publishes the per-vertex corrections back. One file a part:
 //! - [`settings`]: limits and intervals, loadable from TOML.
 //! - `ports`: the services the daemon creates and its ports on them.
 //! - `frame_loop`: the WaitSet loop (mesh, state, control events and a housekeeping interval).
@@ -11,7 +12,7 @@
 //! - `validate_frame`: header, limit, payload and finiteness checks, each mapped to a status
 //!   (re-exported, so the fuzz targets in `fuzz/` can drive them directly).
 //! - `counters`: frames in, answered, skipped, bad.
-//! - `process`: the analysis + response seam.
+//! - `process`: the load + analysis + response seam.
 //! - `write_corrections`: corrections into recycled shared-memory samples, sparsely.
 //! - `shutdown`: a shutdown flag passed in (signals stop it too).
 //! - `logging`: `RUST_LOG`-driven tracing, with iceoryx2's log routed into it.
