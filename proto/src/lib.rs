@@ -15,11 +15,13 @@
 //! | same four names | event | - | - | wake-ups, ids in [`event`] |
 //! | `untangle/S/control` | event | - | - | client -> daemon ([`event::STATS_REQUEST`]) |
 //!
-//! The daemon creates every service; clients open them.
+//! The daemon creates every service; clients open them, both through the builders of
+//! [`services`] (one QoS for both sides).
 
 use iceoryx2::prelude::ZeroCopySend;
 
 pub mod qos;
+pub mod services;
 
 /// `b"UNTG"` read as a little-endian `u32`: the first four bytes of every header.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"UNTG");

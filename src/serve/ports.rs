@@ -1,5 +1,6 @@
 //! The daemon's iceoryx2 services and ports: it creates every service of its session (with the
-//! QoS of `untangle_proto::qos`) and holds one port on each.
+//! QoS of `untangle_proto::qos`, through the builders of `untangle_proto::services` that the
+//! clients open with) and holds one port on each.
 //!
 //! Restart takeover: a daemon killed (SIGKILL) while a client still holds the session's ports
 //! leaves the services alive (the client's node keeps them). The services are therefore opened
@@ -16,7 +17,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use untangle_proto::{
-    qos, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, VertexCorrection,
+    services, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, VertexCorrection,
 };
 
 pub(crate) fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ServeError {
@@ -69,62 +70,23 @@ impl DaemonPorts {
             }
         };
         let event = |name: &str| -> Result<_, ServeError> {
-            node.service_builder(&sname(name)?)
-                .event()
-                .max_notifiers(qos::event::MAX_NOTIFIERS)
-                .max_listeners(qos::event::MAX_LISTENERS)
-                .event_id_max_value(qos::event::EVENT_ID_MAX_VALUE)
+            services::event(node.service_builder(&sname(name)?))
                 .open_or_create()
                 .map_err(|e| ServeError::Create {
                     service: format!("{name} (event)"),
                     detail: format!("{e:?}"),
                 })
         };
-        let mesh_svc = node
-            .service_builder(&sname(&names.mesh)?)
-            .publish_subscribe::<[u32]>()
-            .user_header::<MeshHeader>()
-            .max_publishers(qos::mesh::MAX_PUBLISHERS)
-            .max_subscribers(qos::mesh::MAX_SUBSCRIBERS)
-            .history_size(qos::mesh::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::mesh::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::mesh::ENABLE_SAFE_OVERFLOW)
+        let mesh_svc = services::mesh(node.service_builder(&sname(&names.mesh)?))
             .open_or_create()
             .map_err(exists(&names.mesh))?;
-        let state_svc = node
-            .service_builder(&sname(&names.state)?)
-            .publish_subscribe::<[f32]>()
-            .user_header::<StateHeader>()
-            .max_publishers(qos::state::MAX_PUBLISHERS)
-            .max_subscribers(qos::state::MAX_SUBSCRIBERS)
-            .history_size(qos::state::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::state::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::state::ENABLE_SAFE_OVERFLOW)
+        let state_svc = services::state(node.service_builder(&sname(&names.state)?))
             .open_or_create()
             .map_err(exists(&names.state))?;
-        let corr_svc = node
-            .service_builder(&sname(&names.corrections)?)
-            .publish_subscribe::<[VertexCorrection]>()
-            .user_header::<CorrectionsHeader>()
-            .max_publishers(qos::corrections::MAX_PUBLISHERS)
-            .max_subscribers(qos::corrections::MAX_SUBSCRIBERS)
-            .history_size(qos::corrections::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::corrections::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::corrections::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::corrections::ENABLE_SAFE_OVERFLOW)
+        let corr_svc = services::corrections(node.service_builder(&sname(&names.corrections)?))
             .open_or_create()
             .map_err(exists(&names.corrections))?;
-        let stats_svc = node
-            .service_builder(&sname(&names.stats)?)
-            .publish_subscribe::<Stats>()
-            .max_publishers(qos::stats::MAX_PUBLISHERS)
-            .max_subscribers(qos::stats::MAX_SUBSCRIBERS)
-            .history_size(qos::stats::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::stats::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::stats::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::stats::ENABLE_SAFE_OVERFLOW)
+        let stats_svc = services::stats(node.service_builder(&sname(&names.stats)?))
             .open_or_create()
             .map_err(exists(&names.stats))?;
 

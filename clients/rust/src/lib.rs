@@ -31,8 +31,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use std::time::{Duration, Instant};
 use untangle_proto::{
-    event, qos, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, Status,
-    VertexCorrection, MESH_ACK_FRAME,
+    event, services, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats,
+    Status, VertexCorrection, MESH_ACK_FRAME,
 };
 
 pub use untangle_proto as proto;
@@ -175,59 +175,20 @@ impl Client {
             s.try_into().map_err(ipc("service name"))
         };
         let event = |name: &str| -> Result<_, ClientError> {
-            node.service_builder(&sname(name)?)
-                .event()
-                .max_notifiers(qos::event::MAX_NOTIFIERS)
-                .max_listeners(qos::event::MAX_LISTENERS)
-                .event_id_max_value(qos::event::EVENT_ID_MAX_VALUE)
+            services::event(node.service_builder(&sname(name)?))
                 .open()
                 .map_err(|e| no_daemon(format!("{name}: {e:?}")))
         };
-        let mesh_svc = node
-            .service_builder(&sname(&names.mesh)?)
-            .publish_subscribe::<[u32]>()
-            .user_header::<MeshHeader>()
-            .max_publishers(qos::mesh::MAX_PUBLISHERS)
-            .max_subscribers(qos::mesh::MAX_SUBSCRIBERS)
-            .history_size(qos::mesh::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::mesh::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::mesh::ENABLE_SAFE_OVERFLOW)
+        let mesh_svc = services::mesh(node.service_builder(&sname(&names.mesh)?))
             .open()
             .map_err(|e| no_daemon(format!("mesh: {e:?}")))?;
-        let state_svc = node
-            .service_builder(&sname(&names.state)?)
-            .publish_subscribe::<[f32]>()
-            .user_header::<StateHeader>()
-            .max_publishers(qos::state::MAX_PUBLISHERS)
-            .max_subscribers(qos::state::MAX_SUBSCRIBERS)
-            .history_size(qos::state::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::state::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::state::ENABLE_SAFE_OVERFLOW)
+        let state_svc = services::state(node.service_builder(&sname(&names.state)?))
             .open()
             .map_err(|e| no_daemon(format!("state: {e:?}")))?;
-        let corr_svc = node
-            .service_builder(&sname(&names.corrections)?)
-            .publish_subscribe::<[VertexCorrection]>()
-            .user_header::<CorrectionsHeader>()
-            .max_publishers(qos::corrections::MAX_PUBLISHERS)
-            .max_subscribers(qos::corrections::MAX_SUBSCRIBERS)
-            .history_size(qos::corrections::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::corrections::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::corrections::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::corrections::ENABLE_SAFE_OVERFLOW)
+        let corr_svc = services::corrections(node.service_builder(&sname(&names.corrections)?))
             .open()
             .map_err(|e| no_daemon(format!("corrections: {e:?}")))?;
-        let stats_svc = node
-            .service_builder(&sname(&names.stats)?)
-            .publish_subscribe::<Stats>()
-            .max_publishers(qos::stats::MAX_PUBLISHERS)
-            .max_subscribers(qos::stats::MAX_SUBSCRIBERS)
-            .history_size(qos::stats::HISTORY_SIZE)
-            .subscriber_max_buffer_size(qos::stats::SUBSCRIBER_MAX_BUFFER_SIZE)
-            .subscriber_max_borrowed_samples(qos::stats::SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(qos::stats::ENABLE_SAFE_OVERFLOW)
+        let stats_svc = services::stats(node.service_builder(&sname(&names.stats)?))
             .open()
             .map_err(|e| no_daemon(format!("stats: {e:?}")))?;
 
