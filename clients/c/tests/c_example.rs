@@ -5,145 +5,14 @@
 //! The daemon binary is `$UNTANGLE_BIN`, else the first of `untangle` and
 //! `examples/untangle_dev` beside this test's profile directory that has a `serve` command.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+mod common;
 
-fn profile_dir() -> PathBuf {
-    // target/<profile>/deps/c_example-<hash>
-    let exe = std::env::current_exe().unwrap();
-    exe.parent().unwrap().parent().unwrap().to_path_buf()
-}
-
-/// A library artifact: cargo leaves them in `deps/` for tests (and copies them up on `build`).
-fn artifact(name: &str) -> PathBuf {
-    let dir = profile_dir();
-    [dir.join("deps").join(name), dir.join(name)]
-        .into_iter()
-        .find(|p| p.exists())
-        .unwrap_or_else(|| panic!("{name} not built in {}", dir.display()))
-}
-
-fn has_serve(bin: &Path) -> bool {
-    Command::new(bin)
-        .args(["serve", "--help"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success())
-}
-
-fn daemon_bin() -> PathBuf {
-    if let Some(p) = std::env::var_os("UNTANGLE_BIN") {
-        return PathBuf::from(p);
-    }
-    let dir = profile_dir();
-    let candidates = [dir.join("untangle"), dir.join("examples/untangle_dev")];
-    candidates
-        .iter()
-        .find(|p| has_serve(p))
-        .cloned()
-        .unwrap_or_else(|| {
-            panic!(
-                "no daemon binary with a `serve` command among {candidates:?}: build it \
-                 (`cargo build --workspace --all-targets`) or set UNTANGLE_BIN"
-            )
-        })
-}
-
-fn session(tag: &str) -> String {
-    format!("c-{}-{tag}", std::process::id())
-}
-
-struct Daemon(Option<Child>);
-
-impl Daemon {
-    fn start(session: &str) -> Daemon {
-        let bin = daemon_bin();
-        let child = Command::new(&bin)
-            .args(["serve", "--session", session])
-            .env("RUST_LOG", "warn")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn untangle serve");
-        let mut d = Daemon(Some(child));
-        let deadline = Instant::now() + Duration::from_secs(20);
-        let opts = untangle_client::ClientOptions::default();
-        while let Err(e) = untangle_client::Client::connect(session, opts.clone()) {
-            if let Some(Ok(Some(status))) = d.0.as_mut().map(|c| c.try_wait()) {
-                panic!("{} exited with {status}", bin.display());
-            }
-            assert!(
-                Instant::now() < deadline,
-                "{} did not open its services: {e} (a binary older than the protocol crate? rebuild it)",
-                bin.display()
-            );
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        d
-    }
-}
-
-impl Daemon {
-    fn stop(&mut self) {
-        let Some(mut child) = self.0.take() else {
-            return;
-        };
-        // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot be reused).
-        unsafe {
-            libc::kill(child.id() as i32, libc::SIGTERM);
-        }
-        let _ = child.wait();
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        self.stop();
-    }
-}
-
-fn compile(compiler: &str, args: &[&std::ffi::OsStr]) {
-    let out = Command::new(compiler)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("run {compiler}: {e}"));
-    assert!(
-        out.status.success(),
-        "{compiler} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-fn crate_dir() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use common::{artifact, build_c_program, compile, crate_dir, session, Daemon};
+use std::process::Command;
 
 #[test]
 fn the_c_example_drapes_tangled_sheets_against_a_real_daemon() {
-    let lib = artifact("libuntangle_c.a");
-    let exe = std::env::temp_dir().join(format!("untangle-drape-{}", std::process::id()));
-    let include = crate_dir().join("include");
-    compile(
-        "cc",
-        &[
-            "-std=c99".as_ref(),
-            "-Wall".as_ref(),
-            "-Wextra".as_ref(),
-            "-Werror".as_ref(),
-            "-I".as_ref(),
-            include.as_os_str(),
-            crate_dir().join("examples/drape.c").as_os_str(),
-            lib.as_os_str(),
-            "-lpthread".as_ref(),
-            "-ldl".as_ref(),
-            "-lm".as_ref(),
-            "-o".as_ref(),
-            exe.as_os_str(),
-        ],
-    );
+    let exe = build_c_program("examples/drape.c", "drape");
 
     // No daemon: a clear error, exit 1.
     let lonely = session("none");

@@ -4,78 +4,15 @@
 //! `UNTANGLE_ERR_TIMEOUT` within its timeout (never hang), and after a new daemon starts on the
 //! same session it resumes by sending its mesh again, and its next 20 frames are answered ok.
 //!
-//! The daemon binary is `$UNTANGLE_BIN`, else `untangle` beside this test's profile directory.
+//! The daemon binary is found as `common::daemon_bin` says.
 
+mod common;
+
+use common::{build_c_program, session, spawn_daemon, stop, wait_ready};
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdout, Command, Stdio};
+use std::process::{ChildStdout, Command, Stdio};
 use std::sync::mpsc;
-use std::time::{Duration, Instant};
-
-fn profile_dir() -> PathBuf {
-    // target/<profile>/deps/c_restart-<hash>
-    let exe = std::env::current_exe().unwrap();
-    exe.parent().unwrap().parent().unwrap().to_path_buf()
-}
-
-fn artifact(name: &str) -> PathBuf {
-    let dir = profile_dir();
-    [dir.join("deps").join(name), dir.join(name)]
-        .into_iter()
-        .find(|p| p.exists())
-        .unwrap_or_else(|| panic!("{name} not built in {}", dir.display()))
-}
-
-fn daemon_bin() -> PathBuf {
-    std::env::var_os("UNTANGLE_BIN")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| profile_dir().join("untangle"))
-}
-
-fn spawn_daemon(session: &str) -> Child {
-    let bin = daemon_bin();
-    assert!(
-        bin.exists(),
-        "{} not found: build it (`cargo build --release --bin untangle`) or set UNTANGLE_BIN",
-        bin.display()
-    );
-    Command::new(&bin)
-        .args(["serve", "--session", session])
-        .env("RUST_LOG", "warn")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("spawn untangle serve")
-}
-
-/// Waits until a client can open the session's services.
-fn wait_ready(session: &str) {
-    let deadline = Instant::now() + Duration::from_secs(20);
-    while let Err(e) =
-        untangle_client::Client::connect(session, untangle_client::ClientOptions::default())
-    {
-        assert!(Instant::now() < deadline, "the daemon did not come up: {e}");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// Stops a daemon with SIGTERM (killing it after 10 s).
-fn stop(mut child: Child) {
-    // SAFETY: kill(2) on our own child, not yet waited for (its pid cannot have been reused).
-    unsafe {
-        libc::kill(child.id() as i32, libc::SIGTERM);
-    }
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while Instant::now() < deadline {
-        if let Ok(Some(_)) = child.try_wait() {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let _ = child.kill();
-    let _ = child.wait();
-}
+use std::time::Duration;
 
 /// The C program's stdout lines, read on a thread, so each wait is bounded.
 fn lines(out: ChildStdout) -> mpsc::Receiver<String> {
@@ -96,33 +33,13 @@ fn next_line(rx: &mpsc::Receiver<String>, within: Duration, what: &str) -> Strin
         .unwrap_or_else(|e| panic!("no `{what}` line from the C client within {within:?}: {e}"))
 }
 
-fn crate_dir() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
 #[test]
 fn a_c_client_times_out_when_the_daemon_is_killed_and_resumes_after_a_restart() {
-    let lib = artifact("libuntangle_c.a");
-    let exe = std::env::temp_dir().join(format!("untangle-restart-{}", std::process::id()));
-    let include = crate_dir().join("include");
-    let out = Command::new("cc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-I"])
-        .arg(&include)
-        .arg(crate_dir().join("tests/restart_client.c"))
-        .arg(&lib)
-        .args(["-lpthread", "-ldl", "-lm", "-o"])
-        .arg(&exe)
-        .output()
-        .expect("run cc");
-    assert!(
-        out.status.success(),
-        "cc failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let exe = build_c_program("tests/restart_client.c", "restart");
 
-    let session = format!("c-{}-sigkill", std::process::id());
+    let session = session("sigkill");
     let mut first = spawn_daemon(&session);
-    wait_ready(&session);
+    wait_ready(&session, &mut first);
     let timeout_s = 0.5;
     let mut client = Command::new(&exe)
         .args([&session, &timeout_s.to_string()])
