@@ -139,3 +139,30 @@ fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
     let around_7 = m.triangles.iter().filter(|t| t.contains(&7)).count();
     assert_eq!(inc.moved_triangles(), around_7);
 }
+
+#[test]
+fn a_fresh_mesh_every_frame_is_loaded_in_full() {
+    // A caller that clones its template mesh every frame: the allocator may hand back the last
+    // frame's buffer, holding anything; the load must not take it for the last frame.
+    let m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let template = Mesh {
+        positions: vec![[0.0; 3]; m.vertex_count()],
+        ..m.clone()
+    };
+    let mut inc = Analyzer::default();
+    let mut flat = wire(&m);
+    for frame in 0..12 {
+        // Every 7th vertex moves a little.
+        for v in (frame % 7..m.vertex_count()).step_by(7) {
+            flat[3 * v + 2] += 1e-4;
+        }
+        let mut mesh = template.clone();
+        inc.load_frame(&flat, &mut mesh, false).unwrap();
+        let expected = widened(&m, &flat);
+        assert_eq!(mesh.positions, expected.positions, "frame {frame}");
+        let got = inc.run(&mesh, &topo).unwrap();
+        let full = Analyzer::default().run_full(&expected, &topo).unwrap();
+        assert_eq!(strip(&got), strip(&full), "frame {frame}");
+    }
+}

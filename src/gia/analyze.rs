@@ -53,9 +53,6 @@ pub struct Analyzer {
     prev_kind: PrevKind,
     /// `moved_vertex` holds this frame's moved vertices, found by [`Analyzer::load_frame`].
     loaded: bool,
-    /// The positions buffer (address, length) that holds the last analysed frame exactly: it was
-    /// loaded by [`Analyzer::load_frame`] and analysed, and nothing failed since.
-    in_sync: Option<(usize, usize)>,
     moved_vertex: Vec<bool>,
     moved_tri: Vec<bool>,
     touched: Vec<bool>,
@@ -80,9 +77,13 @@ fn previous<'a>(
     (p.len() == nv).then_some(p)
 }
 
-/// Identifies a mesh's positions buffer (its address and length).
-fn positions_id(mesh: &Mesh) -> (usize, usize) {
-    (mesh.positions.as_ptr() as usize, mesh.positions.len())
+/// Flags the triangles of `mesh` with a vertex flagged in `moved_vertex` (one sequential pass:
+/// it is bound by memory, and faster than the rayon pool's split and collect).
+fn moved_triangles(mesh: &Mesh, moved_vertex: &[bool], out: &mut Vec<bool>) {
+    out.clear();
+    out.extend(mesh.triangles.iter().map(|t| {
+        moved_vertex[t[0] as usize] | moved_vertex[t[1] as usize] | moved_vertex[t[2] as usize]
+    }));
 }
 
 /// Which copy of the last analysed frame's positions the analyzer holds.
@@ -108,28 +109,25 @@ impl Analyzer {
         self.broad.reset();
         self.prev_kind = PrevKind::None;
         self.loaded = false;
-        self.in_sync = None;
         self.segments.clear();
         self.regions.clear();
     }
 
     /// Loads a frame's positions as a simulator sends them (`flat`: x, y, z per vertex as f32,
     /// `3 * mesh.vertex_count()` values) into `mesh.positions`, widened exactly to f64, and checks
-    /// them: every value finite, and no triangle that moved since the last analysed frame with
-    /// collinear or repeated corners (decided exactly; the others were checked when that frame
-    /// was loaded). One pass reads the frame and the last frame's f32 copy and writes the f64
-    /// positions, noting which vertices moved, so the [`Analyzer::run`] that follows does not
-    /// compare positions again and keeps the frame as f32 (half the bytes). With `parallel`, a
-    /// large frame's pass is split over the rayon pool.
+    /// them: every value finite, and no triangle with collinear or repeated corners (decided
+    /// exactly; after a frame loaded this way and analysed, only the triangles with a vertex that
+    /// moved since are checked, the others were checked then). One pass reads the frame and the
+    /// last frame's f32 copy, writes the f64 positions where they differ and notes which vertices
+    /// moved, so the [`Analyzer::run`] that follows does not compare positions again and keeps the
+    /// frame as f32 (half the bytes). With `parallel`, a large frame's pass is split over the
+    /// rayon pool.
     ///
     /// Call [`Analyzer::run`] (or [`Analyzer::run_full`]) next with the same `mesh`, its
-    /// positions untouched. When `mesh` is the one the last analysed frame was loaded into (as
-    /// in the daemon, which keeps one mesh a generation), only the vertices that moved are
-    /// written, so a resting cloth costs two reads of the frame's size: change its positions
-    /// between frames only through this call (or [`Analyzer::reset`] after changing them).
-    /// `mesh` must have valid indices (as [`validate`] checks); its uvs are not looked at. On an
-    /// error the positions are partly loaded, and the next frame is compared with the last
-    /// analysed one and written in full.
+    /// positions untouched. `mesh` may be any mesh of the generation (the one loaded last time or
+    /// another: its positions are compared, not trusted); it must have valid indices (as
+    /// [`validate`] checks); its uvs are not looked at. On an error the positions are partly
+    /// loaded, and the next frame is compared with the last analysed one.
     pub fn load_frame(
         &mut self,
         flat: &[f32],
@@ -146,13 +144,9 @@ impl Analyzer {
         }
         self.moved_vertex.resize(nv, true);
         let previous = previous(self.prev_kind, &self.prev_positions, &self.wire_prev, nv);
-        // The positions hold the last analysed frame exactly if that frame was loaded into this
-        // same buffer and analysed (and nothing failed since).
-        let in_sync = std::mem::take(&mut self.in_sync) == Some(positions_id(mesh));
         let scan = frame_load::widen_compare(
             flat,
             previous,
-            in_sync,
             &mut mesh.positions,
             &mut self.moved_vertex,
             parallel,
@@ -166,8 +160,14 @@ impl Analyzer {
                 value: flat.get(i).map_or(String::new(), |x| x.to_string()),
             });
         }
-        if scan.moved > 0 {
-            if let Some(t) = frame_load::first_degenerate_moved(mesh, &self.moved_vertex) {
+        // The triangles with a moved vertex, for the check below and for the analysis after it.
+        moved_triangles(mesh, &self.moved_vertex, &mut self.moved_tri);
+        // Every triangle is checked unless the last analysed frame was loaded (and so checked)
+        // here; then only those that moved since.
+        let check_all = self.prev_kind != PrevKind::F32;
+        if scan.moved > 0 || check_all {
+            let moved = (!check_all).then_some(self.moved_tri.as_slice());
+            if let Some(t) = frame_load::first_degenerate(mesh, moved) {
                 return Err(MeshError::ZeroArea {
                     triangle: t,
                     vertices: mesh.triangles[t],
@@ -229,14 +229,8 @@ impl Analyzer {
                         .enumerate()
                         .map(|(v, a)| a.map(f64::to_bits) != prev.get(v).map(f64::to_bits)),
                 );
+                moved_triangles(mesh, &self.moved_vertex, &mut self.moved_tri);
             }
-            let mv = &self.moved_vertex;
-            self.moved_tri.clear();
-            self.moved_tri.par_extend(
-                mesh.triangles
-                    .par_iter()
-                    .map(|t| t.iter().any(|&v| mv[v as usize])),
-            );
             // Flat flags depend on a vertex's star: recompute for vertices of moved triangles.
             self.touched.clear();
             self.touched.resize(mesh.vertex_count(), false);
@@ -281,7 +275,15 @@ impl Analyzer {
         self.segments.par_sort_unstable_by_key(|s| s.tris);
         let segments = &self.segments;
         let t2 = Instant::now();
-        let chains = chains::assemble(topo, segments)?;
+        let chains = match chains::assemble(topo, segments) {
+            Ok(c) => c,
+            Err(e) => {
+                // This frame's segments, planes and boxes are already kept: start over, so the
+                // next frame is not compared with a frame that was never analysed.
+                self.reset();
+                return Err(e);
+            }
+        };
         let mut paths = classify::classify(mesh, topo, segments, &chains);
         let t3 = Instant::now();
         regions::inside_regions_reusing(mesh, topo, &mut paths, &mut self.regions, incremental);
@@ -295,12 +297,10 @@ impl Analyzer {
             let moved = same_kind.then_some(self.moved_vertex.as_slice());
             frame_load::store_f32(&mesh.positions, moved, &mut self.wire_prev);
             self.prev_kind = PrevKind::F32;
-            self.in_sync = Some(positions_id(mesh));
         } else {
             self.prev_positions.clear();
             self.prev_positions.extend_from_slice(&mesh.positions);
             self.prev_kind = PrevKind::F64;
-            self.in_sync = None;
         }
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
         Ok(Analysis {

@@ -24,12 +24,11 @@ fn widen(p: &[f32]) -> [f64; 3] {
     [f64::from(p[0]), f64::from(p[1]), f64::from(p[2])]
 }
 
-/// Writes `w` into `o` only if it differs bitwise: a frame that did not move only reads the
-/// positions (no cache line is dirtied).
+/// Widens `flat` (3 values per entry of `out`) into `out`.
 #[inline(always)]
-fn store_if_changed(o: &mut [f64; 3], w: [f64; 3]) {
-    if o.map(f64::to_bits) != w.map(f64::to_bits) {
-        *o = w;
+fn widen_block(flat: &[f32], out: &mut [[f64; 3]]) {
+    for (o, &x) in out.as_flattened_mut().iter_mut().zip(flat) {
+        *o = f64::from(x);
     }
 }
 
@@ -55,7 +54,6 @@ impl Scan {
 fn widen_compare_chunk(
     flat: &[f32],
     previous: Option<Previous<'_>>,
-    in_sync: bool,
     out: &mut [[f64; 3]],
     moved: &mut [bool],
 ) -> Scan {
@@ -63,9 +61,11 @@ fn widen_compare_chunk(
     let n = out.len();
     let dst = out.iter_mut().zip(moved.iter_mut());
     match previous {
-        Some(Previous::F32(q)) if in_sync => {
+        Some(Previous::F32(q)) => {
             // Blocks of vertices that did not move, the resting cloth's case, are found with
-            // whole-block word compares (vectorised); the others go vertex by vertex.
+            // whole-block word compares, and written only if the mesh differs from them (it may
+            // hold anything: a failed frame, or another buffer); a block where something moved is
+            // written whole. Every loop is branch-free, so that the compiler vectorises it.
             const B: usize = 64;
             let blocks = flat
                 .chunks(3 * B)
@@ -81,32 +81,26 @@ fn widen_compare_chunk(
                 bad |= nf;
                 if diff == 0 {
                     mb.fill(false);
+                    let mut stale = 0u64;
+                    for (p, o) in pb.iter().zip(ob.as_flattened()) {
+                        stale |= o.to_bits() ^ f64::from(*p).to_bits();
+                    }
+                    if stale != 0 {
+                        widen_block(pb, ob);
+                    }
                     continue;
                 }
-                for ((p, q), (o, m)) in pb
+                for ((p, q), m) in pb
                     .chunks_exact(3)
                     .zip(qb.chunks_exact(3))
-                    .zip(ob.iter_mut().zip(mb.iter_mut()))
+                    .zip(mb.iter_mut())
                 {
                     *m = (p[0].to_bits() != q[0].to_bits())
                         | (p[1].to_bits() != q[1].to_bits())
                         | (p[2].to_bits() != q[2].to_bits());
                     count += usize::from(*m);
-                    // `out` holds the last frame: only what moved is written.
-                    if *m {
-                        *o = widen(p);
-                    }
                 }
-            }
-        }
-        Some(Previous::F32(q)) => {
-            for ((p, q), (o, m)) in flat.chunks_exact(3).zip(q.chunks_exact(3)).zip(dst) {
-                bad |= non_finite(p);
-                *m = (p[0].to_bits() != q[0].to_bits())
-                    | (p[1].to_bits() != q[1].to_bits())
-                    | (p[2].to_bits() != q[2].to_bits());
-                count += usize::from(*m);
-                store_if_changed(o, widen(p));
+                widen_block(pb, ob);
             }
         }
         Some(Previous::F64(q)) => {
@@ -115,7 +109,7 @@ fn widen_compare_chunk(
                 let w = widen(p);
                 *m = w.map(f64::to_bits) != q.map(f64::to_bits);
                 count += usize::from(*m);
-                store_if_changed(o, w);
+                *o = w;
             }
         }
         None => {
@@ -134,13 +128,12 @@ fn widen_compare_chunk(
 }
 
 /// Widens `flat` (3 values per entry of `out`) into `out` exactly and sets `moved[v]` where
-/// vertex `v` differs bitwise from `previous` (every vertex without it). `in_sync`: `out` holds
-/// exactly `previous` already (so only moved vertices are written). With `parallel`, large
-/// frames are split over the rayon pool.
+/// vertex `v` differs bitwise from `previous` (every vertex without it). Only the entries of
+/// `out` that differ from the frame are written. With `parallel`, large frames are split over the
+/// rayon pool.
 pub(crate) fn widen_compare(
     flat: &[f32],
     previous: Option<Previous<'_>>,
-    in_sync: bool,
     out: &mut [[f64; 3]],
     moved: &mut [bool],
     parallel: bool,
@@ -149,7 +142,7 @@ pub(crate) fn widen_compare(
     debug_assert_eq!(out.len(), moved.len());
     let previous = previous.filter(|p| p.len() == out.len());
     if !parallel || out.len() < 4 * CHUNK || rayon::current_num_threads() < 2 {
-        return widen_compare_chunk(flat, previous, in_sync, out, moved);
+        return widen_compare_chunk(flat, previous, out, moved);
     }
     out.par_chunks_mut(CHUNK)
         .zip(moved.par_chunks_mut(CHUNK))
@@ -157,25 +150,23 @@ pub(crate) fn widen_compare(
         .enumerate()
         .map(|(c, ((o, m), f))| {
             let range = c * CHUNK..c * CHUNK + o.len();
-            widen_compare_chunk(f, previous.map(|p| p.slice(range)), in_sync, o, m)
+            widen_compare_chunk(f, previous.map(|p| p.slice(range)), o, m)
         })
         .reduce(Scan::default, Scan::join)
 }
 
-/// The first triangle with a vertex flagged in `moved` whose corners are collinear or repeated
-/// (decided exactly), in triangle order.
-pub(crate) fn first_degenerate_moved(mesh: &Mesh, moved: &[bool]) -> Option<usize> {
-    let is_moved = |v: u32| moved.get(v as usize).copied().unwrap_or(true);
-    mesh.triangles
-        .par_chunks(8192)
-        .enumerate()
-        .find_map_first(|(c, tris)| {
-            tris.iter().enumerate().find_map(|(k, tri)| {
-                let t = c * 8192 + k;
-                (tri.iter().any(|&v| is_moved(v)) && is_degenerate(&mesh.triangle_points(t)))
-                    .then_some(t)
-            })
-        })
+/// The first triangle (of those flagged in `moved`, when given) whose corners are collinear or
+/// repeated (decided exactly), in triangle order.
+pub(crate) fn first_degenerate(mesh: &Mesh, moved: Option<&[bool]>) -> Option<usize> {
+    let p = &mesh.positions;
+    let degenerate = |t: usize| {
+        let [a, b, c] = mesh.triangles[t];
+        is_degenerate(&[p[a as usize], p[b as usize], p[c as usize]])
+    };
+    match moved {
+        Some(m) => (0..mesh.triangles.len()).find(|&t| m[t] && degenerate(t)),
+        None => (0..mesh.triangles.len()).find(|&t| degenerate(t)),
+    }
 }
 
 /// Narrows `positions` (each an f32 widened exactly) back into `wire` (3 values a vertex), all of
