@@ -161,7 +161,12 @@ impl Analyzer {
             });
         }
         // The triangles with a moved vertex, for the check below and for the analysis after it.
-        moved_triangles(mesh, &self.moved_vertex, &mut self.moved_tri);
+        if scan.moved == 0 {
+            self.moved_tri.clear();
+            self.moved_tri.resize(mesh.triangle_count(), false);
+        } else {
+            moved_triangles(mesh, &self.moved_vertex, &mut self.moved_tri);
+        }
         // Every triangle is checked unless the last analysed frame was loaded (and so checked)
         // here; then only those that moved since.
         let check_all = self.prev_kind != PrevKind::F32;
