@@ -13,8 +13,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 use untangle_client::{Client, ClientOptions};
 use untangle_proto::{
-    event, qos, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Status, VertexCorrection,
-    MESH_ACK_FRAME,
+    event, services, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Status,
+    VertexCorrection, MESH_ACK_FRAME,
 };
 
 /// The `untangle` binary: `UNTANGLE_BIN` when set, else the one cargo built for this test.
@@ -186,27 +186,17 @@ impl RawPeer {
             .create::<ipc::Service>()
             .unwrap();
         let n = |s: &str| -> ServiceName { s.try_into().unwrap() };
-        let mesh = node
-            .service_builder(&n(&names.mesh))
-            .publish_subscribe::<[u32]>()
-            .user_header::<MeshHeader>()
-            .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
+        // The same builders (and QoS) as the daemon and the clients.
+        let mesh = services::mesh(node.service_builder(&n(&names.mesh)))
             .open()
             .unwrap();
-        let state = node
-            .service_builder(&n(&names.state))
-            .publish_subscribe::<[f32]>()
-            .user_header::<StateHeader>()
-            .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
+        let state = services::state(node.service_builder(&n(&names.state)))
             .open()
             .unwrap();
-        let corr = node
-            .service_builder(&n(&names.corrections))
-            .publish_subscribe::<[VertexCorrection]>()
-            .user_header::<CorrectionsHeader>()
+        let corr = services::corrections(node.service_builder(&n(&names.corrections)))
             .open()
             .unwrap();
-        let ev = |s: &str| node.service_builder(&n(s)).event().open().unwrap();
+        let ev = |s: &str| services::event(node.service_builder(&n(s))).open().unwrap();
         RawPeer {
             mesh_pub: mesh
                 .publisher_builder()
