@@ -166,3 +166,41 @@ fn a_fresh_mesh_every_frame_is_loaded_in_full() {
         assert_eq!(strip(&got), strip(&full), "frame {frame}");
     }
 }
+
+#[test]
+fn a_large_frame_loads_the_same_in_parallel_and_names_the_first_bad_vertex() {
+    // 40,000 vertices: above the size from which `parallel` splits the pass over the pool.
+    let scene = untangle::mock::build_scene("drape", 200).unwrap();
+    let m = scene.mesh();
+    let topo = Topology::build(&m).unwrap();
+    let (mut seq, mut par) = (Analyzer::default(), Analyzer::default());
+    let (mut ms, mut mp) = (m.clone(), m.clone());
+    let mut flat = wire(&m);
+    for frame in 0..3 {
+        // Frame 0 has no previous frame; then a few scattered vertices move.
+        if frame > 0 {
+            for v in (frame * 13..m.vertex_count()).step_by(997) {
+                flat[3 * v] += 1e-3;
+            }
+        }
+        seq.load_frame(&flat, &mut ms, false).unwrap();
+        par.load_frame(&flat, &mut mp, true).unwrap();
+        assert_eq!(ms.positions, widened(&m, &flat).positions, "frame {frame}");
+        assert_eq!(mp.positions, ms.positions, "frame {frame}");
+        let (a, b) = (seq.run(&ms, &topo).unwrap(), par.run(&mp, &topo).unwrap());
+        assert_eq!(strip(&a), strip(&b), "frame {frame}");
+        assert_eq!(
+            seq.moved_triangles(),
+            par.moved_triangles(),
+            "frame {frame}"
+        );
+    }
+    // Offenders in two different chunks: the first one is named.
+    let mut bad = flat.clone();
+    bad[3 * 39_990 + 1] = f32::NAN;
+    bad[3 * 20_000 + 2] = f32::NEG_INFINITY;
+    match par.load_frame(&bad, &mut mp, true).unwrap_err() {
+        MeshError::NonFinite { index, .. } => assert_eq!(index, 20_000),
+        e => panic!("{e:?}"),
+    }
+}

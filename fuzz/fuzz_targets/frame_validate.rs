@@ -1,13 +1,15 @@
 //! The daemon's checks of what arrives over IPC (`src/serve/validate_frame.rs`): `decode_mesh`
-//! on an arbitrary mesh header and payload, then `check_state` and `load_positions` on an
-//! arbitrary state header and positions for the mesh held. No panic; nothing allocated beyond
+//! on an arbitrary mesh header and payload, then `check_state`, `check_finite` and the analysis'
+//! `Analyzer::load_frame` (what the daemon runs on a frame) on an arbitrary state header and
+//! positions for the mesh held. No panic; nothing allocated beyond
 //! libFuzzer's limit (counts up to `u32::MAX` against limits taken from the input); and what
 //! passes is what the header said: counts, index ranges, finite values.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use untangle::mesh::{validate, Mesh, Topology};
-use untangle::serve::{check_state, check_tag, decode_mesh, load_positions, FrameError, Limits};
+use untangle::gia::Analyzer;
+use untangle::mesh::{validate, Mesh, MeshError, Topology};
+use untangle::serve::{check_finite, check_state, check_tag, decode_mesh, FrameError, Limits};
 use untangle_proto::{MeshHeader, StateHeader, MAGIC, PROTOCOL_VERSION};
 
 struct Input<'a>(&'a [u8]);
@@ -145,20 +147,32 @@ fuzz_target!(|data: &[u8]| {
             if mesh.positions.len() != nv {
                 return; // `held` was made up, not the decoded mesh
             }
-            match load_positions(&flat, &mut mesh, false) {
-                Ok(()) => {
-                    for (p, c) in mesh.positions.iter().zip(flat.chunks_exact(3)) {
-                        assert_eq!(*p, [c[0] as f64, c[1] as f64, c[2] as f64]);
-                    }
+            // The daemon's two loads: the check of `serve --no-analysis`, and the analysis'.
+            let checked = check_finite(&flat);
+            let loaded = Analyzer::default().load_frame(&flat, &mut mesh, false);
+            let widened_exactly = |mesh: &Mesh| {
+                for (p, c) in mesh.positions.iter().zip(flat.chunks_exact(3)) {
+                    assert_eq!(*p, [c[0] as f64, c[1] as f64, c[2] as f64]);
+                }
+            };
+            match (checked, loaded) {
+                (Ok(()), Ok(())) => {
+                    widened_exactly(&mesh);
                     let _ = validate(&mesh);
                 }
-                Err(FrameError::NonFinite { index, .. }) => {
+                // A frame with collinear corners: still loaded in full, then refused.
+                (Ok(()), Err(MeshError::ZeroArea { .. })) => widened_exactly(&mesh),
+                (
+                    Err(FrameError::NonFinite { index, .. }),
+                    Err(MeshError::NonFinite { index: i, .. }),
+                ) => {
+                    assert_eq!(index, i, "both loads name the same first vertex");
                     assert!(flat[3 * index..3 * index + 3]
                         .iter()
                         .any(|x| !x.is_finite()));
                     assert!(flat[..3 * index].iter().all(|x| x.is_finite()));
                 }
-                Err(e) => panic!("load_positions failed with {e}"),
+                (c, l) => panic!("the loads disagree: {c:?} / {l:?}"),
             }
         }
         Err(e) => {

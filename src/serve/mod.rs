@@ -34,7 +34,7 @@ pub use logging::init_tracing;
 pub use process::{FrameOutput, FrameProcessor, GiaProcessor, NullProcessor};
 pub use settings::{Limits, ServeSettings, SettingsError};
 pub use shutdown::Shutdown;
-pub use validate_frame::{check_state, check_tag, decode_mesh, load_positions, FrameError};
+pub use validate_frame::{check_finite, check_state, check_tag, decode_mesh, FrameError};
 
 /// Why the daemon could not start or had to stop.
 #[derive(Debug, thiserror::Error)]

@@ -127,25 +127,6 @@ pub fn check_state(
     Ok(())
 }
 
-/// Coordinates per parallel work item of [`load_positions`] (48 KB read, 96 KB written).
-const LOAD_CHUNK: usize = 3 * 4096;
-
-/// Frames smaller than this are loaded on the calling thread even when `parallel` is asked for
-/// (waking a helper costs more than it saves).
-const PARALLEL_MIN_VERTICES: usize = 32_768;
-
-/// Widens `src` into `dst` (same length) exactly; true if any value is NaN or infinite. Runs
-/// over flat coordinates with no branch so that the compiler vectorises it (finite iff the
-/// exponent bits are not all ones).
-fn widen_checked(src: &[f32], dst: &mut [f64]) -> bool {
-    let mut bad = 0u32;
-    for (d, &x) in dst.iter_mut().zip(src) {
-        bad |= u32::from(x.to_bits() & 0x7f80_0000 == 0x7f80_0000);
-        *d = f64::from(x);
-    }
-    bad != 0
-}
-
 /// Checks that every position value is finite (without copying them): the first NaN or infinity
 /// is the error, named by its vertex.
 pub fn check_finite(flat: &[f32]) -> Result<(), FrameError> {
@@ -167,41 +148,6 @@ pub fn check_finite(flat: &[f32]) -> Result<(), FrameError> {
         }),
         None => Ok(()),
     }
-}
-
-/// Copies positions (`3 * n` floats) into `mesh.positions` (same length, reused), converting to
-/// f64 exactly and rejecting NaN and infinities: the load for a processor that needs the
-/// positions as f64 but keeps no incremental state (the GIA processor loads frames with
-/// `Analyzer::load_frame` instead, which also finds the vertices that moved).
-///
-/// It reads `12 n` bytes and writes `24 n`, bound by one core's memory bandwidth (`cargo bench
-/// --bench serve` prints it). With `parallel`, a large frame is split over the rayon pool.
-pub fn load_positions(flat: &[f32], mesh: &mut Mesh, parallel: bool) -> Result<(), FrameError> {
-    let parallel = parallel
-        && mesh.positions.len() >= PARALLEL_MIN_VERTICES
-        && rayon::current_num_threads() > 1;
-    let out = mesh.positions.as_flattened_mut();
-    debug_assert_eq!(flat.len(), out.len());
-    let bad = if parallel {
-        use rayon::prelude::*;
-        out.par_chunks_mut(LOAD_CHUNK)
-            .zip(flat.par_chunks(LOAD_CHUNK))
-            .map(|(d, s)| widen_checked(s, d))
-            .reduce(|| false, |a, b| a | b)
-    } else {
-        widen_checked(flat, out)
-    };
-    if bad {
-        // Only on the error path: find the first offender for the reason.
-        if let Some(i) = flat.iter().position(|x| !x.is_finite()) {
-            return Err(FrameError::NonFinite {
-                what: "position of vertex",
-                index: i / 3,
-                value: flat[i],
-            });
-        }
-    }
-    Ok(())
 }
 
 /// Checks a mesh header against the limits and the payload length (in `u32` words), then decodes
@@ -396,34 +342,6 @@ mod tests {
         assert!(e.to_string().contains("triangle 0"), "{e}");
     }
 
-    #[test]
-    fn a_large_frame_loads_the_same_in_parallel_and_names_the_first_bad_vertex() {
-        let n = PARALLEL_MIN_VERTICES + 1000;
-        let flat: Vec<f32> = (0..3 * n).map(|i| i as f32 * 0.25 - 7.0).collect();
-        let mut seq = Mesh {
-            positions: vec![[0.0; 3]; n],
-            ..Mesh::default()
-        };
-        let mut par = seq.clone();
-        load_positions(&flat, &mut seq, false).unwrap();
-        load_positions(&flat, &mut par, true).unwrap();
-        assert_eq!(seq.positions, par.positions);
-        assert_eq!(par.positions[n - 1][2], f64::from(flat[3 * n - 1]));
-        // Offenders in two different chunks: the first one is named.
-        let mut bad = flat.clone();
-        bad[3 * (n - 10) + 1] = f32::NAN;
-        bad[3 * 20_000 + 2] = f32::NEG_INFINITY;
-        let e = load_positions(&bad, &mut par, true).unwrap_err();
-        assert_eq!(
-            e,
-            FrameError::NonFinite {
-                what: "position of vertex",
-                index: 20_000,
-                value: f32::NEG_INFINITY
-            }
-        );
-    }
-
     proptest::proptest! {
         /// Any header and payload: an error or a mesh whose topology builds, never a panic.
         #[test]
@@ -466,12 +384,7 @@ mod tests {
             check_state(&h, 11, Some((3, 4))).unwrap_err().status(),
             Status::PayloadSizeMismatch
         );
-        let mut m = Mesh {
-            positions: vec![[0.0; 3]; 2],
-            ..Mesh::default()
-        };
-        let e =
-            load_positions(&[0.0, 1.0, 2.0, 3.0, f32::INFINITY, 5.0], &mut m, false).unwrap_err();
+        let e = check_finite(&[0.0, 1.0, 2.0, 3.0, f32::INFINITY, 5.0]).unwrap_err();
         assert_eq!(
             e,
             FrameError::NonFinite {
@@ -480,7 +393,18 @@ mod tests {
                 value: f32::INFINITY
             }
         );
-        load_positions(&[0.5, 1.0, 2.0, 3.0, 4.0, 5.0], &mut m, false).unwrap();
-        assert_eq!(m.positions[1], [3.0, 4.0, 5.0]);
+        // Offenders in two different blocks: the first one is named.
+        let mut bad: Vec<f32> = (0..3 * 40_000).map(|i| i as f32 * 0.25 - 7.0).collect();
+        check_finite(&bad).unwrap();
+        bad[3 * 39_990 + 1] = f32::NAN;
+        bad[3 * 20_000 + 2] = f32::NEG_INFINITY;
+        assert_eq!(
+            check_finite(&bad).unwrap_err(),
+            FrameError::NonFinite {
+                what: "position of vertex",
+                index: 20_000,
+                value: f32::NEG_INFINITY
+            }
+        );
     }
 }
