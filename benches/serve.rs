@@ -80,29 +80,27 @@ fn event_wakeup_us(rounds: usize) -> (f64, f64) {
     pct(v)
 }
 
-/// `(daemon_ns, load_ns)` of every "answered" event, in order.
-static DAEMON_NS: Mutex<Vec<(u64, u64)>> = Mutex::new(Vec::new());
+/// `daemon_ns` of every "answered" event, in order.
+static DAEMON_NS: Mutex<Vec<u64>> = Mutex::new(Vec::new());
 
-/// Catches the `daemon_ns` and `load_ns` fields of the daemon's "answered" events.
+/// Catches the `daemon_ns` field of the daemon's "answered" events.
 struct DaemonNs;
 
 impl<S: tracing::Subscriber> Layer<S> for DaemonNs {
     fn on_event(&self, event: &tracing::Event<'_>, _: tracing_subscriber::layer::Context<'_, S>) {
-        struct V(Option<u64>, u64);
+        struct V(Option<u64>);
         impl tracing::field::Visit for V {
             fn record_u64(&mut self, f: &tracing::field::Field, v: u64) {
-                match f.name() {
-                    "daemon_ns" => self.0 = Some(v),
-                    "load_ns" => self.1 = v,
-                    _ => {}
+                if f.name() == "daemon_ns" {
+                    self.0 = Some(v);
                 }
             }
             fn record_debug(&mut self, _: &tracing::field::Field, _: &dyn std::fmt::Debug) {}
         }
-        let mut v = V(None, 0);
+        let mut v = V(None);
         event.record(&mut v);
         if let Some(ns) = v.0 {
-            DAEMON_NS.lock().unwrap().push((ns, v.1));
+            DAEMON_NS.lock().unwrap().push(ns);
         }
     }
 }
@@ -238,7 +236,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     daemon.join().unwrap();
     let ns = std::mem::take(&mut *DAEMON_NS.lock().unwrap());
     assert_eq!(ns.len(), frames, "one answered event per frame");
-    for (&(ns, _), &a) in ns[5..].iter().zip(&analysis_ms) {
+    for (&ns, &a) in ns[5..].iter().zip(&analysis_ms) {
         daemon_us.push((ns as f64 * 1e-3 - a * 1e3).max(0.0));
     }
     Row {

@@ -303,13 +303,12 @@ impl Daemon<'_> {
                 self.last_frame = h.frame;
                 header.frames_skipped = self.counters.skipped;
                 let pairs = out.intersecting_pairs;
-                // The processor's load of the positions (part of its time).
-                let load_ns = (out.timings_ms[0] as f64 * 1e6) as u64;
                 publish_corrections(&self.ports, &mut self.writer, &header, Some(out), t0);
                 // Receive to notified: everything the daemon did for this frame, the processor's
-                // time included (the overhead benchmark reads these from this event).
+                // time included (the overhead benchmark reads it from this event; the processor's
+                // own times are in the header).
                 let daemon_ns = t0.elapsed().as_nanos() as u64;
-                debug!(pairs, daemon_ns, load_ns, "answered");
+                debug!(pairs, daemon_ns, "answered");
             }
             Err(e) => {
                 drop(sample);
