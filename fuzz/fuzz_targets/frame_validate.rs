@@ -74,6 +74,10 @@ fuzz_target!(|data: &[u8]| {
     h.uv_mode = u32::from(input.byte() % 3);
     let shape = input.byte();
     let small = shape & 1 == 0;
+    h.mass_mode = u32::from(input.byte() % 4);
+    h.mass = f32::from_bits(input.word(small));
+    h.dt = f32::from_bits(input.word(small));
+    h.thickness = f32::from_bits(input.word(small));
     // Usually a payload of the implied length (so decoding gets past the size check), sometimes
     // whatever the input has left.
     let len = match h.payload_words() {
@@ -82,7 +86,8 @@ fuzz_target!(|data: &[u8]| {
     };
     let words: Vec<u32> = (0..len).map(|_| input.word(small)).collect();
     let mut mesh = Mesh::default();
-    let decoded = decode_mesh(&h, &words, &limits, &mut mesh);
+    let mut physics = untangle::response::Physics::default();
+    let decoded = decode_mesh(&h, &words, &limits, &mut mesh, &mut physics);
     let _ = decoded.as_ref().map_err(|e| (e.status(), e.to_string()));
     let held = match decoded {
         Ok(()) => {

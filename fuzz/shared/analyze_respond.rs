@@ -19,7 +19,10 @@ use untangle::gia::{
     intersect_triangles, Analysis, Analyzer, GiaError, PathKind, Segment, Timings,
 };
 use untangle::mesh::{validate, Mesh, Topology};
-use untangle::response::{respond, Responder, ResponseSettings, BOUNDARY_PUSH, INSIDE, NEAR_PATH};
+use untangle::response::{
+    respond, Masses, Physics, Responder, ResponseSettings, BOUNDARY_PUSH, INSIDE, NEAR_PATH,
+    SETTLING,
+};
 
 /// Reads bytes one at a time; zeros once the input is exhausted.
 pub struct ByteReader<'a> {
@@ -163,6 +166,15 @@ pub fn run(data: &[u8]) -> Result<Outcome, String> {
         .map_err(|e| format!("response to its own analysis failed: {e}"))?
         .clone();
     check_response(&mesh, &resp)?;
+    // The same frame in physical units, with masses (some pinned) and a time step read from the
+    // input: the step bound and momentum must hold whatever they are.
+    let physics = physics_from_bytes(&mut r, mesh.vertex_count());
+    let phys = Responder::default()
+        .run_with(&mesh, &topo, &a, &settings, &physics)
+        .map_err(|e| format!("physical response failed: {e}"))?
+        .clone();
+    check_response(&mesh, &phys)?;
+    check_physical(&mesh, &topo, &phys, &physics, &settings)?;
     let outcome = Outcome {
         valid: true,
         pairs: a.intersecting_pairs.len(),
@@ -395,6 +407,80 @@ pub fn check_analysis(mesh: &Mesh, topo: &Topology, a: &Analysis) -> Result<(), 
     Ok(())
 }
 
+/// Masses (uniform or per vertex, a few pinned) and a time step from the input.
+fn physics_from_bytes(r: &mut ByteReader, nv: usize) -> Physics {
+    let dt = [5e-4, 2e-3, 1.0 / 120.0, 8e-3][(r.byte() % 4) as usize];
+    let scale = [1e-4, 1e-3, 1e-2, 1.0][(r.byte() % 4) as usize];
+    let masses = if r.byte() % 2 == 0 {
+        Masses::Uniform(scale)
+    } else {
+        let mut m: Vec<f64> = (0..nv)
+            .map(|_| match r.byte() % 8 {
+                0 => 0.0,
+                k => scale * k as f64,
+            })
+            .collect();
+        if m.iter().all(|&x| x == 0.0) {
+            m[0] = scale;
+        }
+        Masses::PerVertex(m)
+    };
+    Physics {
+        masses,
+        dt,
+        thickness: 0.0,
+    }
+}
+
+/// Physical units: no vertex moves more than the step bound of its local edge length, pinned
+/// vertices not at all, the three forms agree, and momentum sums to zero.
+fn check_physical(
+    mesh: &Mesh,
+    topo: &Topology,
+    resp: &untangle::response::Response,
+    physics: &Physics,
+    settings: &ResponseSettings,
+) -> Result<(), String> {
+    if !resp.physical {
+        return Err("masses and a time step were given, but the response is not physical".into());
+    }
+    let mut p = [0.0f64; 3];
+    let mut scale = 0.0f64;
+    for v in 0..mesh.vertex_count() {
+        let d = resp.displacements[v].map(f64::from);
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let edges = topo.vertex_edges(v as u32);
+        let h = edges
+            .iter()
+            .map(|&e| {
+                let [a, b] = topo.edges[e as usize];
+                let (x, y) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+                ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt()
+            })
+            .sum::<f64>()
+            / edges.len().max(1) as f64;
+        if len > settings.step_bound * h * (1.0 + 1e-6) {
+            return Err(format!(
+                "vertex {v} moves {len}, more than the step bound of {} x {h}",
+                settings.step_bound
+            ));
+        }
+        let m = physics.mass(v);
+        if m == 0.0 && len != 0.0 {
+            return Err(format!("pinned vertex {v} moves {len}"));
+        }
+        for k in 0..3 {
+            let vel = f64::from(resp.velocities[v][k]);
+            p[k] += m * vel;
+            scale += (m * vel).abs();
+        }
+    }
+    if p.iter().any(|x| x.abs() > 1e-5 * scale + 1e-12) {
+        return Err(format!("momentum {p:?} (total {scale}) is not zero"));
+    }
+    Ok(())
+}
+
 /// The response's promises: one entry per vertex, everything finite, forces summing to zero
 /// (momentum), flags only the documented bits.
 pub fn check_response(mesh: &Mesh, resp: &untangle::response::Response) -> Result<(), String> {
@@ -423,7 +509,7 @@ pub fn check_response(mesh: &Mesh, resp: &untangle::response::Response) -> Resul
     if resp.displacements.iter().flatten().any(|x| !x.is_finite()) {
         return Err("non-finite displacement".into());
     }
-    let known = INSIDE | NEAR_PATH | BOUNDARY_PUSH;
+    let known = INSIDE | NEAR_PATH | BOUNDARY_PUSH | SETTLING;
     if let Some(f) = resp.flags.iter().find(|&&f| f & !known != 0) {
         return Err(format!("undocumented flag bits {f:#x}"));
     }

@@ -26,7 +26,7 @@ pub mod services;
 /// `b"UNTG"` read as a little-endian `u32`: the first four bytes of every header.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"UNTG");
 /// The protocol version this crate speaks. A header with another version is rejected.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 /// `frame` of the corrections sample that answers a mesh (its acknowledgement or rejection).
 pub const MESH_ACK_FRAME: u64 = u64::MAX;
 /// Length of [`CorrectionsHeader::reason`].
@@ -42,6 +42,29 @@ pub mod uv_mode {
     /// A uv table of `uv_count` entries and three uv indices per triangle: seams are edges whose
     /// two triangles index different uvs at a shared vertex.
     pub const PER_CORNER: u32 = 1;
+}
+
+/// How the vertex masses of a mesh are given ([`MeshHeader::mass_mode`]).
+pub mod mass_mode {
+    /// No masses: the daemon answers in response units ([`super::units::RESPONSE`]).
+    pub const NONE: u32 = 0;
+    /// One mass for every vertex, in [`super::MeshHeader::mass`].
+    pub const UNIFORM: u32 = 1;
+    /// One mass per vertex: `vertex_count` IEEE-754 `f32` bit patterns after the uvs in the mesh
+    /// payload. `0` marks a pinned or kinematic vertex (never moved by a correction).
+    pub const PER_VERTEX: u32 = 2;
+}
+
+/// What the corrections of an answer are measured in ([`CorrectionsHeader::units`]).
+pub mod units {
+    /// Masses or the time step unknown: `force` is `stiffness x distance` capped at
+    /// `max_force` (response units), `velocity` is zero, `displacement` is the direct-separation
+    /// suggestion (world units).
+    pub const RESPONSE: u32 = 0;
+    /// Masses and time step known: `force` (mass unit x world unit / s^2) applied for one step,
+    /// `velocity` (world unit / s) and `displacement` (world unit) are the same correction in the
+    /// quantity each kind of integrator takes.
+    pub const PHYSICAL: u32 = 1;
 }
 
 /// Event ids. Each id is used on exactly one event service (named in its doc).
@@ -70,6 +93,10 @@ pub mod flags {
     pub const NEAR_PATH: u32 = 1 << 1;
     /// The vertex receives a boundary-push force (a BI/BI pair).
     pub const BOUNDARY_PUSH: u32 = 1 << 2;
+    /// The vertex belonged to a path that cleared a few frames ago: it is held apart from the
+    /// sheet it crossed (CCD stays off, a small separating push) until the two are a thickness
+    /// apart, so the cleared tangle does not snap back.
+    pub const SETTLING: u32 = 1 << 3;
     /// Whether `flags` asks for CCD to be switched off.
     pub fn ccd_off(flags: u32) -> bool {
         flags != 0
@@ -104,11 +131,13 @@ pub enum Status {
     AnalysisFailed = 10,
     /// The header's `uv_mode` is unknown.
     BadUvMode = 11,
+    /// A mass, the time step or the thickness is out of range, or `mass_mode` is unknown.
+    BadPhysics = 12,
 }
 
 impl Status {
     /// Every status, by code.
-    pub const ALL: [Status; 12] = [
+    pub const ALL: [Status; 13] = [
         Status::Ok,
         Status::BadMagic,
         Status::BadVersion,
@@ -121,6 +150,7 @@ impl Status {
         Status::InvalidMesh,
         Status::AnalysisFailed,
         Status::BadUvMode,
+        Status::BadPhysics,
     ];
 
     /// The status of wire code `code`, if known.
@@ -148,15 +178,16 @@ impl Status {
             Status::InvalidMesh => "invalid_mesh",
             Status::AnalysisFailed => "analysis_failed",
             Status::BadUvMode => "bad_uv_mode",
+            Status::BadPhysics => "bad_physics",
         }
     }
 }
 
-/// Header of a mesh sample on `untangle/S/mesh` (40 bytes).
+/// Header of a mesh sample on `untangle/S/mesh` (64 bytes).
 ///
 /// The payload is `[u32]`: `3 * triangle_count` vertex indices, then (per-corner uvs only)
 /// `3 * triangle_count` uv indices, then `2 * uv_count` uv coordinates as IEEE-754 `f32` bit
-/// patterns.
+/// patterns, then (per-vertex masses only) `vertex_count` masses as `f32` bit patterns.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[type_name("untangle::MeshHeader")]
 #[repr(C)]
@@ -172,10 +203,21 @@ pub struct MeshHeader {
     pub uv_count: u32,
     /// [`uv_mode::PER_VERTEX`] or [`uv_mode::PER_CORNER`].
     pub uv_mode: u32,
+    /// [`mass_mode::NONE`], [`mass_mode::UNIFORM`] or [`mass_mode::PER_VERTEX`].
+    pub mass_mode: u32,
+    /// The mass of every vertex with [`mass_mode::UNIFORM`] (the mesh's mass unit, > 0);
+    /// ignored otherwise.
+    pub mass: f32,
+    /// The simulator's time step in seconds (0: not given; a frame may give its own).
+    pub dt: f32,
+    /// The simulator's collision thickness in world units (0: not given).
+    pub thickness: f32,
+    /// Reserved, zero.
+    pub reserved: u64,
 }
 
 impl MeshHeader {
-    /// A header with magic and version set.
+    /// A header with magic and version set, and no masses, time step or thickness.
     pub fn new(
         generation: u64,
         vertex_count: u32,
@@ -192,6 +234,11 @@ impl MeshHeader {
             triangle_count,
             uv_count,
             uv_mode,
+            mass_mode: mass_mode::NONE,
+            mass: 0.0,
+            dt: 0.0,
+            thickness: 0.0,
+            reserved: 0,
         }
     }
 
@@ -204,12 +251,20 @@ impl MeshHeader {
             uv_mode::PER_CORNER => tri_words,
             _ => return None,
         };
+        let mass_words = match self.mass_mode {
+            mass_mode::NONE | mass_mode::UNIFORM => 0,
+            mass_mode::PER_VERTEX => self.vertex_count as usize,
+            _ => return None,
+        };
         let uv_words = (self.uv_count as usize).checked_mul(2)?;
-        tri_words.checked_add(corner_words)?.checked_add(uv_words)
+        tri_words
+            .checked_add(corner_words)?
+            .checked_add(uv_words)?
+            .checked_add(mass_words)
     }
 }
 
-/// Header of a state sample on `untangle/S/state` (40 bytes). The payload is `[f32]` of length
+/// Header of a state sample on `untangle/S/state` (48 bytes). The payload is `[f32]` of length
 /// `3 * vertex_count`: x, y, z of each vertex.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[type_name("untangle::StateHeader")]
@@ -228,6 +283,11 @@ pub struct StateHeader {
     pub sequence: u32,
     /// The client's clock when it published (any epoch); echoed in the corrections.
     pub client_time_ns: u64,
+    /// The time step in seconds that follows these positions (0: the mesh's
+    /// [`MeshHeader::dt`]).
+    pub dt: f32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }
 
 impl StateHeader {
@@ -247,18 +307,24 @@ impl StateHeader {
             vertex_count,
             sequence,
             client_time_ns,
+            dt: 0.0,
+            reserved: 0,
         }
     }
 }
 
-/// The correction of one vertex (28 bytes), element of the corrections payload.
+/// The correction of one vertex (40 bytes), element of the corrections payload. With
+/// [`units::PHYSICAL`] the three vectors are one correction: `force = mass * velocity / dt`,
+/// `displacement = velocity * dt`; a simulator applies the one its integrator takes, once.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 #[type_name("untangle::VertexCorrection")]
 #[repr(C)]
 pub struct VertexCorrection {
-    /// Force to apply to the vertex this step (simulation units).
+    /// Force to add to the vertex for this one step.
     pub force: [f32; 3],
-    /// Suggested position change (for position-based simulators), world units.
+    /// Velocity change to add this step (zero with [`units::RESPONSE`]).
+    pub velocity: [f32; 3],
+    /// Position change to add this step (world units).
     pub displacement: [f32; 3],
     /// Bits of [`flags`].
     pub flags: u32,
@@ -299,8 +365,24 @@ pub struct CorrectionsHeader {
     pub timings_ms: [f32; 8],
     /// Why the status is not ok: UTF-8, `reason_len` bytes, zero padded.
     pub reason: [u8; REASON_LEN],
+    /// [`units::RESPONSE`] or [`units::PHYSICAL`]: what the corrections are measured in.
+    pub units: u32,
+    /// The time step (seconds) the corrections were computed for (0 with [`units::RESPONSE`]).
+    pub dt: f32,
+    /// Paths of this frame that continue a path of an earlier frame.
+    pub tracked_paths: u32,
+    /// Paths that are smaller than when last seen.
+    pub shrinking_paths: u32,
+    /// Paths that are not smaller than when last seen (their gain rises).
+    pub stalled_paths: u32,
+    /// Frames the oldest path of this frame has lived.
+    pub oldest_path_frames: u32,
+    /// Vertices of cleared paths still held apart (flags and a separating push).
+    pub settling_vertices: u32,
+    /// The largest correction of this answer, in local edge lengths (the step bound caps it).
+    pub max_step: f32,
     /// Reserved, zero.
-    pub reserved: [u64; 12],
+    pub reserved: [u64; 8],
 }
 
 impl Default for CorrectionsHeader {
@@ -321,7 +403,15 @@ impl Default for CorrectionsHeader {
             frames_skipped: 0,
             timings_ms: [0.0; 8],
             reason: [0; REASON_LEN],
-            reserved: [0; 12],
+            units: units::RESPONSE,
+            dt: 0.0,
+            tracked_paths: 0,
+            shrinking_paths: 0,
+            stalled_paths: 0,
+            oldest_path_frames: 0,
+            settling_vertices: 0,
+            max_step: 0.0,
+            reserved: [0; 8],
         }
     }
 }
@@ -437,9 +527,17 @@ mod tests {
 
     #[test]
     fn layouts_match_protocol_md() {
-        assert_eq!(size_of::<MeshHeader>(), 40);
-        assert_eq!(size_of::<StateHeader>(), 40);
-        assert_eq!(size_of::<VertexCorrection>(), 28);
+        assert_eq!(size_of::<MeshHeader>(), 64);
+        assert_eq!(std::mem::offset_of!(MeshHeader, mass_mode), 40);
+        assert_eq!(std::mem::offset_of!(MeshHeader, thickness), 52);
+        assert_eq!(size_of::<StateHeader>(), 48);
+        assert_eq!(std::mem::offset_of!(StateHeader, dt), 40);
+        assert_eq!(size_of::<VertexCorrection>(), 40);
+        assert_eq!(std::mem::offset_of!(VertexCorrection, velocity), 12);
+        assert_eq!(std::mem::offset_of!(VertexCorrection, flags), 36);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, units), 256);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, max_step), 284);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, reserved), 288);
         assert_eq!(align_of::<VertexCorrection>(), 4);
         assert_eq!(size_of::<CorrectionsHeader>(), 352);
         assert_eq!(size_of::<Stats>(), 96);
@@ -480,6 +578,13 @@ mod tests {
         let h = MeshHeader::new(1, 4, 2, 6, uv_mode::PER_CORNER);
         assert_eq!(h.payload_words(), Some(12 + 12));
         let h = MeshHeader::new(1, 4, 2, 6, 7);
+        assert_eq!(h.payload_words(), None);
+        let mut h = MeshHeader::new(1, 4, 2, 4, uv_mode::PER_VERTEX);
+        h.mass_mode = mass_mode::PER_VERTEX;
+        assert_eq!(h.payload_words(), Some(6 + 8 + 4));
+        h.mass_mode = mass_mode::UNIFORM;
+        assert_eq!(h.payload_words(), Some(6 + 8));
+        h.mass_mode = 3;
         assert_eq!(h.payload_words(), None);
     }
 }

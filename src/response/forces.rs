@@ -12,6 +12,7 @@
 //! point's displacement is spread to the corners as the least-norm corner displacements that
 //! move the point that far.
 
+use super::correct::{Corners, Pull};
 use super::{
     geom, sampling::SplitMix64, Location, RbfFit, ResponseSettings, Target, Touched, UvLocator,
 };
@@ -33,15 +34,17 @@ pub fn penalty_force(x: [f64; 3], p: [f64; 3], stiffness: f64, max_force: f64) -
 /// `overshoot` mean edge lengths of that triangle past the partner surface, along the triangle's
 /// normal on the side away from `x` (so the force's fixed point is past contact, not at it).
 /// `p` itself when `overshoot` is 0 or the side is undecided (`x` exactly in the triangle's
-/// plane, or a degenerate triangle).
+/// plane, or a degenerate triangle). With `at_least > 0` (a collision thickness, world units) the
+/// aim is at least that far past the surface.
 pub(crate) fn aim_past(
     mesh: &Mesh,
     at: &Location,
     x: [f64; 3],
     p: [f64; 3],
     overshoot: f64,
+    at_least: f64,
 ) -> [f64; 3] {
-    if overshoot <= 0.0 {
+    if overshoot <= 0.0 && at_least <= 0.0 {
         return p;
     }
     let [a, b, c] = mesh.triangle_points(at.tri as usize);
@@ -58,7 +61,7 @@ pub(crate) fn aim_past(
     if !(nl > 0.0 && nl.is_finite() && s != 0.0 && s.is_finite()) {
         return p;
     }
-    let m = s.signum() * overshoot * h / nl;
+    let m = s.signum() * (overshoot * h).max(at_least) / nl;
     [p[0] + m * n[0], p[1] + m * n[1], p[2] + m * n[2]]
 }
 
@@ -69,6 +72,8 @@ pub(crate) struct Accum<'a> {
     /// Direct-separation displacement sums and counts (see [`super::displace`]).
     pub(crate) dsum: &'a mut [[f64; 3]],
     pub(crate) dcount: &'a mut [u32],
+    /// The pulls of sample points, for corrections in physical units (see [`super::correct`]).
+    pub(crate) pulls: &'a mut Vec<Pull>,
 }
 
 #[inline]
@@ -99,7 +104,7 @@ pub(crate) fn apply_target_forces(
 ) {
     for t in targets {
         let x = mesh.positions[t.vertex as usize];
-        let aim = aim_past(mesh, &t.at, x, t.world, settings.overshoot);
+        let aim = aim_past(mesh, &t.at, x, t.world, settings.overshoot, 0.0);
         let f = penalty_force(x, aim, settings.stiffness, settings.max_force);
         add(acc, t.vertex, f, 1.0);
         add_on_tri(acc, mesh, t.at.tri, t.at.bary, [-f[0], -f[1], -f[2]]);
@@ -162,8 +167,14 @@ pub(crate) fn apply_sample_forces(
             };
             let x = geom::blend3(&mesh.triangle_points(t as usize), w);
             let p = UvLocator::world(mesh, &at);
-            let aim = aim_past(mesh, &at, x, p, settings.overshoot);
+            let aim = aim_past(mesh, &at, x, p, settings.overshoot, 0.0);
             let f = penalty_force(x, aim, settings.stiffness, settings.max_force);
+            acc.pulls.push(Pull {
+                a: Corners::on_triangle(mesh, t, w),
+                b: Corners::of_location(mesh, &at),
+                goal: geom::sub3(aim, x),
+                path: path.id as u32,
+            });
             add_on_tri(acc, mesh, t, w, f);
             add_on_tri(acc, mesh, at.tri, at.bary, [-f[0], -f[1], -f[2]]);
             // Direct separation of the sample point: the least-norm corner displacements
@@ -215,18 +226,21 @@ mod tests {
             (1.7, 1.0 - 0.8 * h),
         ] {
             let x = [0.1, 0.2, x_z];
-            let aim = aim_past(&mesh, &at, x, p, 0.8);
+            let aim = aim_past(&mesh, &at, x, p, 0.8, 0.0);
             assert!((aim[2] - aim_z).abs() < 1e-12, "{x:?}: {aim:?}");
             assert_eq!([aim[0], aim[1]], [p[0], p[1]]);
-            assert_eq!(aim_past(&mesh, &at, x, p, 0.0), p);
+            assert_eq!(aim_past(&mesh, &at, x, p, 0.0, 0.0), p);
+            // A thickness larger than the overshoot sets the distance past the surface.
+            let far = aim_past(&mesh, &at, x, p, 0.8, 3.0);
+            assert!(((far[2] - 1.0).abs() - 3.0).abs() < 1e-12, "{far:?}");
         }
         // Undecided side (the point in the partner's plane): the target itself.
-        assert_eq!(aim_past(&mesh, &at, [0.1, 0.2, 1.0], p, 0.8), p);
+        assert_eq!(aim_past(&mesh, &at, [0.1, 0.2, 1.0], p, 0.8, 0.0), p);
         // The root cause this fixes: as a point reaches its target, eq. 4 toward the target
         // itself vanishes; toward the aim past it, it stays `stiffness * overshoot * h`.
         let x = [p[0], p[1], 1.0 - 1e-9];
         assert!(penalty_force(x, p, 100.0, 10.0)[2] < 1e-6);
-        let f = penalty_force(x, aim_past(&mesh, &at, x, p, 0.8), 100.0, 1e9);
+        let f = penalty_force(x, aim_past(&mesh, &at, x, p, 0.8, 0.0), 100.0, 1e9);
         assert!((f[2] - 100.0 * 0.8 * h).abs() < 1e-6, "{f:?}");
     }
 }

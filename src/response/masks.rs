@@ -18,11 +18,14 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// The vertex is in an inside region (the wrong-side cloth).
-pub const INSIDE: u32 = 1;
+pub const INSIDE: u32 = untangle_proto::flags::INSIDE;
 /// The vertex is in the band around the intersection lines.
-pub const NEAR_PATH: u32 = 2;
+pub const NEAR_PATH: u32 = untangle_proto::flags::NEAR_PATH;
 /// The vertex receives a boundary-push force (a BI/BI pair).
-pub const BOUNDARY_PUSH: u32 = 4;
+pub const BOUNDARY_PUSH: u32 = untangle_proto::flags::BOUNDARY_PUSH;
+/// The vertex belonged to a path that cleared in the last frames and is held apart from the
+/// sheet it crossed (physical units only, see `track`).
+pub const SETTLING: u32 = untangle_proto::flags::SETTLING;
 
 /// Scratch for the band's ring search and metric search, reused between frames.
 #[derive(Clone, Debug, Default)]

@@ -12,6 +12,10 @@
 //! - `masks`: the CCD-disable mask (below).
 //! - `displace`: the direct-separation displacements ([`Response::displacements`]).
 //! - `respond`: the whole response with reusable buffers ([`Responder`], [`respond()`]).
+//! - `physics`: what a simulator declares of itself (masses, time step, thickness: [`Physics`]).
+//! - `correct`: corrections in physical units, bounded and momentum-conserving by construction.
+//! - `track`: the closed loop: paths followed across frames, per-path gains, cleared paths held
+//!   apart ([`PathTrack`]).
 //!
 //! Gains live in [`ResponseSettings`].
 //!
@@ -26,28 +30,35 @@
 //! | `1` | [`INSIDE`] | every inside vertex of any path (the wrong-side cloth) |
 //! | `2` | [`NEAR_PATH`] | the band around the intersection lines: the vertices of every intersecting triangle, grown by [`ResponseSettings::band_rings`] edge rings and by [`ResponseSettings::band_width`] world units along edges |
 //! | `4` | [`BOUNDARY_PUSH`] | every vertex receiving a BI/BI boundary-push force (both sides) |
+//! | `8` | [`SETTLING`] | vertices of a path that cleared in the last frames, held apart (physical units only) |
 //!
 //! Other bits are reserved and always zero.
 
 pub(crate) mod boundary_push;
+pub(crate) mod correct;
 pub(crate) mod displace;
 pub(crate) mod forces;
 pub(crate) mod geom;
 pub(crate) mod masks;
+pub(crate) mod physics;
 pub(crate) mod rbf;
 pub(crate) mod respond;
 pub(crate) mod sampling;
 pub(crate) mod settings;
 pub(crate) mod targets;
+pub(crate) mod track;
 
 #[cfg(test)]
 pub(crate) mod test_meshes;
 
 pub use boundary_push::{boundary_force, BoundaryField};
+pub use correct::CouplingReport;
 pub use forces::penalty_force;
-pub use masks::{BOUNDARY_PUSH, INSIDE, NEAR_PATH};
+pub use masks::{BOUNDARY_PUSH, INSIDE, NEAR_PATH, SETTLING};
+pub use physics::{check_dt, Masses, Physics, PhysicsError};
 pub use rbf::{RbfError, RbfFit};
 pub(crate) use respond::Touched;
 pub use respond::{respond, PathIssue, Responder, Response, ResponseError, ResponseTimings};
 pub use settings::{ResponseSettings, SettingsError};
 pub use targets::{Location, Target, UvLocator};
+pub use track::PathTrack;

@@ -1,9 +1,11 @@
 //! The whole response of one frame: correspondences, targets, forces, boundary push,
 //! displacements and masks, with every buffer kept in a [`Responder`] between frames.
 
+use super::correct::{Corners, Corrector, CouplingReport, Outputs, Pull};
+use super::track::PathTrack;
 use super::{
-    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, RbfError, RbfFit,
-    ResponseSettings, Target, UvLocator, BOUNDARY_PUSH,
+    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, RbfError, RbfFit,
+    ResponseSettings, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
 };
 use crate::gia::{Analysis, Path, PathKind};
 use crate::mesh::{Mesh, Topology};
@@ -54,9 +56,14 @@ pub enum ResponseError {
 /// The response of one frame. All per-vertex vectors have one entry per mesh vertex.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Response {
-    /// Correction force per vertex (force units, see [`ResponseSettings`]); sums to zero.
+    /// Correction force per vertex; sums to zero. In physical units (masses and a time step
+    /// known, [`Response::physical`]) a force for one step; otherwise response units
+    /// (`stiffness` times a distance, see [`ResponseSettings`]).
     pub forces: Vec<[f32; 3]>,
-    /// Direct-separation displacement per vertex (world units); zero outside inside regions.
+    /// The same correction as a velocity change (world units / s); zero in response units.
+    pub velocities: Vec<[f32; 3]>,
+    /// The same correction as a position change for this step (world units). In response
+    /// units the direct-separation displacement, zero outside inside regions.
     pub displacements: Vec<[f32; 3]>,
     /// CCD-disable flags per vertex ([`super::INSIDE`], [`super::NEAR_PATH`],
     /// [`BOUNDARY_PUSH`]); nonzero means "switch CCD off here".
@@ -69,6 +76,10 @@ pub struct Response {
     pub pushed_paths: usize,
     /// Paths that were skipped, with the reason.
     pub issues: Vec<PathIssue>,
+    /// Whether the corrections are in physical units.
+    pub physical: bool,
+    /// The closed loop's numbers (physical units only).
+    pub coupling: CouplingReport,
     pub timings: ResponseTimings,
 }
 
@@ -91,6 +102,9 @@ pub struct Responder {
     vb: Vec<u32>,
     band: masks::BandScratch,
     touched: Touched,
+    pulls: Vec<Pull>,
+    held: Vec<u32>,
+    corrector: Corrector,
     response: Response,
 }
 
@@ -143,6 +157,7 @@ impl Responder {
     /// Call it when a mesh's uvs change without its counts changing.
     pub fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology) {
         let _ = topo;
+        self.corrector.reset();
         self.vertex_uvs = mesh.vertex_uvs();
         self.locator = UvLocator::build(mesh);
         self.field = None;
@@ -160,6 +175,18 @@ impl Responder {
         &self.touched.list
     }
 
+    /// How each path of the last frame relates to earlier frames (physical units only: the
+    /// closed loop follows paths only when it has masses and a time step).
+    pub fn path_tracks(&self) -> &[PathTrack] {
+        &self.corrector.tracker.current
+    }
+
+    /// Whether a cleared path is still held apart: the next frame has corrections even if it
+    /// has no path.
+    pub fn is_settling(&self) -> bool {
+        self.corrector.tracker.is_settling()
+    }
+
     /// The last frame's response.
     pub fn response(&self) -> &Response {
         &self.response
@@ -170,13 +197,28 @@ impl Responder {
         std::mem::take(&mut self.response)
     }
 
-    /// Computes the response to `analysis` (an analysis of `mesh`, with topology `topo`).
+    /// Computes the response to `analysis` (an analysis of `mesh`, with topology `topo`), in
+    /// response units.
     pub fn run(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
         analysis: &Analysis,
         settings: &ResponseSettings,
+    ) -> Result<&Response, ResponseError> {
+        self.run_with(mesh, topo, analysis, settings, &Physics::default())
+    }
+
+    /// Computes the response to `analysis` for a simulator with `physics`: in physical units
+    /// when it declares masses and a time step ([`Physics::is_physical`]), with the closed loop
+    /// of [`super::track`] across the frames of one responder; else as [`Responder::run`].
+    pub fn run_with(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        analysis: &Analysis,
+        settings: &ResponseSettings,
+        physics: &Physics,
     ) -> Result<&Response, ResponseError> {
         let t0 = Instant::now();
         let (nv, nt) = (mesh.vertex_count(), mesh.triangle_count());
@@ -197,12 +239,14 @@ impl Responder {
         out.samples = 0;
         out.pushed_paths = 0;
         if out.forces.len() != nv
+            || out.velocities.len() != nv
             || out.displacements.len() != nv
             || out.flags.len() != nv
             || self.acc.len() != nv
             || self.touched.seen.len() != nv
         {
             reset(&mut out.forces, nv, [0.0; 3]);
+            reset(&mut out.velocities, nv, [0.0; 3]);
             reset(&mut out.displacements, nv, [0.0; 3]);
             reset(&mut out.flags, nv, 0);
             reset(&mut self.acc, nv, [0.0; 3]);
@@ -214,6 +258,7 @@ impl Responder {
             for &v in &self.touched.list {
                 let v = v as usize;
                 out.forces[v] = [0.0; 3];
+                out.velocities[v] = [0.0; 3];
                 out.displacements[v] = [0.0; 3];
                 out.flags[v] = 0;
                 self.acc[v] = [0.0; 3];
@@ -224,6 +269,7 @@ impl Responder {
             self.touched.list.clear();
         }
         self.targets.clear();
+        self.pulls.clear();
 
         // Correspondence and targets, one path per task (paths are independent); then the
         // sample-point forces of vertex-free regions.
@@ -283,6 +329,7 @@ impl Responder {
                             touched: &mut self.touched,
                             dsum: &mut self.dsum,
                             dcount: &mut self.dcount,
+                            pulls: &mut self.pulls,
                         },
                         mesh,
                         topo,
@@ -311,6 +358,7 @@ impl Responder {
                 touched: &mut self.touched,
                 dsum: &mut self.dsum,
                 dcount: &mut self.dcount,
+                pulls: &mut self.pulls,
             },
             mesh,
             &self.targets,
@@ -357,6 +405,25 @@ impl Responder {
                 continue;
             }
             let back = -(self.va.len() as f64) / self.vb.len() as f64;
+            // In physical units each pushed vertex of this side pulls against one of the other
+            // side's, at the step bound (the gain and the bound scale it).
+            let fl = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+            if fl > 0.0 && fl.is_finite() {
+                let [ta, tb, tc] = mesh.triangle_points(path.segment_tris[0] as usize);
+                let h = (crate::response::geom::norm3(crate::response::geom::sub3(tb, ta))
+                    + crate::response::geom::norm3(crate::response::geom::sub3(tc, tb))
+                    + crate::response::geom::norm3(crate::response::geom::sub3(ta, tc)))
+                    / 3.0;
+                let step = settings.step_bound * h / fl;
+                for (i, &v) in self.va.iter().enumerate() {
+                    self.pulls.push(Pull {
+                        a: Corners::vertex(v),
+                        b: Corners::vertex(self.vb[i % self.vb.len()]),
+                        goal: f.map(|x| x * step),
+                        path: path.id as u32,
+                    });
+                }
+            }
             for &v in &self.va {
                 self.touched.touch(v);
                 let a = &mut self.acc[v as usize];
@@ -381,6 +448,13 @@ impl Responder {
         }
         let t3 = Instant::now();
 
+        out.physical = physics.is_physical();
+        out.coupling = CouplingReport::default();
+        if out.physical {
+            self.physical(mesh, topo, analysis, settings, physics);
+        }
+        let out = &mut self.response;
+
         // CCD-disable mask.
         masks::mark_inside(analysis, &mut out.flags, &mut self.touched);
         masks::mark_band(
@@ -402,6 +476,103 @@ impl Responder {
             total: ms(t0, t4),
         };
         Ok(&self.response)
+    }
+}
+
+impl Responder {
+    /// Corrections in physical units: the response-unit forces and displacements of this frame
+    /// are replaced by the solve of its pulls (see [`super::correct`]), with the gains of the
+    /// closed loop and the settling pulls of cleared paths.
+    fn physical(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        analysis: &Analysis,
+        settings: &ResponseSettings,
+        physics: &Physics,
+    ) {
+        let out = &mut self.response;
+        for &v in &self.touched.list {
+            let v = v as usize;
+            out.forces[v] = [0.0; 3];
+            out.displacements[v] = [0.0; 3];
+        }
+        // Vertex targets become pulls against the partner point, aimed past the surface by the
+        // overshoot or the simulator's thickness, whichever is more.
+        for t in &self.targets {
+            let x = mesh.positions[t.vertex as usize];
+            let aim = forces::aim_past(
+                mesh,
+                &t.at,
+                x,
+                t.world,
+                settings.overshoot,
+                physics.thickness,
+            );
+            self.pulls.push(Pull {
+                a: Corners::vertex(t.vertex),
+                b: Corners::of_location(mesh, &t.at),
+                goal: crate::response::geom::sub3(aim, x),
+                path: t.path,
+            });
+        }
+        let tracker = &mut self.corrector.tracker;
+        tracker.update(analysis, &self.targets, settings);
+        for p in &mut self.pulls {
+            let g = tracker.gain(p.path);
+            p.goal = p.goal.map(|x| x * g);
+        }
+        self.held.clear();
+        let flags = &out.flags;
+        let inside = |v: u32| {
+            flags
+                .get(v as usize)
+                .is_some_and(|&f| f & super::INSIDE != 0)
+        };
+        // (INSIDE is marked after this; a vertex inside a live path is one of its targets.)
+        let live: rustc_hash::FxHashSet<u32> = self.targets.iter().map(|t| t.vertex).collect();
+        tracker.settle_pulls(
+            mesh,
+            physics.thickness,
+            settings,
+            |v| live.contains(&v) || inside(v),
+            &mut self.pulls,
+            &mut self.held,
+        );
+        let mut report = CouplingReport::default();
+        for t in &tracker.current {
+            if t.tracked {
+                report.tracked_paths += 1;
+                if t.shrinking {
+                    report.shrinking_paths += 1;
+                } else {
+                    report.stalled_paths += 1;
+                }
+            }
+            report.oldest_path_frames = report.oldest_path_frames.max(t.age);
+        }
+        let max_step = self.corrector.solve(
+            mesh,
+            topo,
+            &self.pulls,
+            physics,
+            settings,
+            &mut self.touched,
+            &mut Outputs {
+                forces: &mut out.forces,
+                velocities: &mut out.velocities,
+                displacements: &mut out.displacements,
+            },
+        );
+        self.held.sort_unstable();
+        self.held.dedup();
+        for &v in &self.held {
+            self.touched.touch(v);
+            out.flags[v as usize] |= SETTLING;
+        }
+        report.settling_vertices = self.held.len() as u32;
+        report.max_step = max_step as f32;
+        out.coupling = report;
     }
 }
 

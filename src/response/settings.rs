@@ -4,9 +4,12 @@
 //! # Units
 //! - *world units*: whatever the mesh positions are in (metres for most simulators).
 //! - *uv units*: the parameter domain's units (the `vt` coordinates of an OBJ).
-//! - *force units*: world units times the simulator's mass and time scale. The response only
-//!   promises that a force is `stiffness` times a world distance, capped at `max_force`; the
-//!   simulator multiplies by its own time step and inverse mass.
+//! - *response units* (a simulator that declared no masses or time step): a force is `stiffness`
+//!   times a world distance, capped at `max_force`; the simulator scales it by its own time step
+//!   and inverse mass.
+//! - *physical units* (masses and a time step declared, [`super::Physics`]): the correction is
+//!   a move of each vertex for one step, at most `step_bound` local edge lengths, given as a
+//!   force, a velocity change and a position change; `stiffness` and `max_force` do not enter.
 
 use serde::{Deserialize, Serialize};
 
@@ -84,6 +87,25 @@ pub struct ResponseSettings {
     /// input's edge lengths describe the tangled shape, so relaxing the corrected vertices fully
     /// would pull them back.
     pub moved_mobility: f64,
+    /// Physical units: no correction moves a vertex more than this many of its local edge
+    /// lengths (the mean length of its edges) in one step, whatever the masses and the time step.
+    pub step_bound: f64,
+    /// Physical units: the share of its remaining distance a new path asks its points to move
+    /// in one step (within the step bound).
+    pub gain: f64,
+    /// Physical units: a path not smaller than when last seen has its gain multiplied by this.
+    pub gain_rise: f64,
+    /// Physical units: a path smaller than when last seen has its gain multiplied by this.
+    pub gain_fall: f64,
+    /// Physical units: the gains stay within `gain_min..=gain_max`.
+    pub gain_min: f64,
+    /// Physical units: see `gain_min`.
+    pub gain_max: f64,
+    /// Physical units: frames a cleared path's vertices are held apart at most.
+    pub settle_frames: u32,
+    /// Physical units: the separation (in local edge lengths) a cleared path's vertices are held
+    /// apart to when the simulator declared no thickness.
+    pub settle_gap: f64,
     /// `untangle resolve`: after this many iterations without fewer intersecting pairs, the
     /// corrected vertices are pinned during relaxation (`moved_mobility` 0).
     pub stall_iterations: usize,
@@ -146,6 +168,14 @@ impl Default for ResponseSettings {
             relax_iterations: 20,
             far_mobility: 0.05,
             moved_mobility: 0.03,
+            step_bound: 0.25,
+            gain: 0.5,
+            gain_rise: 1.25,
+            gain_fall: 0.9,
+            gain_min: 0.1,
+            gain_max: 1.0,
+            settle_frames: 30,
+            settle_gap: 0.1,
             stall_iterations: 8,
             polish_rounds: 12,
             relax_rings: 8,
@@ -225,6 +255,34 @@ impl ResponseSettings {
         nonneg("force_step", self.force_step)?;
         nonneg("contact_step", self.contact_step)?;
         nonneg("snap_back", self.snap_back)?;
+        nonneg("settle_gap", self.settle_gap)?;
+        for (field, x) in [
+            ("step_bound", self.step_bound),
+            ("gain", self.gain),
+            ("gain_rise", self.gain_rise),
+            ("gain_fall", self.gain_fall),
+            ("gain_min", self.gain_min),
+            ("gain_max", self.gain_max),
+        ] {
+            if !(x.is_finite() && x > 0.0) {
+                return Err(SettingsError::Range {
+                    field,
+                    why: "must be a finite number > 0",
+                });
+            }
+        }
+        if self.gain_min > self.gain_max {
+            return Err(SettingsError::Range {
+                field: "gain_max",
+                why: "must be at least gain_min",
+            });
+        }
+        if self.step_bound > 1.0 {
+            return Err(SettingsError::Range {
+                field: "step_bound",
+                why: "must be at most 1 (a vertex moving more than an edge length a step tunnels)",
+            });
+        }
         if !(self.center_spacing.is_finite() && self.center_spacing > 0.0) {
             return Err(SettingsError::Range {
                 field: "center_spacing",

@@ -218,8 +218,14 @@ impl Daemon<'_> {
                         vertices = state.mesh.vertex_count(),
                         triangles = state.mesh.triangle_count(),
                         components = state.topo.component_count,
+                        physical = state.physics.is_physical(),
+                        dt = state.physics.dt,
+                        thickness = state.physics.thickness,
                         "mesh accepted"
                     );
+                    if !state.physics.is_physical() {
+                        info!("no masses or no time step declared: corrections in response units (stiffness x distance); declare them for physical units");
+                    }
                     self.held = Some(state);
                     self.last_seen = None;
                     (Status::Ok, String::new())
@@ -280,6 +286,7 @@ impl Daemon<'_> {
                     got: h.generation,
                     have: None,
                 })?;
+                self.processor.set_frame_dt(h.dt as f64);
                 self.processor
                     .process(sample.payload(), &mut state.mesh, &state.topo)
             });
@@ -299,6 +306,19 @@ impl Daemon<'_> {
                     out.flags.iter().filter(|&&f| f != 0).count()
                 } as u32;
                 header.timings_ms[..7].copy_from_slice(&out.timings_ms);
+                header.units = if out.physical {
+                    untangle_proto::units::PHYSICAL
+                } else {
+                    untangle_proto::units::RESPONSE
+                };
+                header.dt = out.dt as f32;
+                let c = &out.coupling;
+                header.tracked_paths = c.tracked_paths;
+                header.shrinking_paths = c.shrinking_paths;
+                header.stalled_paths = c.stalled_paths;
+                header.oldest_path_frames = c.oldest_path_frames;
+                header.settling_vertices = c.settling_vertices;
+                header.max_step = c.max_step;
                 self.counters.answered += 1;
                 self.last_frame = h.frame;
                 header.frames_skipped = self.counters.skipped;

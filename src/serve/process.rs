@@ -10,7 +10,7 @@
 use super::validate_frame::{check_finite, FrameError};
 use crate::gia::{Analysis, Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
-use crate::response::{Responder, ResponseSettings};
+use crate::response::{CouplingReport, Physics, Responder, ResponseSettings};
 use std::time::Instant;
 
 /// What the engine computed for one frame. Buffers are reused between frames.
@@ -18,6 +18,8 @@ use std::time::Instant;
 pub struct FrameOutput {
     /// Force per vertex.
     pub forces: Vec<[f32; 3]>,
+    /// Velocity change per vertex (physical units; zero otherwise).
+    pub velocities: Vec<[f32; 3]>,
     /// Displacement per vertex.
     pub displacements: Vec<[f32; 3]>,
     /// Flag bits per vertex (`untangle_proto::flags`).
@@ -37,6 +39,12 @@ pub struct FrameOutput {
     pub touched: Vec<u32>,
     /// Whether `touched` is complete.
     pub sparse: bool,
+    /// Whether the corrections are in physical units (`untangle_proto::units::PHYSICAL`).
+    pub physical: bool,
+    /// The time step the corrections are for (0 in response units).
+    pub dt: f64,
+    /// The closed loop's numbers (physical units).
+    pub coupling: CouplingReport,
 }
 
 impl FrameOutput {
@@ -44,6 +52,8 @@ impl FrameOutput {
     pub fn reset(&mut self, n: usize) {
         self.forces.clear();
         self.forces.resize(n, [0.0; 3]);
+        self.velocities.clear();
+        self.velocities.resize(n, [0.0; 3]);
         self.displacements.clear();
         self.displacements.resize(n, [0.0; 3]);
         self.flags.clear();
@@ -58,6 +68,7 @@ impl FrameOutput {
     pub fn reset_touched(&mut self, n: usize) {
         if !self.sparse
             || self.forces.len() != n
+            || self.velocities.len() != n
             || self.displacements.len() != n
             || self.flags.len() != n
         {
@@ -67,6 +78,7 @@ impl FrameOutput {
         for &i in &self.touched {
             let i = i as usize;
             self.forces[i] = [0.0; 3];
+            self.velocities[i] = [0.0; 3];
             self.displacements[i] = [0.0; 3];
             self.flags[i] = 0;
         }
@@ -78,7 +90,10 @@ impl FrameOutput {
     pub fn collect_touched(&mut self) {
         self.touched.clear();
         for i in 0..self.forces.len() {
-            if self.forces[i] != [0.0; 3] || self.displacements[i] != [0.0; 3] || self.flags[i] != 0
+            if self.forces[i] != [0.0; 3]
+                || self.velocities[i] != [0.0; 3]
+                || self.displacements[i] != [0.0; 3]
+                || self.flags[i] != 0
             {
                 self.touched.push(i as u32);
             }
@@ -91,6 +106,9 @@ impl FrameOutput {
         self.segments = 0;
         self.path_counts = [0; 7];
         self.timings_ms = [0.0; 7];
+        self.physical = false;
+        self.dt = 0.0;
+        self.coupling = CouplingReport::default();
     }
 
     /// Fills the report numbers from an analysis.
@@ -112,6 +130,11 @@ impl FrameOutput {
 pub trait FrameProcessor {
     /// A new mesh generation begins: drop per-mesh state (the BVH, caches).
     fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology);
+    /// The simulator's masses, time step and thickness for this mesh generation (call after
+    /// [`FrameProcessor::set_mesh`]; checked by the caller).
+    fn set_physics(&mut self, _physics: &Physics) {}
+    /// The time step of the next frames (0: the one [`FrameProcessor::set_physics`] gave).
+    fn set_frame_dt(&mut self, _dt: f64) {}
     /// Processes one frame: `flat` is its positions as sent (x, y, z per vertex as f32, exactly
     /// `3 * mesh.vertex_count()` values: the daemon checked the count, not the values). The
     /// processor checks them (NaN and infinities are a [`FrameError::NonFinite`]) and loads them
@@ -161,6 +184,10 @@ pub struct GiaProcessor {
     analyzer: Analyzer,
     responder: Responder,
     settings: ResponseSettings,
+    physics: Physics,
+    mesh_dt: f64,
+    /// Whether the last frame had paths (its clearing must reach the closed loop).
+    had_paths: bool,
     parallel_load: bool,
     /// Whether this generation's mesh passed [`validate`] (on its first good frame).
     validated: bool,
@@ -189,6 +216,18 @@ impl FrameProcessor for GiaProcessor {
         self.analyzer.reset();
         self.responder.set_mesh(mesh, topo);
         self.validated = false;
+        self.had_paths = false;
+        self.physics = Physics::default();
+        self.mesh_dt = 0.0;
+    }
+
+    fn set_physics(&mut self, physics: &Physics) {
+        self.physics = physics.clone();
+        self.mesh_dt = physics.dt;
+    }
+
+    fn set_frame_dt(&mut self, dt: f64) {
+        self.physics.dt = if dt > 0.0 { dt } else { self.mesh_dt };
     }
 
     fn process(
@@ -218,22 +257,43 @@ impl FrameProcessor for GiaProcessor {
         self.out.set_report(&analysis);
         let t2 = Instant::now();
         // A clean frame has nothing to correct: the outputs stay zero (and sparse), and neither
-        // the response nor the O(V) copy runs.
-        if !analysis.paths.is_empty() {
-            self.responder
-                .run(mesh, topo, &analysis, &self.settings)
+        // the response nor the O(V) copy runs, unless the closed loop still holds a path that
+        // cleared apart, or must see that the last frame's paths cleared.
+        let physical = self.physics.is_physical();
+        let has_paths = !analysis.paths.is_empty();
+        if has_paths || (physical && (self.had_paths || self.responder.is_settling())) {
+            let response = self
+                .responder
+                .run_with(mesh, topo, &analysis, &self.settings, &self.physics)
                 .map_err(|e| FrameError::AnalysisFailed(e.to_string()))?;
+            self.out.coupling = response.coupling;
             // Copy only what the response wrote (O(touched), not O(V)).
             let response = self.responder.response();
             for &v in self.responder.touched() {
                 let i = v as usize;
                 self.out.forces[i] = response.forces[i];
+                self.out.velocities[i] = response.velocities[i];
                 self.out.displacements[i] = response.displacements[i];
                 self.out.flags[i] = response.flags[i];
                 self.out.touched.push(v);
             }
             self.out.sparse = true;
+            if physical {
+                for t in self.responder.path_tracks() {
+                    tracing::trace!(
+                        path = t.path,
+                        track = t.track,
+                        age = t.age,
+                        shrinking = t.shrinking,
+                        gain = t.gain,
+                        "path"
+                    );
+                }
+            }
         }
+        self.had_paths = has_paths;
+        self.out.physical = physical;
+        self.out.dt = if physical { self.physics.dt } else { 0.0 };
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
         self.out.timings_ms[0] = ms(t0, t1);

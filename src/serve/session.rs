@@ -6,6 +6,7 @@ use super::process::FrameProcessor;
 use super::settings::Limits;
 use super::validate_frame::{decode_mesh, FrameError};
 use crate::mesh::{Mesh, Topology};
+use crate::response::Physics;
 use untangle_proto::MeshHeader;
 
 /// The mesh generation the daemon holds.
@@ -13,6 +14,8 @@ pub struct MeshState {
     pub generation: u64,
     pub mesh: Mesh,
     pub topo: Topology,
+    /// What the client declared of its simulator.
+    pub physics: Physics,
 }
 
 impl MeshState {
@@ -24,13 +27,16 @@ impl MeshState {
         processor: &mut dyn FrameProcessor,
     ) -> Result<MeshState, FrameError> {
         let mut mesh = Mesh::default();
-        decode_mesh(h, words, limits, &mut mesh)?;
+        let mut physics = Physics::default();
+        decode_mesh(h, words, limits, &mut mesh, &mut physics)?;
         let topo = Topology::build(&mesh)?;
         processor.set_mesh(&mesh, &topo);
+        processor.set_physics(&physics);
         Ok(MeshState {
             generation: h.generation,
             mesh,
             topo,
+            physics,
         })
     }
 

@@ -3,7 +3,10 @@
 
 use super::settings::Limits;
 use crate::mesh::{Mesh, MeshError};
-use untangle_proto::{uv_mode, MeshHeader, StateHeader, Status, MAGIC, PROTOCOL_VERSION};
+use crate::response::{check_dt, Masses, Physics, PhysicsError};
+use untangle_proto::{
+    mass_mode, uv_mode, MeshHeader, StateHeader, Status, MAGIC, PROTOCOL_VERSION,
+};
 
 /// Why a mesh or frame was rejected. The text is what the client reads as the reason.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,6 +54,10 @@ pub enum FrameError {
     InvalidMesh(#[from] MeshError),
     #[error("analysis failed: {0}")]
     AnalysisFailed(String),
+    #[error("unknown mass mode {0}: 0 is none, 1 is one mass for all, 2 is one a vertex")]
+    BadMassMode(u32),
+    #[error("bad physics: {0}")]
+    BadPhysics(#[from] PhysicsError),
 }
 
 impl FrameError {
@@ -78,6 +85,7 @@ impl FrameError {
             }
             FrameError::InvalidMesh(_) => Status::InvalidMesh,
             FrameError::AnalysisFailed(_) => Status::AnalysisFailed,
+            FrameError::BadMassMode(_) | FrameError::BadPhysics(_) => Status::BadPhysics,
         }
     }
 }
@@ -124,6 +132,7 @@ pub fn check_state(
             expected,
         });
     }
+    check_dt(h.dt as f64)?;
     Ok(())
 }
 
@@ -151,13 +160,14 @@ pub fn check_finite(flat: &[f32]) -> Result<(), FrameError> {
 }
 
 /// Checks a mesh header against the limits and the payload length (in `u32` words), then decodes
-/// the payload into `mesh` (positions zeroed). Nothing is allocated before the counts pass the
-/// limits and match the payload.
+/// the payload into `mesh` (positions zeroed) and the declared masses, time step and thickness
+/// into `physics`. Nothing is allocated before the counts pass the limits and match the payload.
 pub fn decode_mesh(
     h: &MeshHeader,
     words: &[u32],
     limits: &Limits,
     mesh: &mut Mesh,
+    physics: &mut Physics,
 ) -> Result<(), FrameError> {
     check_tag(h.magic, h.version)?;
     let limit = |what, count: u32, limit: u32| {
@@ -179,6 +189,12 @@ pub fn decode_mesh(
             vertices: h.vertex_count,
         });
     }
+    if !matches!(
+        h.mass_mode,
+        mass_mode::NONE | mass_mode::UNIFORM | mass_mode::PER_VERTEX
+    ) {
+        return Err(FrameError::BadMassMode(h.mass_mode));
+    }
     let expected = h.payload_words().ok_or(FrameError::BadUvMode(h.uv_mode))?;
     if words.len() != expected {
         return Err(FrameError::PayloadSizeMismatch {
@@ -188,11 +204,12 @@ pub fn decode_mesh(
     }
     let nt = h.triangle_count as usize;
     let (tri_words, rest) = words.split_at(nt * 3);
-    let (corner_words, uv_words) = if h.uv_mode == uv_mode::PER_CORNER {
+    let (corner_words, rest) = if h.uv_mode == uv_mode::PER_CORNER {
         rest.split_at(nt * 3)
     } else {
         rest.split_at(0)
     };
+    let (uv_words, mass_words) = rest.split_at(2 * h.uv_count as usize);
     for (t, tri) in tri_words.chunks_exact(3).enumerate() {
         for &v in tri {
             if v >= h.vertex_count {
@@ -254,6 +271,21 @@ pub fn decode_mesh(
     if mesh.triangles.is_empty() || mesh.positions.is_empty() {
         return Err(FrameError::InvalidMesh(MeshError::Empty));
     }
+    *physics = Physics {
+        masses: match h.mass_mode {
+            mass_mode::UNIFORM => Masses::Uniform(h.mass as f64),
+            mass_mode::PER_VERTEX => Masses::PerVertex(
+                mass_words
+                    .iter()
+                    .map(|&b| f32::from_bits(b) as f64)
+                    .collect(),
+            ),
+            _ => Masses::Unknown,
+        },
+        dt: h.dt as f64,
+        thickness: h.thickness as f64,
+    };
+    physics.check(mesh.vertex_count())?;
     Ok(())
 }
 
@@ -275,7 +307,7 @@ mod tests {
     fn a_good_mesh_decodes() {
         let (h, w) = quad_words();
         let mut m = Mesh::default();
-        decode_mesh(&h, &w, &Limits::default(), &mut m).unwrap();
+        decode_mesh(&h, &w, &Limits::default(), &mut m, &mut Physics::default()).unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
         assert_eq!(m.tri_uvs, m.triangles);
         assert_eq!(m.uvs[2], [1.0, 1.0]);
@@ -287,7 +319,8 @@ mod tests {
         let (mut h, w) = quad_words();
         h.vertex_count = u32::MAX;
         let mut m = Mesh::default();
-        let e = decode_mesh(&h, &w, &Limits::default(), &mut m).unwrap_err();
+        let e =
+            decode_mesh(&h, &w, &Limits::default(), &mut m, &mut Physics::default()).unwrap_err();
         assert_eq!(e.status(), Status::MeshTooLarge);
         assert!(m.positions.capacity() == 0);
     }
@@ -299,36 +332,48 @@ mod tests {
         let (h, mut w) = quad_words();
         w[4] = 9;
         assert_eq!(
-            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            decode_mesh(&h, &w, &lim, &mut m, &mut Physics::default())
+                .unwrap_err()
+                .status(),
             Status::IndexOutOfRange
         );
         let (h, mut w) = quad_words();
         w[6] = f32::NAN.to_bits();
         assert_eq!(
-            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            decode_mesh(&h, &w, &lim, &mut m, &mut Physics::default())
+                .unwrap_err()
+                .status(),
             Status::NonFinite
         );
         let (h, w) = quad_words();
         assert_eq!(
-            decode_mesh(&h, &w[1..], &lim, &mut m).unwrap_err().status(),
+            decode_mesh(&h, &w[1..], &lim, &mut m, &mut Physics::default())
+                .unwrap_err()
+                .status(),
             Status::PayloadSizeMismatch
         );
         let (mut h, w) = quad_words();
         h.magic = 1;
         assert_eq!(
-            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            decode_mesh(&h, &w, &lim, &mut m, &mut Physics::default())
+                .unwrap_err()
+                .status(),
             Status::BadMagic
         );
         let (mut h, w) = quad_words();
         h.version = 99;
         assert_eq!(
-            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            decode_mesh(&h, &w, &lim, &mut m, &mut Physics::default())
+                .unwrap_err()
+                .status(),
             Status::BadVersion
         );
         let (mut h, w) = quad_words();
         h.uv_mode = 5;
         assert_eq!(
-            decode_mesh(&h, &w, &lim, &mut m).unwrap_err().status(),
+            decode_mesh(&h, &w, &lim, &mut m, &mut Physics::default())
+                .unwrap_err()
+                .status(),
             Status::BadUvMode
         );
     }
@@ -337,7 +382,14 @@ mod tests {
     fn repeated_corners_are_rejected_when_the_mesh_arrives() {
         let (h, mut w) = quad_words();
         w[1] = 0;
-        let e = decode_mesh(&h, &w, &Limits::default(), &mut Mesh::default()).unwrap_err();
+        let e = decode_mesh(
+            &h,
+            &w,
+            &Limits::default(),
+            &mut Mesh::default(),
+            &mut Physics::default(),
+        )
+        .unwrap_err();
         assert_eq!(e.status(), Status::InvalidMesh);
         assert!(e.to_string().contains("triangle 0"), "{e}");
     }
@@ -358,7 +410,7 @@ mod tests {
             }
             let w = if use_small { small } else { words };
             let mut m = Mesh::default();
-            if decode_mesh(&h, &w, &Limits { max_vertices: 10, max_triangles: 10, max_uvs: 12 }, &mut m).is_ok() {
+            if decode_mesh(&h, &w, &Limits { max_vertices: 10, max_triangles: 10, max_uvs: 12 }, &mut m, &mut Physics::default()).is_ok() {
                 let _ = crate::mesh::Topology::build(&m);
             }
         }

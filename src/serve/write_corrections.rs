@@ -33,6 +33,7 @@ pub struct CorrectionsWriter {
 fn entry(o: &FrameOutput, i: usize) -> VertexCorrection {
     VertexCorrection {
         force: o.forces[i],
+        velocity: o.velocities[i],
         displacement: o.displacements[i],
         flags: o.flags[i],
     }

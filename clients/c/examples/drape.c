@@ -3,20 +3,24 @@
  * C API (include/untangle.h).
  *
  * Two square sheets start tangled: sheet B is tilted and pierces sheet A. Both fall under
- * gravity onto a sphere. Every frame the positions go to the daemon, which answers with a force
- * per vertex; the forces are applied, and the frame's intersecting triangle pairs are printed.
+ * gravity onto a sphere. The mesh declares the vertex mass and the time step, so the daemon
+ * answers in physical units: every frame the positions go to the daemon, which answers with a
+ * force per vertex for this one step; the forces are applied as sent (acceleration = force /
+ * mass over the step), and the frame's intersecting triangle pairs are printed.
  * This toy has no collision handling of its own (no self-collision, no CCD to switch off), so
- * it shows the C API's exchange, not an untangled result: the sheets crumple on the sphere and
- * stay tangled (the Python MuJoCo example, with a collision stand-in, reaches zero).
+ * it shows the C API's exchange rather than a lasting result: the first tangle comes apart while
+ * the sheets fall, but once they crumple on the sphere nothing stops them passing through each
+ * other again, and the daemon answers those new intersections.
  *
  *   Terminal 1:  untangle serve --session demo
  *   Terminal 2:  cc -O2 -Iclients/c/include clients/c/examples/drape.c \
  *                   target/release/libuntangle_c.a -lpthread -ldl -lm -o drape
  *                ./drape demo 200
  *
- * Output: one line per frame, `frame F status S pairs P flagged K max_force M`; the last line
- * is `summary first_pairs P0 last_pairs P1 frames N`. A third argument scales the forces. Exit 0 when every frame was answered, 1
- * on an error (the message names it).
+ * Output: one line per frame,
+ * `frame F status S units U pairs P flagged K max_force M max_step X`; the last line is
+ * `summary first_pairs P0 last_pairs P1 frames N`. Exit 0 when every frame was answered, 1 on
+ * an error (the message names it).
  */
 
 #include <math.h>
@@ -31,7 +35,7 @@
 #define V (2 * SHEET)
 #define T (2 * 2 * (N - 1) * (N - 1))
 #define DT (1.0f / 120.0f)
-#define MASS 0.01f
+#define MASS 0.01f /* kg, every vertex */
 #define ITERATIONS 8
 
 typedef struct {
@@ -44,7 +48,6 @@ typedef struct {
     int edges[V * 4][2];
     float rest[V * 4];
     int edge_count;
-    float gain; /* multiplies the daemon's forces */
 } cloth;
 
 static void add_edge(cloth *c, int a, int b) {
@@ -99,11 +102,12 @@ static void build(cloth *c) {
     memcpy(c->prev, c->x, sizeof c->x);
 }
 
-/* One Verlet step: gravity and the untangling forces, then edge-length and sphere constraints. */
+/* One Verlet step: gravity and the untangling forces (added for this one step, as sent), then
+ * edge-length and sphere constraints. */
 static void simulate(cloth *c) {
     for (int v = 0; v < V; v++) {
         for (int k = 0; k < 3; k++) {
-            float a = c->gain * c->force[v][k] / MASS + (k == 2 ? -9.81f : 0.0f);
+            float a = c->force[v][k] / MASS + (k == 2 ? -9.81f : 0.0f);
             float x = c->x[v][k];
             c->x[v][k] += 0.99f * (x - c->prev[v][k]) + a * DT * DT;
             c->prev[v][k] = x;
@@ -141,14 +145,18 @@ int main(int argc, char **argv) {
 
     static cloth c;
     build(&c);
-    c.gain = argc > 3 ? strtof(argv[3], NULL) : 1.0f;
 
     untangle_client *client = NULL;
     if (untangle_connect(session, 5.0, V, &client) != UNTANGLE_OK) {
         fprintf(stderr, "drape: %s\n", untangle_last_error());
         return 1;
     }
-    if (untangle_set_mesh(client, &c.tri[0][0], T, &c.uv[0][0], V) != UNTANGLE_OK) {
+    /* The masses (one for all: `masses` NULL) and the time step: the corrections come in
+     * physical units. Per-vertex masses would go in `physics.masses` (V floats, 0 = pinned). */
+    untangle_physics physics = {0};
+    physics.mass = MASS;
+    physics.dt = DT;
+    if (untangle_set_mesh_with(client, &c.tri[0][0], T, &c.uv[0][0], V, &physics) != UNTANGLE_OK) {
         fprintf(stderr, "drape: set_mesh: %s\n", untangle_last_error());
         untangle_free(client);
         return 1;
@@ -176,8 +184,9 @@ int main(int argc, char **argv) {
                 untangle_free(client);
                 return 1;
             }
-            /* The same numbers, copied out (either way works). */
-            untangle_copy_corrections(client, &c.force[0][0], NULL, c.flags, V);
+            /* The same numbers, copied out (either way works). This integrator takes forces;
+             * a position-based one would take the displacements instead, never both. */
+            untangle_copy_corrections(client, &c.force[0][0], NULL, NULL, c.flags, V);
         } else {
             memset(c.force, 0, sizeof c.force);
             fprintf(stderr, "drape: frame %ld answered %s: %s\n", f,
@@ -191,9 +200,11 @@ int main(int argc, char **argv) {
         }
         if (f == 0) first_pairs = report.intersecting_pairs;
         last_pairs = report.intersecting_pairs;
-        printf("frame %ld status %s pairs %u flagged %u max_force %g\n", f,
-               untangle_status_name(report.status), report.intersecting_pairs,
-               report.flagged_vertices, (double)max_force);
+        printf("frame %ld status %s units %s pairs %u flagged %u max_force %g max_step %g\n", f,
+               untangle_status_name(report.status),
+               report.units == UNTANGLE_UNITS_PHYSICAL ? "physical" : "response",
+               report.intersecting_pairs, report.flagged_vertices, (double)max_force,
+               (double)report.max_step);
         simulate(&c);
     }
     printf("summary first_pairs %u last_pairs %u frames %ld\n", first_pairs, last_pairs, frames);

@@ -49,8 +49,38 @@
 // The vertex receives a boundary-push force.
 #define UNTANGLE_FLAG_BOUNDARY_PUSH 4
 
+// The vertex belongs to a path that cleared in the last frames: it is still held apart from
+// the sheet it crossed (CCD off, a small separating push).
+#define UNTANGLE_FLAG_SETTLING 8
+
+// `untangle_report.units`: response units (the mesh declared no masses, or no time step is
+// known). `force` is `stiffness x distance` capped per contribution, for the simulator to
+// scale; `velocity` is zero; `displacement` is a direct-separation suggestion (world units).
+#define UNTANGLE_UNITS_RESPONSE 0
+
+// `untangle_report.units`: physical units (masses and a time step declared). `force`,
+// `velocity` and `displacement` are one correction in three forms: apply exactly one, once,
+// this step (`force = mass * velocity / dt`, `displacement = velocity * dt`).
+#define UNTANGLE_UNITS_PHYSICAL 1
+
 // A connection to the daemon of one session (opaque).
 typedef struct untangle_client untangle_client;
+
+// What the daemon needs to know of the simulator for corrections in physical units, given to
+// `untangle_set_mesh_with`. A zeroed struct (`untangle_physics p = {0};`) declares nothing.
+typedef struct untangle_physics {
+  // One mass per vertex (`vertex_count` floats, the simulator's mass unit, each `>= 0`;
+  // `0` pins a vertex: no correction moves it, its partner takes the whole correction), or
+  // NULL.
+  const float *masses;
+  // With `masses` NULL: the mass of every vertex (`> 0`), or 0 for no masses (response
+  // units). Must be 0 when `masses` is given.
+  float mass;
+  // The simulator's time step in seconds (0: not given; `untangle_set_dt` gives it per frame).
+  float dt;
+  // The simulator's collision thickness in world units (0: not given).
+  float thickness;
+} untangle_physics;
 
 // Called by `untangle_step_with` to write the positions (3 floats per vertex, zeroed) straight
 // into the shared-memory sample. Must not unwind (no C++ exception may leave it).
@@ -83,13 +113,38 @@ typedef struct untangle_report {
   float timings_ms[8];
   // Milliseconds from publishing the frame to receiving its answer, on this client's clock.
   double roundtrip_ms;
+  // What the corrections are measured in: `UNTANGLE_UNITS_RESPONSE` or
+  // `UNTANGLE_UNITS_PHYSICAL`.
+  uint32_t units;
+  // The time step (seconds) the corrections are for (0 in response units).
+  float dt;
+  // Paths of this frame that continue a path of an earlier frame.
+  uint32_t tracked_paths;
+  // Paths smaller than when last seen (their gain falls).
+  uint32_t shrinking_paths;
+  // Paths not smaller than when last seen (their gain rises, within the step bound).
+  uint32_t stalled_paths;
+  // Frames the oldest path of this frame has lived.
+  uint32_t oldest_path_frames;
+  // Vertices with `UNTANGLE_FLAG_SETTLING`.
+  uint32_t settling_vertices;
+  // The largest `displacement` of this answer, in local edge lengths (the daemon's step
+  // bound caps it).
+  float max_step;
 } untangle_report;
 
-// The correction of one vertex: the protocol's `VertexCorrection` (28 bytes).
+// The correction of one vertex: the protocol's `VertexCorrection` (40 bytes). With
+// `UNTANGLE_UNITS_PHYSICAL` the three vectors are one correction: a simulator applies the one
+// its integrator takes, once, this step.
 typedef struct untangle_correction {
-  // Force to apply to the vertex this step (simulation units).
+  // Force to add to the vertex for this one step (physical units: mass unit x world unit /
+  // s^2), for force-based integrators.
   float force[3];
-  // Suggested position change, for position-based simulators.
+  // The same correction as a velocity change (world unit / s), for velocity-based
+  // integrators; zero in response units.
+  float velocity[3];
+  // The same correction as a position change (world units), added to the predicted position
+  // by position-based integrators (PBD, XPBD, VBD).
   float displacement[3];
   // Nonzero: switch continuous collision detection off for this vertex (`UNTANGLE_FLAG_*`).
   uint32_t flags;
@@ -110,20 +165,47 @@ int32_t untangle_connect(const char *session, double timeout_s, size_t expected_
 
 // Sends the mesh (per-vertex uvs) and waits until the daemon accepts it. `triangles` holds
 // `3 * triangle_count` vertex indices (counter-clockwise from the front), `uvs` holds
-// `2 * vertex_count` floats. Call it again after a daemon restart (after `UNTANGLE_ERR_TIMEOUT`
-// or `UNTANGLE_ERR_NO_MESH`) to resume.
+// `2 * vertex_count` floats. It declares no masses: the corrections come in response units
+// (`untangle_set_mesh_with` declares them). Call it again after a daemon restart (after
+// `UNTANGLE_ERR_TIMEOUT` or `UNTANGLE_ERR_NO_MESH`) to resume.
 //
 // # Safety
 // `c` from `untangle_connect`; the arrays valid for the given counts (NULL allowed for 0).
 int32_t untangle_set_mesh(struct untangle_client *c, const uint32_t *triangles, size_t triangle_count, const float *uvs, size_t vertex_count);
 
+// Like `untangle_set_mesh`, declaring the simulator's masses, time step and thickness
+// (`physics`; NULL declares nothing). With masses and a time step (here or from
+// `untangle_set_dt`) the corrections come in physical units (`UNTANGLE_UNITS_PHYSICAL`). A
+// mass, time step or thickness out of range is `UNTANGLE_ERR_MESH_REJECTED` (`bad_physics`).
+//
+// # Safety
+// As `untangle_set_mesh`; `physics` NULL or valid, its `masses` NULL or `vertex_count` floats.
+int32_t untangle_set_mesh_with(struct untangle_client *c, const uint32_t *triangles, size_t triangle_count, const float *uvs, size_t vertex_count, const struct untangle_physics *physics);
+
 // Sends a mesh with per-corner uvs, which keeps uv seams: `uv_indices` holds 3 indices into
-// the `uv_count` entries of `uvs` (2 floats each) per triangle.
+// the `uv_count` entries of `uvs` (2 floats each) per triangle. It declares no masses
+// (`untangle_set_mesh_per_corner_with` does).
 //
 // # Safety
 // As `untangle_set_mesh`; `uv_indices` holds `3 * triangle_count` indices, `uvs`
 // `2 * uv_count` floats.
 int32_t untangle_set_mesh_per_corner(struct untangle_client *c, size_t vertex_count, const uint32_t *triangles, const uint32_t *uv_indices, size_t triangle_count, const float *uvs, size_t uv_count);
+
+// Like `untangle_set_mesh_per_corner`, declaring the simulator's physics as
+// `untangle_set_mesh_with` does.
+//
+// # Safety
+// As `untangle_set_mesh_per_corner`; `physics` NULL or valid, its `masses` NULL or
+// `vertex_count` floats.
+int32_t untangle_set_mesh_per_corner_with(struct untangle_client *c, size_t vertex_count, const uint32_t *triangles, const uint32_t *uv_indices, size_t triangle_count, const float *uvs, size_t uv_count, const struct untangle_physics *physics);
+
+// Sets the time step (seconds) that the frames published from now on declare: the step the
+// simulator takes after those positions (0: the mesh's `dt`). It stays until changed, across
+// meshes and reconnects.
+//
+// # Safety
+// `c` from `untangle_connect`.
+int32_t untangle_set_dt(struct untangle_client *c, float dt);
 
 // Publishes frame `frame` (`positions`: `3 * vertex_count` floats, x y z per vertex, copied
 // into the shared-memory sample) and waits for its answer. `UNTANGLE_OK`: the corrections are
@@ -158,12 +240,12 @@ int32_t untangle_get_report(const struct untangle_client *c, struct untangle_rep
 const struct untangle_correction *untangle_corrections(const struct untangle_client *c, size_t *count);
 
 // Copies the last answer's corrections into the caller's arrays, each optional (NULL: skip):
-// `forces` and `displacements` get `3 * vertex_count` floats, `flags` `vertex_count` values.
-// `vertex_count` must be the mesh's.
+// `forces`, `velocities` and `displacements` get `3 * vertex_count` floats, `flags`
+// `vertex_count` values. `vertex_count` must be the mesh's.
 //
 // # Safety
 // `c` from `untangle_connect`; each non-null array valid for the writes above.
-int32_t untangle_copy_corrections(const struct untangle_client *c, float *forces, float *displacements, uint32_t *flags, size_t vertex_count);
+int32_t untangle_copy_corrections(const struct untangle_client *c, float *forces, float *velocities, float *displacements, uint32_t *flags, size_t vertex_count);
 
 // Why the last answer's status is not ok (empty when it is, or none is held). Valid until the
 // next call on this client.

@@ -8,10 +8,14 @@
 //! ```c
 //! untangle_client *c = NULL;
 //! if (untangle_connect("demo", 2.0, 0, &c) != UNTANGLE_OK) { puts(untangle_last_error()); return 1; }
-//! untangle_set_mesh(c, triangles, triangle_count, uvs, vertex_count);
+//! untangle_physics physics = {0};
+//! physics.mass = 0.001f; /* 1 g a vertex */
+//! physics.dt = 0.002f;   /* a 2 ms step */
+//! untangle_set_mesh_with(c, triangles, triangle_count, uvs, vertex_count, &physics);
 //! for (uint64_t frame = 0; frame < 600; frame++) {
 //!     if (untangle_step(c, frame, positions, vertex_count) == UNTANGLE_OK) {
-//!         untangle_copy_corrections(c, forces, NULL, flags, vertex_count);
+//!         /* add forces[v] for this one step; CCD off where flags[v] != 0 */
+//!         untangle_copy_corrections(c, forces, NULL, NULL, flags, vertex_count);
 //!     }
 //! }
 //! untangle_free(c);
@@ -23,7 +27,7 @@ use std::cell::RefCell;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
-use untangle_client::{Answer, Client, ClientError, ClientOptions};
+use untangle_client::{Answer, Client, ClientError, ClientOptions, Mass, Physics};
 use untangle_proto::{Status, VertexCorrection};
 
 /// Success.
@@ -55,6 +59,18 @@ pub const UNTANGLE_FLAG_INSIDE: u32 = 1;
 pub const UNTANGLE_FLAG_NEAR_PATH: u32 = 2;
 /// The vertex receives a boundary-push force.
 pub const UNTANGLE_FLAG_BOUNDARY_PUSH: u32 = 4;
+/// The vertex belongs to a path that cleared in the last frames: it is still held apart from
+/// the sheet it crossed (CCD off, a small separating push).
+pub const UNTANGLE_FLAG_SETTLING: u32 = 8;
+
+/// `untangle_report.units`: response units (the mesh declared no masses, or no time step is
+/// known). `force` is `stiffness x distance` capped per contribution, for the simulator to
+/// scale; `velocity` is zero; `displacement` is a direct-separation suggestion (world units).
+pub const UNTANGLE_UNITS_RESPONSE: u32 = 0;
+/// `untangle_report.units`: physical units (masses and a time step declared). `force`,
+/// `velocity` and `displacement` are one correction in three forms: apply exactly one, once,
+/// this step (`force = mass * velocity / dt`, `displacement = velocity * dt`).
+pub const UNTANGLE_UNITS_PHYSICAL: u32 = 1;
 
 /// A connection to the daemon of one session (opaque).
 pub struct UntangleClient {
@@ -67,15 +83,43 @@ pub struct UntangleClient {
     reason: CString,
     /// When the last exchange began (for the round-trip time).
     sent_at: Instant,
+    /// The time step the frames declare (`untangle_set_dt`; 0: the mesh's). Kept here so it
+    /// survives a reconnect.
+    frame_dt: f32,
 }
 
-/// The correction of one vertex: the protocol's `VertexCorrection` (28 bytes).
+/// What the daemon needs to know of the simulator for corrections in physical units, given to
+/// `untangle_set_mesh_with`. A zeroed struct (`untangle_physics p = {0};`) declares nothing.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct UntanglePhysics {
+    /// One mass per vertex (`vertex_count` floats, the simulator's mass unit, each `>= 0`;
+    /// `0` pins a vertex: no correction moves it, its partner takes the whole correction), or
+    /// NULL.
+    pub masses: *const f32,
+    /// With `masses` NULL: the mass of every vertex (`> 0`), or 0 for no masses (response
+    /// units). Must be 0 when `masses` is given.
+    pub mass: f32,
+    /// The simulator's time step in seconds (0: not given; `untangle_set_dt` gives it per frame).
+    pub dt: f32,
+    /// The simulator's collision thickness in world units (0: not given).
+    pub thickness: f32,
+}
+
+/// The correction of one vertex: the protocol's `VertexCorrection` (40 bytes). With
+/// `UNTANGLE_UNITS_PHYSICAL` the three vectors are one correction: a simulator applies the one
+/// its integrator takes, once, this step.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UntangleCorrection {
-    /// Force to apply to the vertex this step (simulation units).
+    /// Force to add to the vertex for this one step (physical units: mass unit x world unit /
+    /// s^2), for force-based integrators.
     pub force: [f32; 3],
-    /// Suggested position change, for position-based simulators.
+    /// The same correction as a velocity change (world unit / s), for velocity-based
+    /// integrators; zero in response units.
+    pub velocity: [f32; 3],
+    /// The same correction as a position change (world units), added to the predicted position
+    /// by position-based integrators (PBD, XPBD, VBD).
     pub displacement: [f32; 3],
     /// Nonzero: switch continuous collision detection off for this vertex (`UNTANGLE_FLAG_*`).
     pub flags: u32,
@@ -86,6 +130,8 @@ const _: () = {
     use std::mem::{align_of, offset_of, size_of};
     assert!(size_of::<UntangleCorrection>() == size_of::<VertexCorrection>());
     assert!(align_of::<UntangleCorrection>() == align_of::<VertexCorrection>());
+    assert!(offset_of!(UntangleCorrection, force) == offset_of!(VertexCorrection, force));
+    assert!(offset_of!(UntangleCorrection, velocity) == offset_of!(VertexCorrection, velocity));
     assert!(
         offset_of!(UntangleCorrection, displacement) == offset_of!(VertexCorrection, displacement)
     );
@@ -121,6 +167,24 @@ pub struct UntangleReport {
     pub timings_ms: [f32; 8],
     /// Milliseconds from publishing the frame to receiving its answer, on this client's clock.
     pub roundtrip_ms: f64,
+    /// What the corrections are measured in: `UNTANGLE_UNITS_RESPONSE` or
+    /// `UNTANGLE_UNITS_PHYSICAL`.
+    pub units: u32,
+    /// The time step (seconds) the corrections are for (0 in response units).
+    pub dt: f32,
+    /// Paths of this frame that continue a path of an earlier frame.
+    pub tracked_paths: u32,
+    /// Paths smaller than when last seen (their gain falls).
+    pub shrinking_paths: u32,
+    /// Paths not smaller than when last seen (their gain rises, within the step bound).
+    pub stalled_paths: u32,
+    /// Frames the oldest path of this frame has lived.
+    pub oldest_path_frames: u32,
+    /// Vertices with `UNTANGLE_FLAG_SETTLING`.
+    pub settling_vertices: u32,
+    /// The largest `displacement` of this answer, in local edge lengths (the daemon's step
+    /// bound caps it).
+    pub max_step: f32,
 }
 
 /// Called by `untangle_step_with` to write the positions (3 floats per vertex, zeroed) straight
@@ -360,6 +424,7 @@ pub unsafe extern "C" fn untangle_connect(
             answer: None,
             reason: CString::default(),
             sent_at: Instant::now(),
+            frame_dt: 0.0,
         });
         // SAFETY: `out` is non-null and the caller guarantees it is valid for a write.
         unsafe { out.write(Box::into_raw(boxed)) };
@@ -367,10 +432,47 @@ pub unsafe extern "C" fn untangle_connect(
     })
 }
 
+/// The [`Physics`] that `physics` (NULL: none) declares for a mesh of `vertex_count` vertices.
+///
+/// # Safety
+/// `physics` null or valid for a read; its `masses` null or valid for `vertex_count` floats.
+unsafe fn physics_from(
+    physics: *const UntanglePhysics,
+    vertex_count: usize,
+) -> Result<Physics, FfiError> {
+    // SAFETY: per the caller's contract, a non-null `physics` is valid for a read.
+    let Some(p) = (unsafe { physics.as_ref() }) else {
+        return Ok(Physics::default());
+    };
+    let mass = if p.masses.is_null() {
+        if p.mass == 0.0 {
+            Mass::Unknown
+        } else {
+            Mass::Uniform(p.mass)
+        }
+    } else {
+        if p.mass != 0.0 {
+            return Err(FfiError::bad(format!(
+                "physics gives both masses and mass = {}: set mass to 0 with per-vertex masses",
+                p.mass
+            )));
+        }
+        // SAFETY: the caller guarantees `vertex_count` floats at `masses`.
+        let m = unsafe { chunks::<f32, 1>(p.masses, vertex_count, "physics.masses")? };
+        Mass::PerVertex(m.as_flattened().to_vec())
+    };
+    Ok(Physics {
+        mass,
+        dt: p.dt,
+        thickness: p.thickness,
+    })
+}
+
 /// Sends the mesh (per-vertex uvs) and waits until the daemon accepts it. `triangles` holds
 /// `3 * triangle_count` vertex indices (counter-clockwise from the front), `uvs` holds
-/// `2 * vertex_count` floats. Call it again after a daemon restart (after `UNTANGLE_ERR_TIMEOUT`
-/// or `UNTANGLE_ERR_NO_MESH`) to resume.
+/// `2 * vertex_count` floats. It declares no masses: the corrections come in response units
+/// (`untangle_set_mesh_with` declares them). Call it again after a daemon restart (after
+/// `UNTANGLE_ERR_TIMEOUT` or `UNTANGLE_ERR_NO_MESH`) to resume.
 ///
 /// # Safety
 /// `c` from `untangle_connect`; the arrays valid for the given counts (NULL allowed for 0).
@@ -382,6 +484,35 @@ pub unsafe extern "C" fn untangle_set_mesh(
     uvs: *const f32,
     vertex_count: usize,
 ) -> i32 {
+    // SAFETY: the caller's contract, with no physics.
+    unsafe {
+        untangle_set_mesh_with(
+            c,
+            triangles,
+            triangle_count,
+            uvs,
+            vertex_count,
+            std::ptr::null(),
+        )
+    }
+}
+
+/// Like `untangle_set_mesh`, declaring the simulator's masses, time step and thickness
+/// (`physics`; NULL declares nothing). With masses and a time step (here or from
+/// `untangle_set_dt`) the corrections come in physical units (`UNTANGLE_UNITS_PHYSICAL`). A
+/// mass, time step or thickness out of range is `UNTANGLE_ERR_MESH_REJECTED` (`bad_physics`).
+///
+/// # Safety
+/// As `untangle_set_mesh`; `physics` NULL or valid, its `masses` NULL or `vertex_count` floats.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_set_mesh_with(
+    c: *mut UntangleClient,
+    triangles: *const u32,
+    triangle_count: usize,
+    uvs: *const f32,
+    vertex_count: usize,
+    physics: *const UntanglePhysics,
+) -> i32 {
     guard(|| {
         // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
         let c = unsafe { client_mut(c)? };
@@ -389,14 +520,17 @@ pub unsafe extern "C" fn untangle_set_mesh(
         let tris = unsafe { chunks::<u32, 3>(triangles, triangle_count, "triangles")? };
         // SAFETY: the caller guarantees 2 * vertex_count floats at `uvs`.
         let uvs = unsafe { chunks::<f32, 2>(uvs, vertex_count, "uvs")? };
+        // SAFETY: the caller guarantees a valid `physics` (or NULL) for `vertex_count` vertices.
+        let physics = unsafe { physics_from(physics, vertex_count)? };
         c.answer = None;
-        let r = c.live()?.set_mesh(tris, uvs);
+        let r = c.live()?.set_mesh_with(tris, uvs, &physics);
         r.map_err(|e| c.failed(e))
     })
 }
 
 /// Sends a mesh with per-corner uvs, which keeps uv seams: `uv_indices` holds 3 indices into
-/// the `uv_count` entries of `uvs` (2 floats each) per triangle.
+/// the `uv_count` entries of `uvs` (2 floats each) per triangle. It declares no masses
+/// (`untangle_set_mesh_per_corner_with` does).
 ///
 /// # Safety
 /// As `untangle_set_mesh`; `uv_indices` holds `3 * triangle_count` indices, `uvs`
@@ -411,6 +545,39 @@ pub unsafe extern "C" fn untangle_set_mesh_per_corner(
     uvs: *const f32,
     uv_count: usize,
 ) -> i32 {
+    // SAFETY: the caller's contract, with no physics.
+    unsafe {
+        untangle_set_mesh_per_corner_with(
+            c,
+            vertex_count,
+            triangles,
+            uv_indices,
+            triangle_count,
+            uvs,
+            uv_count,
+            std::ptr::null(),
+        )
+    }
+}
+
+/// Like `untangle_set_mesh_per_corner`, declaring the simulator's physics as
+/// `untangle_set_mesh_with` does.
+///
+/// # Safety
+/// As `untangle_set_mesh_per_corner`; `physics` NULL or valid, its `masses` NULL or
+/// `vertex_count` floats.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn untangle_set_mesh_per_corner_with(
+    c: *mut UntangleClient,
+    vertex_count: usize,
+    triangles: *const u32,
+    uv_indices: *const u32,
+    triangle_count: usize,
+    uvs: *const f32,
+    uv_count: usize,
+    physics: *const UntanglePhysics,
+) -> i32 {
     guard(|| {
         // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
         let c = unsafe { client_mut(c)? };
@@ -420,11 +587,34 @@ pub unsafe extern "C" fn untangle_set_mesh_per_corner(
         let corners = unsafe { chunks::<u32, 3>(uv_indices, triangle_count, "uv_indices")? };
         // SAFETY: the caller guarantees 2 * uv_count floats at `uvs`.
         let uvs = unsafe { chunks::<f32, 2>(uvs, uv_count, "uvs")? };
+        // SAFETY: the caller guarantees a valid `physics` (or NULL) for `vertex_count` vertices.
+        let physics = unsafe { physics_from(physics, vertex_count)? };
         c.answer = None;
         let r = c
             .live()?
-            .set_mesh_per_corner(vertex_count, tris, corners, uvs);
+            .set_mesh_per_corner_with(vertex_count, tris, corners, uvs, &physics);
         r.map_err(|e| c.failed(e))
+    })
+}
+
+/// Sets the time step (seconds) that the frames published from now on declare: the step the
+/// simulator takes after those positions (0: the mesh's `dt`). It stays until changed, across
+/// meshes and reconnects.
+///
+/// # Safety
+/// `c` from `untangle_connect`.
+#[no_mangle]
+pub unsafe extern "C" fn untangle_set_dt(c: *mut UntangleClient, dt: f32) -> i32 {
+    guard(|| {
+        // SAFETY: the caller passes a client from untangle_connect (or NULL, an error).
+        let c = unsafe { client_mut(c)? };
+        if !(dt.is_finite() && dt >= 0.0) {
+            return Err(FfiError::bad(format!(
+                "dt must be a time step in seconds (>= 0), not {dt}"
+            )));
+        }
+        c.frame_dt = dt;
+        Ok(())
     })
 }
 
@@ -450,7 +640,10 @@ pub unsafe extern "C" fn untangle_step(
         let pos = unsafe { chunks::<f32, 3>(positions, vertex_count, "positions")? };
         c.answer = None;
         c.sent_at = Instant::now();
-        let r = c.live()?.step(frame, pos);
+        let dt = c.frame_dt;
+        let client = c.live()?;
+        client.set_dt(dt);
+        let r = client.step(frame, pos);
         let answer = r.map_err(|e| c.failed(e))?;
         c.set_answer(answer)
     })
@@ -476,7 +669,10 @@ pub unsafe extern "C" fn untangle_step_with(
         let fill = fill.ok_or_else(|| FfiError::bad("fill is NULL"))?;
         c.answer = None;
         c.sent_at = Instant::now();
-        let r = c.live()?.step_with(frame, |p| {
+        let dt = c.frame_dt;
+        let client = c.live()?;
+        client.set_dt(dt);
+        let r = client.step_with(frame, |p| {
             let flat = p.as_flattened_mut();
             // SAFETY: `flat` is the loaned sample, 3 * V initialized floats; the caller's
             // callback writes within it and does not unwind.
@@ -524,6 +720,14 @@ pub unsafe extern "C" fn untangle_get_report(
                 .saturating_duration_since(c.sent_at)
                 .as_secs_f64()
                 * 1e3,
+            units: h.units,
+            dt: h.dt,
+            tracked_paths: h.tracked_paths,
+            shrinking_paths: h.shrinking_paths,
+            stalled_paths: h.stalled_paths,
+            oldest_path_frames: h.oldest_path_frames,
+            settling_vertices: h.settling_vertices,
+            max_step: h.max_step,
         };
         // SAFETY: `out` is non-null and the caller guarantees it is valid for a write.
         unsafe { out.write(report) };
@@ -559,8 +763,8 @@ pub unsafe extern "C" fn untangle_corrections(
 }
 
 /// Copies the last answer's corrections into the caller's arrays, each optional (NULL: skip):
-/// `forces` and `displacements` get `3 * vertex_count` floats, `flags` `vertex_count` values.
-/// `vertex_count` must be the mesh's.
+/// `forces`, `velocities` and `displacements` get `3 * vertex_count` floats, `flags`
+/// `vertex_count` values. `vertex_count` must be the mesh's.
 ///
 /// # Safety
 /// `c` from `untangle_connect`; each non-null array valid for the writes above.
@@ -568,6 +772,7 @@ pub unsafe extern "C" fn untangle_corrections(
 pub unsafe extern "C" fn untangle_copy_corrections(
     c: *const UntangleClient,
     forces: *mut f32,
+    velocities: *mut f32,
     displacements: *mut f32,
     flags: *mut u32,
     vertex_count: usize,
@@ -586,29 +791,33 @@ pub unsafe extern "C" fn untangle_copy_corrections(
                 corr.len()
             )));
         }
-        for (ptr, what) in [(forces, "forces"), (displacements, "displacements")] {
+        type Vector = fn(&VertexCorrection) -> [f32; 3];
+        let vectors: [(*mut f32, &str, Vector); 3] = [
+            (forces, "forces", |k| k.force),
+            (velocities, "velocities", |k| k.velocity),
+            (displacements, "displacements", |k| k.displacement),
+        ];
+        for (ptr, what, _) in vectors {
+            if !ptr.is_null() && !ptr.is_aligned() {
+                return Err(FfiError::bad(format!("{what} is not aligned")));
+            }
+        }
+        if !flags.is_null() && !flags.is_aligned() {
+            return Err(FfiError::bad("flags is not aligned"));
+        }
+        for (ptr, _, get) in vectors {
             if ptr.is_null() {
                 continue;
-            }
-            if !ptr.is_aligned() {
-                return Err(FfiError::bad(format!("{what} is not aligned")));
             }
             // SAFETY: non-null, aligned, and the caller guarantees 3 * vertex_count floats;
             // the output does not alias the shared-memory sample (it is read-only to us).
             let out =
                 unsafe { std::slice::from_raw_parts_mut(ptr.cast::<[f32; 3]>(), vertex_count) };
             for (o, k) in out.iter_mut().zip(corr) {
-                *o = if what == "forces" {
-                    k.force
-                } else {
-                    k.displacement
-                };
+                *o = get(k);
             }
         }
         if !flags.is_null() {
-            if !flags.is_aligned() {
-                return Err(FfiError::bad("flags is not aligned"));
-            }
             // SAFETY: non-null, aligned, and the caller guarantees vertex_count u32s.
             let out = unsafe { std::slice::from_raw_parts_mut(flags, vertex_count) };
             for (o, k) in out.iter_mut().zip(corr) {
@@ -637,7 +846,7 @@ pub unsafe extern "C" fn untangle_result_reason(c: *const UntangleClient) -> *co
 /// from a newer daemon. A static string.
 #[no_mangle]
 pub extern "C" fn untangle_status_name(code: u32) -> *const c_char {
-    const NAMES: [&CStr; 12] = [
+    const NAMES: [&CStr; 13] = [
         c"ok",
         c"bad_magic",
         c"bad_version",
@@ -650,6 +859,7 @@ pub extern "C" fn untangle_status_name(code: u32) -> *const c_char {
         c"invalid_mesh",
         c"analysis_failed",
         c"bad_uv_mode",
+        c"bad_physics",
     ];
     NAMES
         .get(code as usize)
@@ -680,4 +890,72 @@ pub unsafe extern "C" fn untangle_free(c: *mut UntangleClient) {
     let boxed = unsafe { Box::from_raw(c) };
     // Dropping the ports must not unwind into C.
     let _ = catch_unwind(AssertUnwindSafe(move || drop(boxed)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_names_are_the_protocols() {
+        for s in Status::ALL {
+            // SAFETY: untangle_status_name returns a static NUL-terminated string.
+            let name = unsafe { CStr::from_ptr(untangle_status_name(s.code())) };
+            assert_eq!(name.to_str().unwrap(), s.name());
+        }
+        let past = Status::ALL.len() as u32;
+        // SAFETY: as above.
+        let name = unsafe { CStr::from_ptr(untangle_status_name(past)) };
+        assert_eq!(name.to_str().unwrap(), "unknown");
+    }
+
+    #[test]
+    fn flags_and_units_are_the_protocols() {
+        use untangle_proto::{flags, units};
+        assert_eq!(UNTANGLE_FLAG_INSIDE, flags::INSIDE);
+        assert_eq!(UNTANGLE_FLAG_NEAR_PATH, flags::NEAR_PATH);
+        assert_eq!(UNTANGLE_FLAG_BOUNDARY_PUSH, flags::BOUNDARY_PUSH);
+        assert_eq!(UNTANGLE_FLAG_SETTLING, flags::SETTLING);
+        assert_eq!(UNTANGLE_UNITS_RESPONSE, units::RESPONSE);
+        assert_eq!(UNTANGLE_UNITS_PHYSICAL, units::PHYSICAL);
+    }
+
+    #[test]
+    fn physics_maps_to_the_clients() {
+        let none = UntanglePhysics {
+            masses: std::ptr::null(),
+            mass: 0.0,
+            dt: 0.0,
+            thickness: 0.0,
+        };
+        // SAFETY: the pointers are null or point to `masses` (3 floats, for 3 vertices).
+        unsafe {
+            assert_eq!(
+                physics_from(std::ptr::null(), 3).ok(),
+                Some(Physics::default())
+            );
+            assert_eq!(physics_from(&none, 3).ok(), Some(Physics::default()));
+            let uniform = UntanglePhysics {
+                mass: 0.5,
+                dt: 0.01,
+                thickness: 0.002,
+                ..none
+            };
+            let p = physics_from(&uniform, 3).ok().unwrap();
+            assert_eq!(
+                (p.mass, p.dt, p.thickness),
+                (Mass::Uniform(0.5), 0.01, 0.002)
+            );
+            let masses = [1.0f32, 0.0, 2.0];
+            let each = UntanglePhysics {
+                masses: masses.as_ptr(),
+                ..none
+            };
+            let p = physics_from(&each, 3).ok().unwrap();
+            assert_eq!(p.mass, Mass::PerVertex(masses.to_vec()));
+            let both = UntanglePhysics { mass: 1.0, ..each };
+            let e = physics_from(&both, 3).err().unwrap();
+            assert_eq!(e.code, UNTANGLE_ERR_BAD_ARGUMENT);
+        }
+    }
 }

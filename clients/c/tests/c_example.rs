@@ -33,6 +33,11 @@ fn the_c_example_drapes_tangled_sheets_against_a_real_daemon() {
     let frames: Vec<&str> = stdout.lines().filter(|l| l.starts_with("frame ")).collect();
     assert_eq!(frames.len(), 30, "{stdout}");
     assert!(frames.iter().all(|l| l.contains("status ok")), "{stdout}");
+    // It declares its mass and time step: every answer is in physical units.
+    assert!(
+        frames.iter().all(|l| l.contains("units physical")),
+        "{stdout}"
+    );
     // The sheets start tangled, and the daemon says so.
     let first_pairs: u32 = frames[0]
         .split_whitespace()
@@ -206,5 +211,319 @@ fn bad_arguments_are_errors_not_crashes() {
             .to_str()
             .unwrap();
         assert_eq!(unknown, "unknown");
+    }
+}
+
+/// Two sheets of `n x n` vertices, flat arrays as the C API takes them: A lies in z = 0 over
+/// the unit square, B stands upright (x from 0.21 to 0.79, z from -0.3 to 0.3 at y = 0.513)
+/// and pierces A's interior. Vertices of A first.
+fn crossing_sheets(n: u32) -> (Vec<u32>, Vec<f32>, Vec<f32>) {
+    let (mut tris, mut uvs, mut pos) = (vec![], vec![], vec![]);
+    for s in 0..2 {
+        for j in 0..n {
+            for i in 0..n {
+                let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
+                uvs.extend([u + 2.0 * s as f32, v]);
+                if s == 0 {
+                    pos.extend([u, v, 0.0]);
+                } else {
+                    pos.extend([0.21 + 0.58 * u, 0.513, -0.3 + 0.6 * v]);
+                }
+                if i + 1 < n && j + 1 < n {
+                    let a = s * n * n + j * n + i;
+                    tris.extend([a, a + 1, a + n + 1, a, a + n + 1, a + n]);
+                }
+            }
+        }
+    }
+    (tris, uvs, pos)
+}
+
+/// The corrections held, copied out through `untangle_copy_corrections` (checked against the
+/// in-place records of `untangle_corrections`), with the report.
+///
+/// # Safety
+/// `c` a live client from `untangle_connect`, used from this thread only.
+unsafe fn answer(
+    c: *mut untangle_c::UntangleClient,
+    nv: usize,
+) -> (
+    untangle_c::UntangleReport,
+    Vec<untangle_c::UntangleCorrection>,
+) {
+    use untangle_c::*;
+    let mut report = UntangleReport::default();
+    let (mut f, mut v, mut d, mut k) = (
+        vec![0f32; 3 * nv],
+        vec![0f32; 3 * nv],
+        vec![0f32; 3 * nv],
+        vec![0u32; nv],
+    );
+    // SAFETY: the caller's client; each array holds what the call writes.
+    unsafe {
+        assert_eq!(
+            untangle_get_report(c, &mut report),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        assert_eq!(
+            untangle_copy_corrections(
+                c,
+                f.as_mut_ptr(),
+                v.as_mut_ptr(),
+                d.as_mut_ptr(),
+                k.as_mut_ptr(),
+                nv
+            ),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let mut n = 0usize;
+        let ptr = untangle_corrections(c, &mut n);
+        assert!(!ptr.is_null());
+        assert_eq!(n, nv);
+        let held = std::slice::from_raw_parts(ptr, n).to_vec();
+        for (i, h) in held.iter().enumerate() {
+            assert_eq!(h.force, [f[3 * i], f[3 * i + 1], f[3 * i + 2]]);
+            assert_eq!(h.velocity, [v[3 * i], v[3 * i + 1], v[3 * i + 2]]);
+            assert_eq!(h.displacement, [d[3 * i], d[3 * i + 1], d[3 * i + 2]]);
+            assert_eq!(h.flags, k[i]);
+        }
+        (report, held)
+    }
+}
+
+fn norm(a: [f32; 3]) -> f32 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// `force = m * velocity / dt` and `displacement = velocity * dt`, for every vertex (relative
+/// tolerance, f32 arithmetic).
+fn assert_one_correction(corr: &[untangle_c::UntangleCorrection], masses: &[f32], dt: f32) {
+    for (i, (k, &m)) in corr.iter().zip(masses).enumerate() {
+        for a in 0..3 {
+            let f = m * k.velocity[a] / dt;
+            let x = k.velocity[a] * dt;
+            assert!(
+                (k.force[a] - f).abs() <= 1e-3 * norm(k.force) + 1e-9,
+                "vertex {i}: force {:?}, m v / dt {f} (m {m}, v {:?})",
+                k.force,
+                k.velocity
+            );
+            assert!(
+                (k.displacement[a] - x).abs() <= 1e-3 * norm(k.displacement) + 1e-9,
+                "vertex {i}: displacement {:?}, v dt {x} (v {:?})",
+                k.displacement,
+                k.velocity
+            );
+        }
+    }
+}
+
+#[test]
+fn a_mesh_with_masses_and_dt_is_answered_in_physical_units() {
+    use untangle_c::*;
+    let s = session("physics");
+    let (tris, uvs, pos) = crossing_sheets(6);
+    let (nt, nv) = (tris.len() / 3, uvs.len() / 2);
+    let name = std::ffi::CString::new(s.clone()).unwrap();
+    let _daemon = Daemon::start(&s);
+    let mut c: *mut UntangleClient = std::ptr::null_mut();
+    let none = UntanglePhysics {
+        masses: std::ptr::null(),
+        mass: 0.0,
+        dt: 0.0,
+        thickness: 0.0,
+    };
+    let mut frame = 0u64;
+    // SAFETY: `name` is NUL-terminated, `c` a valid out pointer; the arrays hold the counts
+    // passed (`masses` nv floats); `c` is used from this thread only and freed once at the end.
+    unsafe {
+        assert_eq!(
+            untangle_connect(name.as_ptr(), 5.0, nv, &mut c),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let mut step = |c: *mut UntangleClient| {
+            frame += 1;
+            assert_eq!(
+                untangle_step(c, frame, pos.as_ptr(), nv),
+                UNTANGLE_OK,
+                "{}",
+                last_error()
+            );
+            answer(c, nv)
+        };
+
+        // No masses: response units, no velocity.
+        assert_eq!(
+            untangle_set_mesh(c, tris.as_ptr(), nt, uvs.as_ptr(), nv),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let (r, corr) = step(c);
+        assert!(r.intersecting_pairs > 0, "{r:?}");
+        assert_eq!((r.units, r.dt), (UNTANGLE_UNITS_RESPONSE, 0.0), "{r:?}");
+        assert!(corr.iter().all(|k| k.velocity == [0.0; 3]));
+        assert!(corr.iter().any(|k| norm(k.force) > 0.0));
+
+        // One mass for all and a 4 ms step: physical units, one correction in three forms,
+        // bounded, momentum conserved.
+        let (m, dt) = (0.001f32, 0.004f32);
+        let uniform = UntanglePhysics {
+            mass: m,
+            dt,
+            ..none
+        };
+        assert_eq!(
+            untangle_set_mesh_with(c, tris.as_ptr(), nt, uvs.as_ptr(), nv, &uniform),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let (r, corr) = step(c);
+        assert_eq!(
+            (r.status, r.units, r.dt),
+            (0, UNTANGLE_UNITS_PHYSICAL, dt),
+            "{r:?}"
+        );
+        assert!(
+            corr.iter().any(|k| norm(k.velocity) > 0.0),
+            "no correction: {r:?}"
+        );
+        assert_one_correction(&corr, &vec![m; nv], dt);
+        assert!(r.max_step > 0.0 && r.max_step <= 0.25 * 1.001, "{r:?}");
+        let (mut p, mut scale) = ([0f64; 3], 0f64);
+        for k in &corr {
+            for (p, v) in p.iter_mut().zip(k.velocity) {
+                *p += f64::from(m * v);
+            }
+            scale += f64::from(m * norm(k.velocity));
+        }
+        assert!(
+            p.iter().all(|x| x.abs() <= 1e-3 * scale),
+            "momentum {p:?} of {scale}"
+        );
+
+        // The frame's own time step overrides the mesh's.
+        assert_eq!(untangle_set_dt(c, 0.008), UNTANGLE_OK);
+        let (r, corr) = step(c);
+        assert_eq!((r.units, r.dt), (UNTANGLE_UNITS_PHYSICAL, 0.008), "{r:?}");
+        assert_one_correction(&corr, &vec![m; nv], 0.008);
+        assert_eq!(untangle_set_dt(c, 0.0), UNTANGLE_OK);
+
+        // Masses but no time step yet: response units until a frame gives one.
+        let massy = UntanglePhysics { mass: m, ..none };
+        assert_eq!(
+            untangle_set_mesh_with(c, tris.as_ptr(), nt, uvs.as_ptr(), nv, &massy),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let (r, _) = step(c);
+        assert_eq!(r.units, UNTANGLE_UNITS_RESPONSE, "{r:?}");
+        assert_eq!(untangle_set_dt(c, dt), UNTANGLE_OK);
+        let (r, _) = step(c);
+        assert_eq!((r.units, r.dt), (UNTANGLE_UNITS_PHYSICAL, dt), "{r:?}");
+        assert_eq!(untangle_set_dt(c, 0.0), UNTANGLE_OK);
+
+        // One mass per vertex: sheet A pinned (0), sheet B 2 g. No correction moves A; B takes
+        // the whole correction.
+        let per_sheet = nv / 2;
+        let masses: Vec<f32> = (0..nv)
+            .map(|i| if i < per_sheet { 0.0 } else { 0.002 })
+            .collect();
+        let each = UntanglePhysics {
+            masses: masses.as_ptr(),
+            dt,
+            thickness: 0.005,
+            ..none
+        };
+        assert_eq!(
+            untangle_set_mesh_with(c, tris.as_ptr(), nt, uvs.as_ptr(), nv, &each),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let (r, corr) = step(c);
+        assert_eq!((r.units, r.dt), (UNTANGLE_UNITS_PHYSICAL, dt), "{r:?}");
+        assert!(corr[..per_sheet]
+            .iter()
+            .all(|k| k.velocity == [0.0; 3] && k.displacement == [0.0; 3]));
+        assert!(
+            corr[per_sheet..].iter().any(|k| norm(k.displacement) > 0.0),
+            "{r:?}"
+        );
+        assert_one_correction(&corr[per_sheet..], &masses[per_sheet..], dt);
+
+        // Out of range: the daemon rejects the mesh (bad_physics); the client rejects a bad
+        // argument itself.
+        for bad in [
+            UntanglePhysics {
+                mass: -1.0,
+                dt,
+                ..none
+            },
+            UntanglePhysics {
+                mass: m,
+                dt: 2.0,
+                ..none
+            },
+            UntanglePhysics {
+                mass: m,
+                thickness: -0.1,
+                ..none
+            },
+        ] {
+            assert_eq!(
+                untangle_set_mesh_with(c, tris.as_ptr(), nt, uvs.as_ptr(), nv, &bad),
+                UNTANGLE_ERR_MESH_REJECTED,
+                "{bad:?}"
+            );
+            assert!(last_error().contains("bad_physics"), "{}", last_error());
+        }
+        let zeros = vec![0.0f32; nv];
+        let all_pinned = UntanglePhysics {
+            masses: zeros.as_ptr(),
+            dt,
+            ..none
+        };
+        assert_eq!(
+            untangle_set_mesh_with(c, tris.as_ptr(), nt, uvs.as_ptr(), nv, &all_pinned),
+            UNTANGLE_ERR_MESH_REJECTED
+        );
+        assert!(last_error().contains("bad_physics"), "{}", last_error());
+        let both = UntanglePhysics { mass: m, ..each };
+        assert_eq!(
+            untangle_set_mesh_with(c, tris.as_ptr(), nt, uvs.as_ptr(), nv, &both),
+            UNTANGLE_ERR_BAD_ARGUMENT
+        );
+        assert_eq!(untangle_set_dt(c, f32::NAN), UNTANGLE_ERR_BAD_ARGUMENT);
+        assert_eq!(untangle_set_dt(c, -0.001), UNTANGLE_ERR_BAD_ARGUMENT);
+
+        // Per-corner uvs with physics.
+        let corners: Vec<u32> = tris.clone();
+        assert_eq!(
+            untangle_set_mesh_per_corner_with(
+                c,
+                nv,
+                tris.as_ptr(),
+                corners.as_ptr(),
+                nt,
+                uvs.as_ptr(),
+                nv,
+                &uniform
+            ),
+            UNTANGLE_OK,
+            "{}",
+            last_error()
+        );
+        let (r, _) = step(c);
+        assert_eq!((r.units, r.dt), (UNTANGLE_UNITS_PHYSICAL, dt), "{r:?}");
+        untangle_free(c);
     }
 }

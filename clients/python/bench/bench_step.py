@@ -65,8 +65,8 @@ def main() -> int:
     )
     try:
         print(f"# {sys.executable} {' '.join(sys.argv)}  (positions {args.dtype}, daemon --no-analysis)")
-        print(f"| vertices | step median ms | step p90 ms | daemon median ms | client overhead median ms |")
-        print(f"|---:|---:|---:|---:|---:|")
+        print("| vertices | step median ms | step p90 ms | daemon median ms | client overhead median ms |")
+        print("|---:|---:|---:|---:|---:|")
         with uc.Client(session=session, timeout=20.0, expected_vertices=max(args.sizes)) as c:
             for target in args.sizes:
                 n = max(2, int(round(np.sqrt(target))))

@@ -1,14 +1,23 @@
 """A MuJoCo cloth dropped onto a ball, kept untangled by the untangle sidecar.
 
-The cloth is a 2D ``flexcomp`` grid with ``selfcollide="none"``: MuJoCo does not stop it from
-passing through itself, so when it drapes over the ball and folds onto the floor it tangles.
-Every step this script sends the flex vertex positions to ``untangle serve`` and applies the
-returned forces to the vertex bodies through ``xfrc_applied``; it prints the intersecting
-triangle pairs over time.
+The cloth is a 2D ``flexcomp`` grid created with ``selfcollide="none"``: MuJoCo does not stop it
+from passing through itself, so when it drapes over the ball and folds onto the floor it
+tangles. The script declares the vertex masses (``body_mass`` of each flex vertex body) and the
+time step (``opt.timestep``) with the mesh, so the daemon answers in physical units; every step
+it sends the flex vertex positions and adds the returned forces, as sent, to the vertex bodies
+through ``xfrc_applied``. It prints the intersecting triangle pairs over time.
+
+``--selfcollide after`` switches MuJoCo's own flex self-collision on at step
+``--selfcollide-step`` (default 400, 0.8 s simulated: the fold has landed and the cloth is
+tangled; ``tangled``: at the first step whose frame has intersecting pairs). From then on the script honours the daemon's flags the way PROTOCOL.md asks of a
+simulator with per-pair contact: every cloth-cloth contact one of whose six vertices is flagged
+is dropped for that step (its constraint rows get no force), and the cloth's thickness (twice
+the flex radius) is declared with the mesh. Contacts with the ball and the floor are kept.
 
     Terminal 1:  untangle serve --session demo
     Terminal 2:  python clients/python/examples/mujoco_drape.py --session demo
                  python clients/python/examples/mujoco_drape.py --no-untangle   # baseline
+                 python clients/python/examples/mujoco_drape.py --selfcollide after
 
 The last line is ``summary peak_pairs P final_pairs F steps N untangle on|off``; the exit code
 is 0 when the run finished (1 on a connection error).
@@ -19,12 +28,15 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from typing import List, Optional, Tuple
+from typing import List, NamedTuple, Optional, Tuple
 
 import mujoco
 import numpy as np
 
 import untangle_client as uc
+
+SELFCOLLIDE_STEP = 400
+"""Default step at which ``selfcollide="after"`` switches MuJoCo's flex self-collision on."""
 
 MODEL_XML = """
 <mujoco model="untangle drape">
@@ -54,12 +66,13 @@ def build_model(
     yaw: float = 20.0,
     ball_z: Optional[float] = None,
     damping: float = 0.002,
+    mass: float = 0.3,
 ) -> mujoco.MjModel:
     """The scene: an n x n cloth of side ``size`` at ``height`` above a ball on the floor.
 
     The cloth is off-centre and turned, so it slides off the ball and folds onto itself.
     ``ball_z`` lifts the ball's centre (default: the ball rests on the floor); ``damping`` is
-    the flex edges' damping.
+    the flex edges' damping; ``mass`` is the cloth's total mass in kg (shared by its vertices).
     """
     xml = MODEL_XML.format(
         n=n,
@@ -72,23 +85,25 @@ def build_model(
         x0=offset[0],
         y0=offset[1],
         yaw=yaw,
-        mass=0.3,
+        mass=mass,
     )
     return mujoco.MjModel.from_xml_string(xml)
 
 
 class FlexCloth:
-    """The flex's mesh as untangle wants it, and its vertex bodies."""
+    """The flex's mesh, masses and thickness as untangle wants them, and its vertex bodies."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, flex: int = 0) -> None:
         if model.flex_dim[flex] != 2:
             raise ValueError("the cloth must be a 2D flex (triangles)")
-        self.model, self.data = model, data
+        self.model, self.data, self.flex = model, data, flex
         self.vadr = int(model.flex_vertadr[flex])
         self.vnum = int(model.flex_vertnum[flex])
         eadr = int(model.flex_elemdataadr[flex])
         enum = int(model.flex_elemnum[flex])
-        self.triangles = model.flex_elem[eadr : eadr + 3 * enum].reshape(enum, 3).astype(np.int64)
+        # The flex's own elements (vertex indices local to the flex), for its contacts.
+        self.elements = model.flex_elem[eadr : eadr + 3 * enum].reshape(enum, 3).astype(np.int64)
+        self.triangles = self.elements.copy()
         mujoco.mj_forward(model, data)
         rest = self.positions()
         # The flat rest grid is the uv domain: its two in-plane axes.
@@ -97,6 +112,10 @@ class FlexCloth:
         self.uv = centred @ axes[:2].T
         self._orient()
         self.bodies = model.flex_vertbodyid[self.vadr : self.vadr + self.vnum].astype(np.int64)
+        self.masses = model.body_mass[self.bodies].astype(np.float64)
+        """(V,) the mass of each vertex (its body's), kg."""
+        self.thickness = 2.0 * float(model.flex_radius[flex])
+        """Distance MuJoCo keeps between two cloth elements when self-collision is on."""
 
     def _orient(self) -> None:
         """Makes every triangle counter-clockwise in uv (the front is +normal of the uv plane)."""
@@ -113,97 +132,124 @@ class FlexCloth:
         """Sets each vertex body's external force (cleared when ``forces`` is zero)."""
         self.data.xfrc_applied[self.bodies, :3] = forces
 
+    @property
+    def self_collision(self) -> bool:
+        """Whether MuJoCo's flex self-collision is on (it can be switched at run time)."""
+        return int(self.model.flex_selfcollide[self.flex]) != int(mujoco.mjtFlexSelf.mjFLEXSELF_NONE)
 
-class Repulsion:
-    """A weak vertex/vertex repulsion: the stand-in for the simulator's own collision handling.
+    @self_collision.setter
+    def self_collision(self, on: bool) -> None:
+        mode = mujoco.mjtFlexSelf.mjFLEXSELF_AUTO if on else mujoco.mjtFlexSelf.mjFLEXSELF_NONE
+        self.model.flex_selfcollide[self.flex] = int(mode)
 
-    The paper's coupling assumes a simulator that keeps cloth from passing through itself (CCD)
-    except where the daemon's flags switch that off. MuJoCo's flex self-collision is off here
-    (``selfcollide="none"``, so the cloth tangles at all), so this example pushes apart any two
-    vertices closer than ``radius`` that are not mesh neighbours, with a force growing linearly
-    to ``strength`` times a vertex's weight, and skips every vertex whose flag is nonzero.
-    """
+    def self_contact_rows(self, flagged: np.ndarray) -> np.ndarray:
+        """Constraint rows (``efc_*`` indices) of this step's cloth-cloth contacts that touch a
+        ``flagged`` vertex: any vertex of either side's element (or the side's vertex, for a
+        vertex contact). Call between ``mj_step1`` and ``mj_step2``."""
+        d, n = self.data, self.data.ncon
+        c = d.contact
+        own = (c.flex[:n, 0] == self.flex) & (c.flex[:n, 1] == self.flex) & (c.efc_address[:n] >= 0)
+        idx = np.flatnonzero(own)
+        touches = np.zeros(len(idx), dtype=bool)
+        for side in (0, 1):  # element and vertex ids are the flex's own
+            elem, vert = c.elem[idx, side], c.vert[idx, side]
+            e = elem >= 0
+            touches[e] |= flagged[self.elements[elem[e]]].any(axis=1)
+            v = ~e & (vert >= 0)
+            touches[v] |= flagged[vert[v]]
+        idx = idx[touches]
+        if len(idx) == 0:
+            return np.zeros(0, dtype=np.int64)
+        dim = c.dim[idx]
+        pyramidal = self.model.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+        count = np.where(pyramidal & (dim > 1), 2 * (dim - 1), dim)  # rows of each contact
+        start = c.efc_address[idx]
+        return np.repeat(start - np.cumsum(count) + count, count) + np.arange(count.sum())
 
-    def __init__(
-        self, cloth: FlexCloth, radius: float, strength: float, vertex_weight: float
-    ) -> None:
-        self.radius = radius
-        self.gain = strength * vertex_weight / radius
-        v = cloth.vnum
-        self.neighbour = np.eye(v, dtype=bool)
-        for a, b in ((0, 1), (1, 2), (2, 0)):
-            self.neighbour[cloth.triangles[:, a], cloth.triangles[:, b]] = True
-            self.neighbour[cloth.triangles[:, b], cloth.triangles[:, a]] = True
+    def step(self, flagged: Optional[np.ndarray]) -> None:
+        """One ``mj_step``; with self-collision on, the contacts touching ``flagged`` vertices
+        are dropped for this step (their constraint rows carry no force)."""
+        if flagged is None or not flagged.any() or not self.self_collision:
+            mujoco.mj_step(self.model, self.data)
+            return
+        mujoco.mj_step1(self.model, self.data)
+        rows = self.self_contact_rows(flagged)
+        if len(rows):
+            self.data.efc_D[rows] = 0.0
+        mujoco.mj_step2(self.model, self.data)
 
-    def forces(self, positions: np.ndarray, ccd_off: Optional[np.ndarray]) -> np.ndarray:
-        """(V, 3) repulsion forces; vertices with ``ccd_off`` neither push nor are pushed."""
-        p = np.asarray(positions, dtype=np.float64)
-        sq = (p * p).sum(axis=1)
-        d2 = sq[:, None] + sq[None, :] - 2.0 * (p @ p.T)
-        close = (d2 < self.radius * self.radius) & ~self.neighbour
-        if ccd_off is not None and ccd_off.any():
-            close[ccd_off, :] = False
-            close[:, ccd_off] = False
-        i, j = np.nonzero(close)
-        keep = i < j
-        i, j = i[keep], j[keep]
-        out = np.zeros_like(p)
-        if len(i):
-            delta = p[i] - p[j]
-            dist = np.sqrt(np.maximum((delta * delta).sum(axis=1), 1e-18))
-            f = (self.gain * (self.radius - dist) / dist)[:, None] * delta
-            n = len(p)
-            for k in range(3):
-                out[:, k] = np.bincount(i, f[:, k], n) - np.bincount(j, f[:, k], n)
-        return out
+
+class Frame(NamedTuple):
+    """What one step of :func:`run` saw."""
+
+    step: int
+    pairs: int
+    """Intersecting triangle pairs the daemon found."""
+    units: str
+    """``"physical"`` or ``"response"``: what the corrections were measured in."""
+    ccd_off: int
+    """Vertices the daemon flagged."""
+    self_collision: bool
+    """Whether MuJoCo's flex self-collision was on in this step."""
 
 
 def run(
     session: str,
     steps: int,
     untangle: bool,
+    selfcollide: str = "off",
+    selfcollide_step: Optional[int] = SELFCOLLIDE_STEP,
     timeout: float = 5.0,
     report_every: int = 50,
-    force_scale: float = 1.0,
     quiet: bool = False,
     model: Optional[mujoco.MjModel] = None,
-    repulsion: float = 20.0,
-) -> List[Tuple[int, int]]:
-    """Simulates ``steps`` steps; returns ``(step, intersecting pairs)`` for every step.
+) -> List[Frame]:
+    """Simulates ``steps`` steps; returns what every step saw.
 
     With ``untangle`` False the daemon's forces and flags are not used (the positions are still
-    analysed, so the baseline's intersections are counted the same way). ``repulsion`` is the
-    strength of the :class:`Repulsion` in vertex weights (0: none).
+    analysed, so the baseline's intersections are counted the same way). ``selfcollide`` is
+    ``"off"`` (MuJoCo's flex self-collision never on) or ``"after"`` (on from step
+    ``selfcollide_step``, or with ``None`` from the first step whose frame has intersecting
+    pairs).
     """
+    if selfcollide not in ("off", "after"):
+        raise ValueError(f"selfcollide must be 'off' or 'after', not {selfcollide!r}")
     model = model if model is not None else build_model()
     data = mujoco.MjData(model)
     cloth = FlexCloth(model, data)
-    vertex_mass = float(model.body_mass[cloth.bodies].mean())
-    edge = float(np.linalg.norm(cloth.uv[cloth.triangles[:, 0]] - cloth.uv[cloth.triangles[:, 1]], axis=1).min())
-    repel = (
-        Repulsion(cloth, 0.6 * edge, repulsion, vertex_mass * 9.81) if repulsion > 0 else None
-    )
-    history: List[Tuple[int, int]] = []
+    cloth.self_collision = False
+    thickness = cloth.thickness if selfcollide == "after" else None
+    history: List[Frame] = []
     with uc.Client(session=session, timeout=timeout, expected_vertices=cloth.vnum) as client:
-        client.set_mesh(cloth.triangles, cloth.uv)
+        client.set_mesh(
+            cloth.triangles, cloth.uv, mass=cloth.masses, dt=float(model.opt.timestep), thickness=thickness
+        )
         t0 = time.perf_counter()
         for step in range(steps):
             r = client.step(cloth.positions(), frame=step)
             if not r.ok:
                 raise RuntimeError(f"step {step}: the daemon answered {r.status}: {r.reason}")
             pairs = r.report["intersecting_pairs"]
-            history.append((step, pairs))
-            total = force_scale * r.forces if untangle else np.zeros((cloth.vnum, 3))
-            if repel is not None:
-                total = total + repel.forces(cloth.positions(), (r.flags != 0) if untangle else None)
-            cloth.apply_forces(total)
-            mujoco.mj_step(model, data)
+            if selfcollide == "after" and not cloth.self_collision:
+                due = step >= selfcollide_step if selfcollide_step is not None else pairs > 0
+                cloth.self_collision = due
+            flagged = r.flags != 0
+            history.append(
+                Frame(step, pairs, r.report["units"], int(flagged.sum()), cloth.self_collision)
+            )
+            if untangle:
+                cloth.apply_forces(r.forces)
+                cloth.step(flagged)
+            else:
+                cloth.step(None)
             if not quiet and (step % report_every == 0 or step == steps - 1):
                 counts = {k: v for k, v in r.report["path_counts"].items() if v}
                 print(
                     f"step {step:5d}  t={data.time:6.3f}s  intersecting_pairs {pairs:5d}  "
-                    f"paths {counts or '-'}  ccd_off {int((r.flags != 0).sum()):4d}  "
-                    f"max|f| {float(np.abs(r.forces).max()):.3g}",
+                    f"paths {counts or '-'}  ccd_off {int(flagged.sum()):4d}  "
+                    f"max|f| {float(np.abs(r.forces).max()):.3g}  "
+                    f"max_step {r.report['max_step']:.3g}  {r.report['units']}"
+                    f"{'  selfcollide' if cloth.self_collision else ''}",
                     flush=True,
                 )
         if not quiet:
@@ -212,27 +258,37 @@ def run(
     return history
 
 
+def _switch_step(text: str) -> Optional[int]:
+    """``--selfcollide-step``: a step number, or ``tangled`` (``None``)."""
+    if text == "tangled":
+        return None
+    step = int(text)
+    if step < 0:
+        raise argparse.ArgumentTypeError("a step number >= 0, or `tangled`")
+    return step
+
+
 def main(argv: Optional[List[str]] = None) -> int:
-    """Command line: ``--session``, ``--steps``, ``--no-untangle``."""
+    """Command line: ``--session``, ``--steps``, ``--no-untangle``, ``--selfcollide``."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--session", default="demo", help="session of `untangle serve` (default demo)")
     p.add_argument("--steps", type=int, default=2000, help="simulation steps (default 2000)")
     p.add_argument("--no-untangle", action="store_true", help="do not apply the forces (baseline)")
+    p.add_argument(
+        "--selfcollide",
+        choices=["off", "after"],
+        default="off",
+        help="MuJoCo's flex self-collision: never on (default), or on from --selfcollide-step",
+    )
+    p.add_argument(
+        "--selfcollide-step",
+        type=_switch_step,
+        default=SELFCOLLIDE_STEP,
+        help="step at which --selfcollide after switches it on, or `tangled`: the first step "
+        f"with intersecting pairs (default {SELFCOLLIDE_STEP})",
+    )
     p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for each answer")
     p.add_argument("--every", type=int, default=50, help="print every N steps")
-    p.add_argument(
-        "--repulsion",
-        type=float,
-        default=20.0,
-        help="vertex/vertex repulsion (the simulator's collision stand-in, off on flagged "
-        "vertices), in vertex weights; 0 switches it off (default 20)",
-    )
-    p.add_argument(
-        "--force-scale",
-        type=float,
-        default=1.0,
-        help="multiply the daemon's forces by this before applying them (default 1)",
-    )
     args = p.parse_args(argv)
     if args.steps <= 0:
         p.error("--steps must be positive")
@@ -241,17 +297,17 @@ def main(argv: Optional[List[str]] = None) -> int:
             args.session,
             args.steps,
             untangle=not args.no_untangle,
+            selfcollide=args.selfcollide,
+            selfcollide_step=args.selfcollide_step,
             timeout=args.timeout,
             report_every=max(1, args.every),
-            force_scale=args.force_scale,
-            repulsion=args.repulsion,
         )
     except (TimeoutError, uc.UntangleError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    peak = max(p for _, p in history)
+    peak = max(f.pairs for f in history)
     print(
-        f"summary peak_pairs {peak} final_pairs {history[-1][1]} steps {len(history)} "
+        f"summary peak_pairs {peak} final_pairs {history[-1].pairs} steps {len(history)} "
         f"untangle {'off' if args.no_untangle else 'on'}"
     )
     return 0

@@ -23,9 +23,20 @@ def test_valid_frames_get_one_answer_each(daemon: Daemon) -> None:
             assert r.status == "ok", r.reason
             assert r.ok and r.frame == 100 + i and r.generation == c.generation
             assert r.forces.shape == (len(uv), 3) and r.forces.dtype == np.float32
+            assert r.velocities.shape == (len(uv), 3) and r.velocities.dtype == np.float32
             assert r.displacements.shape == (len(uv), 3) and r.displacements.dtype == np.float32
             assert r.flags.shape == (len(uv),) and r.flags.dtype == np.uint32
             assert r.report["intersecting_pairs"] == 0
+            assert r.report["units"] == "response" and r.report["dt"] == 0.0
+            for key in (
+                "tracked_paths",
+                "shrinking_paths",
+                "stalled_paths",
+                "oldest_path_frames",
+                "settling_vertices",
+            ):
+                assert r.report[key] == 0, key
+            assert r.report["max_step"] == 0.0
             assert set(r.report["path_counts"]) == {"CLOSED", "LL", "BLI", "BLB", "BB", "BI", "II"}
             assert r.report["timings_ms"]["daemon_total"] >= 0.0
             assert not r.flags.any()
@@ -214,3 +225,159 @@ def test_per_corner_uvs_are_accepted(daemon: Daemon) -> None:
         assert c.step(flat(uv), frame=0).status == "ok"
         with pytest.raises(ValueError, match="vertex_count"):
             c.set_mesh(tri, table, uv_indices=corners)
+
+
+# -- masses, time step and thickness (physical units) ---------------------------------------
+
+
+def test_without_masses_or_time_step_the_answer_is_in_response_units(daemon: Daemon) -> None:
+    tri, uv, pos = crossing_sheets()
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        for kwargs in ({}, {"dt": 0.002}, {"mass": 0.001}, {"thickness": 0.004}):
+            c.set_mesh(tri, uv, **kwargs)
+            r = c.step(pos)
+            assert r.status == "ok", r.reason
+            assert r.report["units"] == "response", kwargs
+            assert r.report["dt"] == 0.0, kwargs
+            assert not r.velocities.any(), kwargs
+            assert r.report["intersecting_pairs"] > 0
+
+
+@pytest.mark.parametrize("masses", ["uniform", "per-vertex"])
+def test_masses_and_time_step_get_an_answer_in_physical_units(daemon: Daemon, masses: str) -> None:
+    tri, uv, pos = crossing_sheets()
+    v = len(uv)
+    dt = 0.002
+    m = np.full(v, 0.0025)
+    if masses == "per-vertex":
+        m[v // 2 :] = 0.001  # the upright sheet is lighter
+    mass = 0.0025 if masses == "uniform" else m
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        c.set_mesh(tri, uv, mass=mass, dt=dt, thickness=0.002)
+        moved = False
+        for frame in range(4):
+            r = c.step(pos, frame=frame)
+            assert r.status == "ok", r.reason
+            assert r.report["units"] == "physical"
+            assert r.report["dt"] == pytest.approx(dt, rel=1e-6)
+            assert r.report["intersecting_pairs"] > 0
+            assert 0.0 <= r.report["max_step"] <= 0.25 + 1e-4  # the default step bound
+            # One correction in three forms: force = m v / dt, displacement = v dt.
+            f = r.forces.astype(np.float64)
+            vel = r.velocities.astype(np.float64)
+            d = r.displacements.astype(np.float64)
+            scale = max(float(np.abs(f).max()), 1e-30)
+            np.testing.assert_allclose(f, m[:, None] * vel / dt, rtol=1e-4, atol=1e-5 * scale)
+            np.testing.assert_allclose(d, vel * dt, rtol=1e-4, atol=1e-5 * max(float(np.abs(d).max()), 1e-30))
+            # Momentum is conserved (no pinned vertex here).
+            momentum = (m[:, None] * vel).sum(axis=0)
+            assert np.abs(momentum).max() <= 1e-4 * max(float((m[:, None] * np.abs(vel)).sum()), 1e-30)
+            moved |= bool(np.abs(vel).max() > 0)
+        assert moved, "a tangled cloth with masses and a time step got no correction"
+
+
+def test_a_frame_time_step_makes_the_answer_physical_and_is_echoed(daemon: Daemon) -> None:
+    tri, uv, pos = crossing_sheets()
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        c.set_mesh(tri, uv, mass=0.001)  # masses, no time step yet
+        assert c.step(pos, frame=1).report["units"] == "response"
+        r = c.step(pos, frame=2, dt=1 / 120)
+        assert r.status == "ok", r.reason
+        assert r.report["units"] == "physical"
+        assert r.report["dt"] == pytest.approx(1 / 120, rel=1e-6)
+        c.set_mesh(tri, uv, mass=0.001, dt=0.002)
+        assert c.step(pos, frame=3).report["dt"] == pytest.approx(0.002, rel=1e-6)
+        assert c.step(pos, frame=4, dt=0.0005).report["dt"] == pytest.approx(0.0005, rel=1e-6)
+        assert c.step(pos, frame=5, dt=0).report["dt"] == pytest.approx(0.002, rel=1e-6)
+
+
+def test_pinned_vertices_are_never_moved(daemon: Daemon) -> None:
+    tri, uv, pos = crossing_sheets()
+    v = len(uv)
+    m = np.full(v, 0.001)
+    m[: v // 2] = 0.0  # the flat sheet is pinned: the upright one takes every correction
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        c.set_mesh(tri, uv, mass=m, dt=0.002)
+        moved = False
+        for frame in range(4):
+            r = c.step(pos, frame=frame)
+            assert r.status == "ok", r.reason
+            assert r.report["units"] == "physical"
+            for a in (r.forces, r.velocities, r.displacements):
+                assert not a[: v // 2].any(), "a pinned vertex got a correction"
+            moved |= bool(np.abs(r.velocities[v // 2 :]).max() > 0)
+        assert moved, "the free sheet got no correction"
+
+
+def test_the_daemon_rejects_an_absurd_time_step_with_bad_physics(daemon: Daemon) -> None:
+    tri, uv = grid(4)
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        with pytest.raises(uc.MeshRejectedError) as e:
+            c.set_mesh(tri, uv, mass=0.001, dt=2.0)  # two seconds a step
+        assert e.value.status == "bad_physics"
+        c.set_mesh(tri, uv, mass=0.001, dt=0.002)
+        r = c.step(flat(uv), frame=1, dt=5.0)
+        assert r.status == "bad_physics" and not r.ok
+        assert not r.forces.any() and not r.velocities.any() and not r.displacements.any()
+        assert c.step(flat(uv), frame=2).status == "ok"
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"mass": -1.0},
+        {"mass": 0.0},
+        {"mass": float("nan")},
+        {"mass": float("inf")},
+        {"mass": 1e39},  # not a float32
+        {"mass": True},
+        {"mass": "1"},
+        {"mass": "v-1"},  # one mass too few
+        {"mass": "v+1"},
+        {"mass": "2d"},
+        {"mass": "negative-one"},
+        {"mass": "nan-one"},
+        {"mass": "all-zero"},
+        {"mass": "complex"},
+        {"dt": -0.002},
+        {"dt": float("nan")},
+        {"dt": float("inf")},
+        {"dt": [0.002]},
+        {"dt": "0.002"},
+        {"thickness": -0.001},
+        {"thickness": float("nan")},
+        {"thickness": np.zeros(3)},
+    ],
+    ids=lambda k: "-".join(f"{a}={b}" for a, b in k.items()),
+)
+def test_bad_masses_time_steps_and_thicknesses_are_a_value_error(daemon: Daemon, kwargs) -> None:
+    tri, uv = grid(4)
+    v = len(uv)
+    arrays = {
+        "v-1": np.ones(v - 1),
+        "v+1": np.ones(v + 1),
+        "2d": np.ones((v, 1)),
+        "negative-one": np.r_[np.ones(v - 1), -1.0],
+        "nan-one": np.r_[np.ones(v - 1), np.nan],
+        "all-zero": np.zeros(v),
+        "complex": np.ones(v, dtype=np.complex64),
+    }
+    if isinstance(kwargs.get("mass"), str) and kwargs["mass"] in arrays:
+        kwargs = {"mass": arrays[kwargs["mass"]]}
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        with pytest.raises(ValueError) as e:
+            c.set_mesh(tri, uv, **kwargs)
+        assert not isinstance(e.value, uc.MeshRejectedError), "refused by the daemon, not the client"
+        # Nothing was sent: the client is still usable.
+        c.set_mesh(tri, uv, mass=np.r_[0.0, np.ones(v - 1)], dt=0.002, thickness=0.001)
+        assert c.step(flat(uv), frame=0).status == "ok"
+
+
+@pytest.mark.parametrize("dt", [-1.0, float("nan"), float("inf"), "0.1", [0.1], True])
+def test_a_bad_frame_time_step_is_a_value_error(daemon: Daemon, dt) -> None:
+    tri, uv = grid(4)
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        c.set_mesh(tri, uv, mass=0.001, dt=0.002)
+        with pytest.raises(ValueError, match="dt"):
+            c.step(flat(uv), frame=1, dt=dt)
+        assert c.step(flat(uv), frame=2, dt=0.001).status == "ok"

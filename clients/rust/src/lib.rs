@@ -1,8 +1,9 @@
 //! Rust client of the `untangle` sidecar daemon.
 //!
 //! A simulator connects to a session served by `untangle serve --session NAME`, sends its mesh
-//! (triangles and uvs) once, then every step publishes its positions and waits for that frame's
-//! corrections: a force, a displacement and CCD flags per vertex.
+//! (triangles, uvs and its [`Physics`]: vertex masses, time step, collision thickness) once, then
+//! every step publishes its positions and waits for that frame's corrections: per vertex one
+//! correction as a force, a velocity change and a position change, and CCD flags.
 //!
 //! # A simulator loop
 //! ```no_run
@@ -10,11 +11,13 @@
 //! # fn simulate(_: &mut [[f32; 3]], _: &[untangle_proto::VertexCorrection]) {}
 //! # let (triangles, uvs, mut positions): (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>) = (vec![], vec![], vec![]);
 //! let mut client = Client::connect("demo", ClientOptions::default())?;
-//! client.set_mesh(&triangles, &uvs)?;               // waits for the daemon's acknowledgement
+//! // 1 g a vertex, a 2 ms step: the corrections come in physical units.
+//! let physics = untangle_client::Physics { mass: untangle_client::Mass::Uniform(0.001), dt: 0.002, thickness: 0.0 };
+//! client.set_mesh_with(&triangles, &uvs, &physics)?;  // waits for the daemon's acknowledgement
 //! for frame in 0..600u64 {
 //!     let answer = client.step(frame, &positions)?;   // publish zero-copy, wait (with timeout)
 //!     if answer.is_ok() {
-//!         // forces, displacements and CCD flags, one per vertex
+//!         // force, velocity change, position change (one correction) and CCD flags per vertex
 //!         simulate(&mut positions, answer.corrections());
 //!     }
 //! }
@@ -31,11 +34,12 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use std::time::{Duration, Instant};
 use untangle_proto::{
-    event, services, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats,
-    Status, VertexCorrection, MESH_ACK_FRAME,
+    event, mass_mode, services, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader,
+    Stats, Status, VertexCorrection, MESH_ACK_FRAME,
 };
 
 pub use untangle_proto as proto;
+pub use untangle_proto::units;
 
 /// What went wrong on the client side. Each variant says what to do about it.
 #[derive(Debug, thiserror::Error)]
@@ -69,6 +73,29 @@ pub enum ClientError {
 
 fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ClientError {
     move |e| ClientError::Ipc(format!("{what}: {e:?}"))
+}
+
+/// The vertex masses a mesh declares ([`Physics::mass`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Mass {
+    /// Not given: the daemon answers in response units (`untangle_proto::units::RESPONSE`).
+    #[default]
+    Unknown,
+    /// One mass for every vertex (the simulator's mass unit, > 0).
+    Uniform(f32),
+    /// One mass per vertex; `0` pins a vertex (no correction moves it).
+    PerVertex(Vec<f32>),
+}
+
+/// What the daemon needs to know of the simulator to send corrections in physical units.
+/// `Physics::default()` declares nothing (response units).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Physics {
+    pub mass: Mass,
+    /// Time step in seconds (0: not given; [`Client::set_dt`] can give it per frame).
+    pub dt: f32,
+    /// Collision thickness in world units (0: not given).
+    pub thickness: f32,
 }
 
 /// Connection options.
@@ -154,6 +181,8 @@ pub struct Client {
     control_notify: Notifier<ipc::Service>,
     mesh: Option<MeshInfo>,
     next_generation: u64,
+    /// `StateHeader::dt` of the frames published from now on.
+    frame_dt: f32,
     epoch: Instant,
     _node: Node<ipc::Service>,
 }
@@ -255,6 +284,7 @@ impl Client {
             control_notify,
             mesh: None,
             next_generation,
+            frame_dt: 0.0,
             epoch: Instant::now(),
             _node: node,
         })
@@ -270,13 +300,30 @@ impl Client {
         self.mesh.as_ref().map(|m| m.generation)
     }
 
-    /// Sends a mesh with one uv per vertex and waits for the daemon to accept it.
+    /// Sends a mesh with one uv per vertex and waits for the daemon to accept it. It declares no
+    /// masses: the corrections come in response units ([`Client::set_mesh_with`] declares them).
     pub fn set_mesh(
         &mut self,
         triangles: &[[u32; 3]],
         uvs: &[[f32; 2]],
     ) -> Result<(), ClientError> {
-        self.send_mesh(uvs.len(), triangles, None, uvs)
+        self.send_mesh(uvs.len(), triangles, None, uvs, &Physics::default())
+    }
+
+    /// Like [`Client::set_mesh`], declaring the simulator's masses, time step and thickness, so
+    /// the corrections come in physical units.
+    pub fn set_mesh_with(
+        &mut self,
+        triangles: &[[u32; 3]],
+        uvs: &[[f32; 2]],
+        physics: &Physics,
+    ) -> Result<(), ClientError> {
+        self.send_mesh(uvs.len(), triangles, None, uvs, physics)
+    }
+
+    /// The time step (seconds) the frames published from now on declare (0: the mesh's).
+    pub fn set_dt(&mut self, dt: f32) {
+        self.frame_dt = dt;
     }
 
     /// Sends a mesh with per-corner uvs (`tri_uvs[t][k]` indexes `uvs`), so uv seams are kept.
@@ -287,6 +334,18 @@ impl Client {
         tri_uvs: &[[u32; 3]],
         uvs: &[[f32; 2]],
     ) -> Result<(), ClientError> {
+        self.set_mesh_per_corner_with(vertex_count, triangles, tri_uvs, uvs, &Physics::default())
+    }
+
+    /// Like [`Client::set_mesh_per_corner`], declaring the simulator's [`Physics`].
+    pub fn set_mesh_per_corner_with(
+        &mut self,
+        vertex_count: usize,
+        triangles: &[[u32; 3]],
+        tri_uvs: &[[u32; 3]],
+        uvs: &[[f32; 2]],
+        physics: &Physics,
+    ) -> Result<(), ClientError> {
         if tri_uvs.len() != triangles.len() {
             return Err(ClientError::BadInput(format!(
                 "{} triangles but {} uv triples",
@@ -294,7 +353,7 @@ impl Client {
                 tri_uvs.len()
             )));
         }
-        self.send_mesh(vertex_count, triangles, Some(tri_uvs), uvs)
+        self.send_mesh(vertex_count, triangles, Some(tri_uvs), uvs, physics)
     }
 
     fn send_mesh(
@@ -303,6 +362,7 @@ impl Client {
         triangles: &[[u32; 3]],
         tri_uvs: Option<&[[u32; 3]]>,
         uvs: &[[f32; 2]],
+        physics: &Physics,
     ) -> Result<(), ClientError> {
         let too_big = |what: &str, n: usize| {
             ClientError::BadInput(format!("{what} {n} does not fit the protocol's u32 counts"))
@@ -318,7 +378,27 @@ impl Client {
         } else {
             uv_mode::PER_VERTEX
         };
-        let header = MeshHeader::new(generation, nv, nt, nu, mode);
+        let mut header = MeshHeader::new(generation, nv, nt, nu, mode);
+        let masses: &[f32] = match &physics.mass {
+            Mass::Unknown => &[],
+            Mass::Uniform(m) => {
+                header.mass_mode = mass_mode::UNIFORM;
+                header.mass = *m;
+                &[]
+            }
+            Mass::PerVertex(m) => {
+                if m.len() != vertex_count {
+                    return Err(ClientError::BadInput(format!(
+                        "{} masses for a mesh of {vertex_count} vertices",
+                        m.len()
+                    )));
+                }
+                header.mass_mode = mass_mode::PER_VERTEX;
+                m
+            }
+        };
+        header.dt = physics.dt;
+        header.thickness = physics.thickness;
         let words = header
             .payload_words()
             .ok_or_else(|| too_big("mesh size", triangles.len()))?;
@@ -329,15 +409,18 @@ impl Client {
         *sample.user_header_mut() = header;
         let t3 = triangles.len() * 3;
         let c3 = if tri_uvs.is_some() { t3 } else { 0 };
+        let u2 = 2 * uvs.len();
         let sample = sample.write_from_fn(|i| {
             if i < t3 {
                 triangles[i / 3][i % 3]
             } else if i < t3 + c3 {
                 let j = i - t3;
                 tri_uvs.map_or(0, |c| c[j / 3][j % 3])
-            } else {
+            } else if i < t3 + c3 + u2 {
                 let j = i - t3 - c3;
                 uvs[j / 2][j % 2].to_bits()
+            } else {
+                masses[i - t3 - c3 - u2].to_bits()
             }
         });
         self.drain_answers();
@@ -383,8 +466,9 @@ impl Client {
             .state_pub
             .loan_slice_uninit(nv * 3)
             .map_err(ipc("loan state sample"))?;
-        *sample.user_header_mut() =
-            StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
+        let mut header = StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
+        header.dt = self.frame_dt;
+        *sample.user_header_mut() = header;
         let mut sample = sample.write_from_fn(|_| 0.0);
         let flat: &mut [f32] = sample.payload_mut();
         let (chunks, _) = flat.as_chunks_mut::<3>();
@@ -405,8 +489,9 @@ impl Client {
             .state_pub
             .loan_slice_uninit(nv * 3)
             .map_err(ipc("loan state sample"))?;
-        *sample.user_header_mut() =
-            StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
+        let mut header = StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
+        header.dt = self.frame_dt;
+        *sample.user_header_mut() = header;
         let flat = positions.as_flattened();
         let sample = sample.write_from_slice(flat);
         self.send_state(sample)

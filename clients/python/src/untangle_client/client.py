@@ -71,10 +71,15 @@ def _view(ptr: int, dtype: Any, shape: Tuple[int, ...], writable: bool) -> np.nd
 class StepResult:
     """The daemon's answer to one frame.
 
-    ``forces``, ``displacements`` and ``flags`` are views into one copy of the corrections
-    payload, taken before the shared-memory sample is released: they stay valid as long as the
-    result is kept. When ``status`` is not ``"ok"`` they are zero (the payload is empty), so code
-    that applies them blindly does nothing harmful.
+    ``forces``, ``velocities``, ``displacements`` and ``flags`` are views into one copy of the
+    corrections payload, taken before the shared-memory sample is released: they stay valid as
+    long as the result is kept. When ``status`` is not ``"ok"`` they are zero (the payload is
+    empty), so code that applies them blindly does nothing harmful.
+
+    With ``report["units"] == "physical"`` (the mesh gave masses, and the mesh or the frame a
+    time step) the three vectors are one correction in three forms: apply exactly one of them,
+    once, this step. With ``"response"`` the forces are in the daemon's response units and the
+    velocities are zero.
     """
 
     frame: int
@@ -85,14 +90,23 @@ class StepResult:
     reason: str
     """Why the status is not ok (empty when ok)."""
     forces: np.ndarray
-    """(V, 3) float32: force to apply to each vertex this step."""
+    """(V, 3) float32: force to add to each vertex for this one step (mass unit x world unit /
+    s^2 in physical units), for force-based integrators."""
+    velocities: np.ndarray
+    """(V, 3) float32: the same correction as a velocity change (world unit / s), for
+    velocity-based integrators; zero in response units."""
     displacements: np.ndarray
-    """(V, 3) float32: suggested position change, for position-based simulators."""
+    """(V, 3) float32: the same correction as a position change (world units), for
+    position-based integrators (added to this step's predicted positions)."""
     flags: np.ndarray
     """(V,) uint32: nonzero = switch continuous collision detection off for this vertex."""
     report: Dict[str, Any] = field(default_factory=dict)
     """``intersecting_pairs``, ``segments``, ``path_counts`` (by kind), ``flagged_vertices``,
-    ``frames_skipped``, ``timings_ms`` (by stage) and ``roundtrip_ms`` (this client's clock)."""
+    ``frames_skipped``, ``timings_ms`` (by stage), ``units`` (``"physical"`` or
+    ``"response"``), ``dt`` (seconds the corrections are for; 0 in response units),
+    ``tracked_paths``, ``shrinking_paths``, ``stalled_paths``, ``oldest_path_frames`` (frames),
+    ``settling_vertices``, ``max_step`` (the largest displacement in local edge lengths) and
+    ``roundtrip_ms`` (this client's clock)."""
 
     @property
     def ok(self) -> bool:
@@ -108,6 +122,14 @@ def _report(h: wire.CorrectionsHeader, roundtrip_ms: float) -> Dict[str, Any]:
         "flagged_vertices": int(h.flagged_vertices),
         "frames_skipped": int(h.frames_skipped),
         "timings_ms": {k: float(h.timings_ms[i]) for i, k in enumerate(wire.TIMINGS)},
+        "units": wire.units_name(h.units),
+        "dt": float(h.dt),
+        "tracked_paths": int(h.tracked_paths),
+        "shrinking_paths": int(h.shrinking_paths),
+        "stalled_paths": int(h.stalled_paths),
+        "oldest_path_frames": int(h.oldest_path_frames),
+        "settling_vertices": int(h.settling_vertices),
+        "max_step": float(h.max_step),
         "roundtrip_ms": roundtrip_ms,
     }
 
@@ -164,7 +186,7 @@ class _Ports:
         hint = max(1, int(expected_vertices))
         self.mesh_pub = (
             mesh.publisher_builder()
-            .initial_max_slice_len(hint * 8)
+            .initial_max_slice_len(hint * 9)
             .allocation_strategy(iox2.AllocationStrategy.PowerOfTwo)
             .max_loaned_samples(1)
             .create()
@@ -212,7 +234,7 @@ class Client:
     thread.
 
     >>> with Client(session="demo", timeout=2.0) as c:       # doctest: +SKIP
-    ...     c.set_mesh(triangles, uv)
+    ...     c.set_mesh(triangles, uv, mass=vertex_masses, dt=0.002)
     ...     for i in range(600):
     ...         r = c.step(positions, frame=i)
     ...         apply(r.forces, ccd_off=r.flags != 0)
@@ -324,11 +346,18 @@ class Client:
         *,
         uv_indices: Any = None,
         vertex_count: Optional[int] = None,
+        mass: Any = None,
+        dt: Optional[float] = None,
+        thickness: Optional[float] = None,
     ) -> None:
         """Sends the mesh and waits until the daemon accepts it.
 
         Call it again (with the same or another mesh) after a daemon restart, or when the mesh
         changes: every call is a new mesh generation.
+
+        With ``mass`` and a time step (``dt`` here, or per frame in :meth:`step`) the daemon
+        answers in physical units (``report["units"] == "physical"``); without them, in its
+        response units.
 
         Args:
             triangles: (T, 3) integer array of vertex indices, counter-clockwise from the front.
@@ -336,9 +365,18 @@ class Client:
             uv_indices: optional (T, 3) integer array: per-corner indices into ``uv`` (keeps uv
                 seams); then ``vertex_count`` is required.
             vertex_count: number of vertices when ``uv_indices`` is given.
+            mass: the vertex masses in the simulator's mass unit: one number ``> 0`` for every
+                vertex, or a (V,) array of numbers ``>= 0``, at least one ``> 0`` (``0``: a
+                pinned or kinematic vertex, never moved; its partner takes the whole
+                correction). ``None``: no masses.
+            dt: the simulator's time step in seconds (``None`` or ``0``: not given).
+            thickness: the simulator's collision thickness in world units (``None`` or ``0``:
+                not given).
 
         Raises:
-            ValueError: arrays of the wrong shape or dtype, or indices that do not fit u32.
+            ValueError: arrays of the wrong shape or dtype, indices that do not fit u32, or a
+                mass, ``dt`` or ``thickness`` that is negative, not finite or of the wrong
+                shape.
             MeshRejectedError: (a ``ValueError``) the daemon rejected the mesh; its ``status``
                 and ``reason`` say why.
             TimeoutError: no daemon answered within the timeout.
@@ -364,9 +402,13 @@ class Client:
         for what, n in (("vertex count", nv), ("triangle count", nt), ("uv count", nu)):
             if not 0 <= n <= 0xFFFF_FFFF:
                 raise ValueError(f"{what} {n} does not fit the protocol's u32 counts")
+        mass_mode, uniform_mass, masses = _as_masses(mass, nv)
+        dt32 = _as_nonnegative_f32(dt, "dt", "seconds")
+        thickness32 = _as_nonnegative_f32(thickness, "thickness", "world units")
         t3 = 3 * nt
         c3 = t3 if corners is not None else 0
-        words = t3 + c3 + 2 * nu
+        u2 = 2 * nu
+        words = t3 + c3 + u2 + (nv if masses is not None else 0)
 
         deadline = time.monotonic() + self.timeout
         ports = self._connect(deadline)
@@ -378,11 +420,20 @@ class Client:
         h = sample.user_header().contents
         h.magic, h.version, h.generation, h.frame = wire.MAGIC, wire.PROTOCOL_VERSION, generation, 0
         h.vertex_count, h.triangle_count, h.uv_count, h.uv_mode = nv, nt, nu, mode
+        h.mass_mode, h.mass, h.dt, h.thickness, h.reserved = (
+            mass_mode,
+            uniform_mass,
+            dt32,
+            thickness32,
+            0,
+        )
         payload = _view(sample.payload_ptr, "<u4", (max(words, 1),), writable=True)
         payload[:t3] = tri.reshape(-1)
         if corners is not None:
             payload[t3 : t3 + c3] = corners.reshape(-1)
-        payload[t3 + c3 : words] = uvs.astype("<f4").view("<u4").reshape(-1)
+        payload[t3 + c3 : t3 + c3 + u2] = uvs.astype("<f4").view("<u4").reshape(-1)
+        if masses is not None:
+            payload[t3 + c3 + u2 : words] = masses.view("<u4")
         del payload
         # A zero-triangle, zero-uv mesh still needs a one-word sample; the header says 0 words
         # and the daemon answers invalid_mesh (empty) or payload_size_mismatch.
@@ -401,7 +452,9 @@ class Client:
 
     # -- frames ----------------------------------------------------------------------------
 
-    def step(self, positions: Any, frame: Optional[int] = None) -> StepResult:
+    def step(
+        self, positions: Any, frame: Optional[int] = None, dt: Optional[float] = None
+    ) -> StepResult:
         """Publishes the positions of one frame and waits for its answer.
 
         The positions are written straight into the loaned shared-memory sample (converted to
@@ -411,12 +464,15 @@ class Client:
             positions: (V, 3) array of real numbers (any float or integer dtype), V the vertex
                 count of the mesh.
             frame: the frame number (0 to 2**64 - 2); by default one more than the last.
+            dt: the time step in seconds the simulator takes after these positions (``None``
+                or ``0``: the mesh's ``dt``).
 
         Returns:
-            The answer: forces, displacements, flags, status and report.
+            The answer: forces, velocities, displacements, flags, status and report.
 
         Raises:
-            ValueError: the array has the wrong shape or a dtype that cannot be converted.
+            ValueError: the array has the wrong shape or a dtype that cannot be converted, or
+                ``dt`` is negative or not finite.
             RuntimeError: no mesh was accepted yet (call :meth:`set_mesh`).
             TimeoutError: no answer within the timeout (the client lets its ports go; call
                 :meth:`set_mesh` again once the daemon is back).
@@ -432,6 +488,7 @@ class Client:
         frame = int(frame)
         if not 0 <= frame < wire.MESH_ACK_FRAME:
             raise ValueError(f"frame {frame} is outside 0..2**64-2")
+        dt32 = _as_nonnegative_f32(dt, "dt", "seconds")
         self._next_frame = frame + 1
 
         deadline = time.monotonic() + self.timeout
@@ -447,6 +504,7 @@ class Client:
             frame,
         )
         hdr.vertex_count, hdr.sequence, hdr.client_time_ns = nv, self._sequence, sent_ns
+        hdr.dt, hdr.reserved = dt32, 0
         ctypes.memmove(sample.user_header_ptr, ctypes.addressof(hdr), ctypes.sizeof(hdr))
         view = _view(sample.payload_ptr, "<f4", (nv, 3), writable=True)
         np.copyto(view, pos, casting="same_kind")
@@ -472,6 +530,7 @@ class Client:
             status=status,
             reason=h.reason_text(),
             forces=corr["force"],
+            velocities=corr["velocity"],
             displacements=corr["displacement"],
             flags=corr["flags"],
             report=_report(h, roundtrip_ms),
@@ -580,3 +639,70 @@ def _as_index_array(a: Any, name: str) -> np.ndarray:
     if arr.size and (arr.min() < 0 or arr.max() > 0xFFFF_FFFF):
         raise ValueError(f"{name} has indices outside 0..2**32-1")
     return arr.astype("<u4", copy=False)
+
+
+def _real_scalar(value: Any) -> Optional[float]:
+    """``value`` as a Python float if it is one real number (not a bool), else ``None``."""
+    if isinstance(value, (bool, np.bool_)):
+        return None
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return float(value)
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        return float(value)
+    return None
+
+
+def _to_f32(values: Any) -> Any:
+    """float32 of ``values``; what float32 cannot hold becomes infinite, without a warning."""
+    with np.errstate(over="ignore"):
+        return np.asarray(values, dtype="<f4") if np.ndim(values) else np.float32(values)
+
+
+def _as_nonnegative_f32(value: Any, name: str, unit: str) -> float:
+    """``value`` (``None`` = 0) as the float32 the header carries: a finite number ``>= 0``."""
+    if value is None:
+        return 0.0
+    v = _real_scalar(value)
+    if v is None:
+        raise ValueError(f"{name} must be a number of {unit}, not {value!r}")
+    v32 = _to_f32(v)
+    if not (np.isfinite(v32) and v32 >= 0):
+        raise ValueError(f"{name} must be a finite number of {unit} >= 0, not {value!r}")
+    return float(v32)
+
+
+def _as_masses(mass: Any, vertices: int) -> Tuple[int, float, Optional[np.ndarray]]:
+    """``mass`` as ``(mass_mode, uniform mass, per-vertex float32 masses or None)``."""
+    if mass is None:
+        return wire.MASS_NONE, 0.0, None
+    uniform = _real_scalar(mass)
+    if uniform is not None:
+        m = _to_f32(uniform)
+        if not (np.isfinite(m) and m > 0):
+            raise ValueError(
+                f"a uniform mass must be a finite number > 0, not {mass!r} "
+                "(to pin vertices, give one mass per vertex with 0 at the pinned ones)"
+            )
+        return wire.MASS_UNIFORM, float(m), None
+    try:
+        arr = np.asarray(mass)
+    except Exception as e:  # noqa: BLE001 - ragged lists and the like
+        raise ValueError(f"mass cannot be converted to a ({vertices},) array: {e}") from None
+    if arr.dtype.kind not in "iuf":
+        raise ValueError(
+            f"mass has dtype {arr.dtype}: expected a number or a ({vertices},) array of real numbers"
+        )
+    if arr.shape != (vertices,):
+        raise ValueError(f"mass has shape {arr.shape}: expected one mass per vertex, ({vertices},)")
+    m32 = _to_f32(arr)
+    bad = ~np.isfinite(m32) | (m32 < 0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"mass of vertex {i} is {float(arr[i])}: masses must be finite and >= 0")
+    lost = (arr > 0) & (m32 == 0)
+    if lost.any():
+        i = int(np.flatnonzero(lost)[0])
+        raise ValueError(f"mass of vertex {i} ({float(arr[i])}) is 0 in float32: it would pin the vertex")
+    if vertices and not (m32 > 0).any():
+        raise ValueError("every mass is 0: at least one vertex must have a mass > 0")
+    return wire.MASS_PER_VERTEX, 0.0, m32

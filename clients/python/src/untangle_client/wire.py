@@ -1,4 +1,4 @@
-"""Wire types of the untangle protocol, version 1 (``proto/PROTOCOL.md``), as ``ctypes`` layouts.
+"""Wire types of the untangle protocol, version 2 (``proto/PROTOCOL.md``), as ``ctypes`` layouts.
 
 Every structure has the ``#[repr(C)]`` layout of its Rust twin in ``untangle-proto`` and the
 same iceoryx2 type name (``type_name()``), so the services the daemon creates can be opened from
@@ -14,7 +14,7 @@ import numpy as np
 
 MAGIC: int = 0x47544E55
 """``b"UNTG"`` read as a little-endian u32: the first four bytes of every header."""
-PROTOCOL_VERSION: int = 1
+PROTOCOL_VERSION: int = 2
 MESH_ACK_FRAME: int = 0xFFFF_FFFF_FFFF_FFFF
 """``frame`` of the corrections sample that answers a mesh."""
 REASON_LEN: int = 128
@@ -33,6 +33,16 @@ TIMINGS: List[str] = [
 UV_PER_VERTEX: int = 0
 UV_PER_CORNER: int = 1
 
+# How a mesh gives its vertex masses (``MeshHeader.mass_mode``).
+MASS_NONE: int = 0
+MASS_UNIFORM: int = 1
+MASS_PER_VERTEX: int = 2
+
+# What the corrections of an answer are measured in (``CorrectionsHeader.units``).
+UNITS_RESPONSE: int = 0
+UNITS_PHYSICAL: int = 1
+UNITS_NAMES: Dict[int, str] = {UNITS_RESPONSE: "response", UNITS_PHYSICAL: "physical"}
+
 # Event ids (each on one event service).
 MESH_SENT: int = 1
 STATE_SENT: int = 2
@@ -45,6 +55,7 @@ EVENT_ID_MAX: int = 7
 FLAG_INSIDE: int = 1 << 0
 FLAG_NEAR_PATH: int = 1 << 1
 FLAG_BOUNDARY_PUSH: int = 1 << 2
+FLAG_SETTLING: int = 1 << 3
 
 STATUS_NAMES: Dict[int, str] = {
     0: "ok",
@@ -59,6 +70,7 @@ STATUS_NAMES: Dict[int, str] = {
     9: "invalid_mesh",
     10: "analysis_failed",
     11: "bad_uv_mode",
+    12: "bad_physics",
 }
 
 
@@ -67,8 +79,13 @@ def status_name(code: int) -> str:
     return STATUS_NAMES.get(code, str(code))
 
 
+def units_name(code: int) -> str:
+    """``"response"`` or ``"physical"``; an unknown code (newer daemon) as its number."""
+    return UNITS_NAMES.get(code, str(code))
+
+
 class MeshHeader(ctypes.Structure):
-    """User header of ``untangle/S/mesh`` (40 bytes)."""
+    """User header of ``untangle/S/mesh`` (64 bytes)."""
 
     _fields_ = [
         ("magic", ctypes.c_uint32),
@@ -79,6 +96,11 @@ class MeshHeader(ctypes.Structure):
         ("triangle_count", ctypes.c_uint32),
         ("uv_count", ctypes.c_uint32),
         ("uv_mode", ctypes.c_uint32),
+        ("mass_mode", ctypes.c_uint32),
+        ("mass", ctypes.c_float),
+        ("dt", ctypes.c_float),
+        ("thickness", ctypes.c_float),
+        ("reserved", ctypes.c_uint64),
     ]
 
     @staticmethod
@@ -88,7 +110,7 @@ class MeshHeader(ctypes.Structure):
 
 
 class StateHeader(ctypes.Structure):
-    """User header of ``untangle/S/state`` (40 bytes)."""
+    """User header of ``untangle/S/state`` (48 bytes)."""
 
     _fields_ = [
         ("magic", ctypes.c_uint32),
@@ -98,6 +120,8 @@ class StateHeader(ctypes.Structure):
         ("vertex_count", ctypes.c_uint32),
         ("sequence", ctypes.c_uint32),
         ("client_time_ns", ctypes.c_uint64),
+        ("dt", ctypes.c_float),
+        ("reserved", ctypes.c_uint32),
     ]
 
     @staticmethod
@@ -107,10 +131,11 @@ class StateHeader(ctypes.Structure):
 
 
 class VertexCorrection(ctypes.Structure):
-    """One element of the corrections payload (28 bytes, alignment 4)."""
+    """One element of the corrections payload (40 bytes, alignment 4)."""
 
     _fields_ = [
         ("force", ctypes.c_float * 3),
+        ("velocity", ctypes.c_float * 3),
         ("displacement", ctypes.c_float * 3),
         ("flags", ctypes.c_uint32),
     ]
@@ -140,7 +165,15 @@ class CorrectionsHeader(ctypes.Structure):
         ("frames_skipped", ctypes.c_uint64),
         ("timings_ms", ctypes.c_float * 8),
         ("reason", ctypes.c_uint8 * REASON_LEN),
-        ("reserved", ctypes.c_uint64 * 12),
+        ("units", ctypes.c_uint32),
+        ("dt", ctypes.c_float),
+        ("tracked_paths", ctypes.c_uint32),
+        ("shrinking_paths", ctypes.c_uint32),
+        ("stalled_paths", ctypes.c_uint32),
+        ("oldest_path_frames", ctypes.c_uint32),
+        ("settling_vertices", ctypes.c_uint32),
+        ("max_step", ctypes.c_float),
+        ("reserved", ctypes.c_uint64 * 8),
     ]
 
     @staticmethod
@@ -185,7 +218,12 @@ class Stats(ctypes.Structure):
 
 
 CORRECTION_DTYPE = np.dtype(
-    [("force", "<f4", (3,)), ("displacement", "<f4", (3,)), ("flags", "<u4")]
+    [
+        ("force", "<f4", (3,)),
+        ("velocity", "<f4", (3,)),
+        ("displacement", "<f4", (3,)),
+        ("flags", "<u4"),
+    ]
 )
 """numpy twin of :class:`VertexCorrection`."""
 
@@ -206,9 +244,9 @@ class QoS:
 
 def _check_layouts() -> None:
     expected = {
-        MeshHeader: (40, 8),
-        StateHeader: (40, 8),
-        VertexCorrection: (28, 4),
+        MeshHeader: (64, 8),
+        StateHeader: (48, 8),
+        VertexCorrection: (40, 4),
         CorrectionsHeader: (352, 8),
         Stats: (96, 8),
     }
@@ -216,10 +254,23 @@ def _check_layouts() -> None:
         got = (ctypes.sizeof(t), ctypes.alignment(t))
         if got != (size, align):  # pragma: no cover - a platform whose C layout differs
             raise ImportError(f"{t.__name__} has size/alignment {got}, the protocol says {(size, align)}")
-    if CorrectionsHeader.timings_ms.offset != 96 or CorrectionsHeader.reason.offset != 128:
-        raise ImportError("CorrectionsHeader field offsets differ from PROTOCOL.md")  # pragma: no cover
-    if CORRECTION_DTYPE.itemsize != 28:
-        raise ImportError("correction dtype is not 28 bytes")  # pragma: no cover
+    offsets = [
+        (MeshHeader.mass_mode, 40),
+        (MeshHeader.thickness, 52),
+        (MeshHeader.reserved, 56),
+        (StateHeader.dt, 40),
+        (VertexCorrection.velocity, 12),
+        (VertexCorrection.flags, 36),
+        (CorrectionsHeader.timings_ms, 96),
+        (CorrectionsHeader.reason, 128),
+        (CorrectionsHeader.units, 256),
+        (CorrectionsHeader.max_step, 284),
+        (CorrectionsHeader.reserved, 288),
+    ]
+    if any(f.offset != off for f, off in offsets):
+        raise ImportError("field offsets differ from PROTOCOL.md")  # pragma: no cover
+    if CORRECTION_DTYPE.itemsize != 40 or CORRECTION_DTYPE.fields["flags"][1] != 36:
+        raise ImportError("the correction dtype differs from VertexCorrection")  # pragma: no cover
 
 
 _check_layouts()

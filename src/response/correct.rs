@@ -1,0 +1,514 @@
+//! Corrections in physical units: what the response's pulls ask for, as one position change per
+//! vertex for the next step, bounded and momentum-conserving by construction, and given as a
+//! force, a velocity change and a position change (the three forms of one correction).
+//!
+//! Every correction of the response is a *pull* between two points of the cloth: an inside
+//! point `a` (a vertex, or a sample point of a triangle) and a point `b` on the partner side (a
+//! target, given by a triangle and barycentric weights), with the relative displacement `goal`
+//! that would carry `a` to its aim past the partner surface. Each pull is a constraint solved
+//! the way position-based dynamics solves one, with the vertices' inverse masses `w`:
+//!
+//! - the pull's correction `c` is the share of `gain * goal` the two points are not already
+//!   moving by: the relative motion of `a` and `b` over the last step, measured from the last
+//!   two frames, is subtracted along the pull's direction, so a correction the simulator
+//!   carries as velocity is not given again (and one that overshoots is braked);
+//! - `lambda = c / W`, `W = sum_a alpha_i^2 w_i + sum_b beta_j^2 w_j`; corner `i` of `a` moves
+//!   `alpha_i w_i lambda`, corner `j` of `b` moves `-beta_j w_j lambda`. The mass-weighted sum
+//!   of the moves is `lambda - lambda = 0`: momentum is conserved, and a pinned vertex (`w = 0`)
+//!   never moves while its partner takes the whole correction.
+//! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`
+//!   and `B_v = step_bound * h_v` (its local edge length), every pull is scaled by
+//!   `min(1, min over its vertices of B_v / G_v)`. By the triangle inequality no vertex moves
+//!   more than `B_v`, whatever the masses, the time step and the number of pulls on it; and a
+//!   pull scaled as a whole still conserves momentum.
+//!
+//! The move `dx` of each vertex is then given as `displacement = dx`, `velocity = dx / dt` and
+//! `force = m dx / dt^2`.
+
+use super::geom;
+use super::track::Tracker;
+use super::{Location, Physics, ResponseSettings, Touched};
+use crate::mesh::{Mesh, Topology};
+use rustc_hash::FxHashMap;
+
+/// Up to three weighted vertices: a vertex (one corner of weight 1) or a point of a triangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Corners {
+    pub(crate) v: [u32; 3],
+    pub(crate) w: [f64; 3],
+    pub(crate) n: u8,
+}
+
+impl Corners {
+    pub(crate) fn vertex(v: u32) -> Self {
+        Corners {
+            v: [v, 0, 0],
+            w: [1.0, 0.0, 0.0],
+            n: 1,
+        }
+    }
+
+    pub(crate) fn on_triangle(mesh: &Mesh, tri: u32, bary: [f64; 3]) -> Self {
+        Corners {
+            v: mesh.triangles[tri as usize],
+            w: bary,
+            n: 3,
+        }
+    }
+
+    pub(crate) fn of_location(mesh: &Mesh, at: &Location) -> Self {
+        Self::on_triangle(mesh, at.tri, at.bary)
+    }
+
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
+        (0..self.n as usize).map(|k| (self.v[k], self.w[k]))
+    }
+
+    /// The weighted point in `positions`.
+    fn point(&self, positions: impl Fn(u32) -> [f64; 3]) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        for (v, w) in self.iter() {
+            let x = positions(v);
+            for k in 0..3 {
+                p[k] += w * x[k];
+            }
+        }
+        p
+    }
+}
+
+/// One pull: move point `a` by `goal` relative to point `b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Pull {
+    pub(crate) a: Corners,
+    pub(crate) b: Corners,
+    /// The relative displacement of `a` against `b` that reaches the aim (world units).
+    pub(crate) goal: [f64; 3],
+    /// The path the pull belongs to (its id in the analysis), or `u32::MAX` for a settling pull.
+    pub(crate) path: u32,
+}
+
+/// The report numbers of one physical frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CouplingReport {
+    /// Paths that continue a path of an earlier frame.
+    pub tracked_paths: u32,
+    /// Paths smaller than when last seen.
+    pub shrinking_paths: u32,
+    /// Paths not smaller than when last seen.
+    pub stalled_paths: u32,
+    /// Frames the oldest path has lived.
+    pub oldest_path_frames: u32,
+    /// Vertices of cleared paths still held apart.
+    pub settling_vertices: u32,
+    /// The largest move, in local edge lengths.
+    pub max_step: f32,
+}
+
+/// The state of the physical corrections kept between frames: the positions of the vertices
+/// moved last frame (for the relative motion) and the path tracker.
+#[derive(Default)]
+pub(crate) struct Corrector {
+    /// Positions, at the last frame, of the vertices its pulls involved.
+    prev: FxHashMap<u32, [f64; 3]>,
+    next_prev: FxHashMap<u32, [f64; 3]>,
+    pub(crate) tracker: Tracker,
+    /// Per-vertex scratch: sum of move magnitudes, the move, the local edge length.
+    gross: FxHashMap<u32, f64>,
+    moves: FxHashMap<u32, [f64; 3]>,
+    h: FxHashMap<u32, f64>,
+    /// Per pull: its unscaled moves of `a`'s and `b`'s corners.
+    lambdas: Vec<[f64; 3]>,
+}
+
+impl Corrector {
+    /// Forgets everything (a new mesh).
+    pub(crate) fn reset(&mut self) {
+        *self = Corrector::default();
+    }
+
+    /// The mean length of the edges at `v` in the current positions.
+    fn local_edge(&mut self, mesh: &Mesh, topo: &Topology, v: u32) -> f64 {
+        *self.h.entry(v).or_insert_with(|| {
+            let edges = topo.vertex_edges(v);
+            let sum: f64 = edges
+                .iter()
+                .map(|&e| {
+                    let [a, b] = topo.edges[e as usize];
+                    geom::norm3(geom::sub3(
+                        mesh.positions[a as usize],
+                        mesh.positions[b as usize],
+                    ))
+                })
+                .sum();
+            if edges.is_empty() {
+                0.0
+            } else {
+                sum / edges.len() as f64
+            }
+        })
+    }
+
+    /// Solves `pulls` into one move per vertex and writes the three forms of it for every
+    /// vertex moved (touching it). Returns the largest move in local edge lengths.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn solve(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        pulls: &[Pull],
+        physics: &Physics,
+        settings: &ResponseSettings,
+        touched: &mut Touched,
+        out: &mut Outputs,
+    ) -> f64 {
+        self.gross.clear();
+        self.moves.clear();
+        self.h.clear();
+        self.lambdas.clear();
+        self.next_prev.clear();
+        let pos = |v: u32| mesh.positions[v as usize];
+        for p in pulls {
+            // The relative motion of the two points over the last step (zero where a vertex was
+            // not involved last frame: its motion is unknown).
+            let moved = |c: &Corners| {
+                let mut m = [0.0; 3];
+                for (v, w) in c.iter() {
+                    if let Some(x0) = self.prev.get(&v) {
+                        let x = pos(v);
+                        for k in 0..3 {
+                            m[k] += w * (x[k] - x0[k]);
+                        }
+                    }
+                }
+                m
+            };
+            let (ma, mb) = (moved(&p.a), moved(&p.b));
+            let rel = geom::sub3(ma, mb);
+            let gl = geom::norm3(p.goal);
+            let mut c = [0.0; 3];
+            if gl > 0.0 && gl.is_finite() {
+                let along = (rel[0] * p.goal[0] + rel[1] * p.goal[1] + rel[2] * p.goal[2]) / gl;
+                let s = (gl - along) / gl;
+                c = p.goal.map(|g| g * s);
+            }
+            let wsum: f64 =
+                p.a.iter()
+                    .chain(p.b.iter())
+                    .map(|(v, w)| w * w * physics.inv_mass(v as usize))
+                    .sum();
+            let lambda = if wsum > 0.0 && c.iter().all(|x| x.is_finite()) {
+                c.map(|x| x / wsum)
+            } else {
+                [0.0; 3]
+            };
+            let ll = geom::norm3(lambda);
+            for (v, w) in p.a.iter().chain(p.b.iter()) {
+                let g = w.abs() * physics.inv_mass(v as usize) * ll;
+                *self.gross.entry(v).or_insert(0.0) += g;
+            }
+            self.lambdas.push(lambda);
+        }
+        // Scale each pull so that no vertex's moves add up past its bound.
+        for (i, p) in pulls.iter().enumerate() {
+            let lambda = self.lambdas[i];
+            let mut scale: f64 = 1.0;
+            for (v, _) in p.a.iter().chain(p.b.iter()) {
+                let g = self.gross.get(&v).copied().unwrap_or(0.0);
+                if g > 0.0 {
+                    let bound = settings.step_bound * self.local_edge(mesh, topo, v);
+                    scale = scale.min(bound / g);
+                }
+            }
+            let lambda = lambda.map(|x| x * scale);
+            for (v, w) in p.a.iter() {
+                let wi = w * physics.inv_mass(v as usize);
+                let m = self.moves.entry(v).or_insert([0.0; 3]);
+                for k in 0..3 {
+                    m[k] += wi * lambda[k];
+                }
+            }
+            for (v, w) in p.b.iter() {
+                let wi = w * physics.inv_mass(v as usize);
+                let m = self.moves.entry(v).or_insert([0.0; 3]);
+                for k in 0..3 {
+                    m[k] -= wi * lambda[k];
+                }
+            }
+            for (v, _) in p.a.iter().chain(p.b.iter()) {
+                self.next_prev.insert(v, pos(v));
+            }
+        }
+        let dt = physics.dt;
+        let mut max_step: f64 = 0.0;
+        for (&v, &dx) in &self.moves {
+            let i = v as usize;
+            touched.touch(v);
+            let h = self.h.get(&v).copied().unwrap_or(0.0);
+            let len = geom::norm3(dx);
+            if h > 0.0 {
+                max_step = max_step.max(len / h);
+            }
+            let m = physics.mass(i);
+            out.displacements[i] = dx.map(|x| x as f32);
+            out.velocities[i] = dx.map(|x| (x / dt) as f32);
+            out.forces[i] = dx.map(|x| (m * x / (dt * dt)) as f32);
+        }
+        std::mem::swap(&mut self.prev, &mut self.next_prev);
+        max_step
+    }
+}
+
+/// The per-vertex output buffers the corrector writes.
+pub(crate) struct Outputs<'a> {
+    pub(crate) forces: &'a mut [[f32; 3]],
+    pub(crate) velocities: &'a mut [[f32; 3]],
+    pub(crate) displacements: &'a mut [[f32; 3]],
+}
+
+/// The unit normal of triangle `tri` (zero for a degenerate one).
+pub(crate) fn unit_normal(mesh: &Mesh, tri: u32) -> [f64; 3] {
+    let [a, b, c] = mesh.triangle_points(tri as usize);
+    let (e0, e1) = (geom::sub3(b, a), geom::sub3(c, a));
+    let n = [
+        e0[1] * e1[2] - e0[2] * e1[1],
+        e0[2] * e1[0] - e0[0] * e1[2],
+        e0[0] * e1[1] - e0[1] * e1[0],
+    ];
+    let l = geom::norm3(n);
+    if l > 0.0 && l.is_finite() {
+        n.map(|x| x / l)
+    } else {
+        [0.0; 3]
+    }
+}
+
+/// The weighted point of `c` in the current positions.
+pub(crate) fn point(mesh: &Mesh, c: &Corners) -> [f64; 3] {
+    c.point(|v| mesh.positions[v as usize])
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::mesh::Topology;
+    use crate::response::test_meshes::two_sheets;
+    use crate::response::{Masses, Physics, Responder, ResponseSettings};
+
+    /// A bump of sheet A through sheet B, analysed for real.
+    fn tangled() -> (crate::mesh::Mesh, Topology, crate::gia::Analysis) {
+        let mesh = two_sheets(17, 2.0);
+        let topo = Topology::build(&mesh).unwrap();
+        let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
+        assert!(!a.paths.is_empty());
+        (mesh, topo, a)
+    }
+
+    fn local_edge(mesh: &crate::mesh::Mesh, topo: &Topology, v: usize) -> f64 {
+        let e = topo.vertex_edges(v as u32);
+        e.iter()
+            .map(|&e| {
+                let [a, b] = topo.edges[e as usize];
+                crate::response::geom::norm3(crate::response::geom::sub3(
+                    mesh.positions[a as usize],
+                    mesh.positions[b as usize],
+                ))
+            })
+            .sum::<f64>()
+            / e.len() as f64
+    }
+
+    #[test]
+    fn step_bound_and_momentum_hold_for_any_mass_and_step() {
+        let (mesh, topo, a) = tangled();
+        let s = ResponseSettings::default();
+        for mass in [1e-4, 1e-3, 1e-2, 1.0, 10.0] {
+            for dt in [5e-4, 2e-3, 1.0 / 120.0, 8e-3] {
+                let physics = Physics {
+                    masses: Masses::Uniform(mass),
+                    dt,
+                    thickness: 0.0,
+                };
+                let r = Responder::default()
+                    .run_with(&mesh, &topo, &a, &s, &physics)
+                    .unwrap()
+                    .clone();
+                assert!(r.physical);
+                let mut p = [0.0f64; 3];
+                let mut scale = 0.0f64;
+                let mut moved = 0;
+                for v in 0..mesh.vertex_count() {
+                    let d = r.displacements[v].map(f64::from);
+                    let len = crate::response::geom::norm3(d);
+                    let bound = s.step_bound * local_edge(&mesh, &topo, v);
+                    assert!(
+                        len <= bound * (1.0 + 1e-6),
+                        "m {mass} dt {dt} v {v}: {len} > {bound}"
+                    );
+                    if len > 0.0 {
+                        moved += 1;
+                    }
+                    // The three forms are one correction.
+                    for k in 0..3 {
+                        let vel = r.velocities[v][k] as f64;
+                        assert!((vel * dt - d[k]).abs() <= 1e-5 * d[k].abs().max(1e-12));
+                        let f = r.forces[v][k] as f64;
+                        assert!((f - mass * vel / dt).abs() <= 1e-5 * f.abs().max(1e-20));
+                        p[k] += mass * vel;
+                        scale += (mass * vel).abs();
+                    }
+                }
+                assert!(moved > 10, "{moved}");
+                for k in 0..3 {
+                    assert!(p[k].abs() <= 1e-5 * scale, "momentum {p:?} of {scale}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_move_does_not_depend_on_a_uniform_mass() {
+        let (mesh, topo, a) = tangled();
+        let s = ResponseSettings::default();
+        let run = |mass| {
+            let physics = Physics {
+                masses: Masses::Uniform(mass),
+                dt: 2e-3,
+                thickness: 0.0,
+            };
+            Responder::default()
+                .run_with(&mesh, &topo, &a, &s, &physics)
+                .unwrap()
+                .displacements
+                .clone()
+        };
+        let (heavy, light) = (run(1e-3), run(1e-4));
+        for (h, l) in heavy.iter().zip(&light) {
+            for k in 0..3 {
+                assert!(
+                    (h[k] - l[k]).abs() <= 1e-6 * h[k].abs().max(1e-9),
+                    "{h:?} {l:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn pinned_vertices_never_move_and_their_partners_take_the_correction() {
+        let (mesh, topo, a) = tangled();
+        let nb = 17 * 17;
+        let s = ResponseSettings::default();
+        let free = Physics {
+            masses: Masses::Uniform(1e-3),
+            dt: 2e-3,
+            thickness: 0.0,
+        };
+        let mut masses = vec![1e-3; mesh.vertex_count()];
+        masses[nb..].iter_mut().for_each(|m| *m = 0.0);
+        let pinned = Physics {
+            masses: Masses::PerVertex(masses),
+            ..free.clone()
+        };
+        let r_free = Responder::default()
+            .run_with(&mesh, &topo, &a, &s, &free)
+            .unwrap()
+            .clone();
+        let r_pin = Responder::default()
+            .run_with(&mesh, &topo, &a, &s, &pinned)
+            .unwrap()
+            .clone();
+        assert!(r_pin.displacements[nb..].iter().all(|d| *d == [0.0; 3]));
+        assert!(r_pin.forces[nb..].iter().all(|d| *d == [0.0; 3]));
+        let sum = |r: &crate::response::Response| -> f64 {
+            r.displacements[..nb]
+                .iter()
+                .map(|d| crate::response::geom::norm3(d.map(f64::from)))
+                .sum()
+        };
+        assert!(
+            sum(&r_pin) > sum(&r_free),
+            "A moves more when B is pinned: {} vs {}",
+            sum(&r_pin),
+            sum(&r_free)
+        );
+    }
+
+    #[test]
+    fn without_masses_or_a_step_the_response_is_in_response_units() {
+        let (mesh, topo, a) = tangled();
+        let s = ResponseSettings::default();
+        let plain = Responder::default()
+            .run(&mesh, &topo, &a, &s)
+            .unwrap()
+            .clone();
+        assert!(!plain.physical);
+        assert!(plain.velocities.iter().all(|v| *v == [0.0; 3]));
+        let no_dt = Physics {
+            masses: Masses::Uniform(1e-3),
+            dt: 0.0,
+            thickness: 0.0,
+        };
+        let r = Responder::default()
+            .run_with(&mesh, &topo, &a, &s, &no_dt)
+            .unwrap()
+            .clone();
+        assert_eq!(r.forces, plain.forces);
+        assert_eq!(r.displacements, plain.displacements);
+        assert!(!r.physical);
+    }
+
+    /// The closed loop: a path that does not shrink is tracked and its gain rises; when it
+    /// clears, its vertices are held apart (flagged) while the sheets are closer than the gap.
+    #[test]
+    fn a_stalled_path_gains_and_a_cleared_one_settles() {
+        let (mesh, topo, a) = tangled();
+        let s = ResponseSettings::default();
+        let physics = Physics {
+            masses: Masses::Uniform(1e-3),
+            dt: 2e-3,
+            thickness: 0.0,
+        };
+        let mut r = Responder::default();
+        r.run_with(&mesh, &topo, &a, &s, &physics).unwrap();
+        let first: Vec<f64> = r.path_tracks().iter().map(|t| t.gain).collect();
+        assert!(r.path_tracks().iter().all(|t| !t.tracked && t.age == 1));
+        let resp = r.run_with(&mesh, &topo, &a, &s, &physics).unwrap().clone();
+        assert_eq!(resp.coupling.tracked_paths as usize, a.paths.len());
+        assert_eq!(resp.coupling.stalled_paths as usize, a.paths.len());
+        assert_eq!(resp.coupling.oldest_path_frames, 2);
+        for (t, g0) in r.path_tracks().iter().zip(first) {
+            assert!(t.gain > g0 && t.tracked && !t.shrinking, "{t:?}");
+        }
+        // The tangle clears: A's bump now lies just below B (a hundredth of a unit), no path.
+        let mut clear = mesh.clone();
+        let nb = 17 * 17;
+        for p in &mut clear.positions[..nb] {
+            if p[2] > 0.5 {
+                p[2] = 0.99;
+            }
+        }
+        let ca = crate::gia::analyze_with_topology(&clear, &topo).unwrap();
+        assert!(ca.paths.is_empty(), "{:?}", ca.kind_counts());
+        // The first clear frame also brakes the jump the test made (the bump moved a whole unit
+        // in one step); the second sees the vertices at rest.
+        r.run_with(&clear, &topo, &ca, &s, &physics).unwrap();
+        let resp = r
+            .run_with(&clear, &topo, &ca, &s, &physics)
+            .unwrap()
+            .clone();
+        assert!(resp.coupling.settling_vertices > 0);
+        let held: Vec<usize> = (0..clear.vertex_count())
+            .filter(|&v| resp.flags[v] & crate::response::SETTLING != 0)
+            .collect();
+        assert_eq!(held.len() as u32, resp.coupling.settling_vertices);
+        // Held apart on the side each is on now: A's bump pushed down, B's region up.
+        let dz = |vs: &mut dyn Iterator<Item = &usize>| -> f64 {
+            vs.map(|&v| resp.displacements[v][2] as f64).sum()
+        };
+        let (a_dz, b_dz) = (
+            dz(&mut held.iter().filter(|&&v| v < nb)),
+            dz(&mut held.iter().filter(|&&v| v >= nb)),
+        );
+        assert!(a_dz < 0.0 && b_dz > 0.0, "{a_dz} {b_dz}");
+        assert!(r.is_settling());
+    }
+}
