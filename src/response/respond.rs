@@ -947,18 +947,24 @@ mod with_core {
     #[test]
     fn touched_lists_every_nonzero_entry() {
         let mut r = Responder::default();
+        let physical = Physics {
+            masses: crate::response::Masses::Uniform(1e-3),
+            dt: 2e-3,
+            thickness: 0.0,
+        };
         for name in crate::scenes::NAMES {
             let mesh = crate::scenes::build(name, None).unwrap();
             let topo = Topology::build(&mesh).unwrap();
             let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
-            for _ in 0..2 {
-                r.run(&mesh, &topo, &a, &ResponseSettings::default())
+            for physics in [&Physics::default(), &physical, &physical, &Physics::default()] {
+                r.run_with(&mesh, &topo, &a, &ResponseSettings::default(), physics)
                     .unwrap();
                 let touched: std::collections::HashSet<u32> = r.touched().iter().copied().collect();
                 assert_eq!(touched.len(), r.touched().len(), "{name}: listed twice");
                 let resp = r.response();
                 for v in 0..mesh.vertex_count() {
                     let nonzero = resp.forces[v] != [0.0; 3]
+                        || resp.velocities[v] != [0.0; 3]
                         || resp.displacements[v] != [0.0; 3]
                         || resp.flags[v] != 0;
                     assert!(
