@@ -1,12 +1,17 @@
-//! Issue 4, point 5, end to end: `untangle serve --session S` and `untangle mock --session S
-//! --scene X --size N --frames F --json` as two processes. With the daemon, the mock cloth's
-//! tangles reach zero and stay there (every one of the last `TAIL` frames clean); with
-//! `--no-untangle` they do not.
+//! Issue 4, point 5, and issue 11, points 4 and 6, end to end: `untangle serve --session S` and
+//! `untangle mock --session S --scene X --size N --frames F --json` as two processes. The mock
+//! declares its vertex masses and time step (the corrections come in physical units; it adds
+//! their `velocity` as sent) and, after the drop that tangles it, handles its own
+//! self-collision (vertex-triangle, pairs with a flagged vertex dropped). With the daemon, the
+//! cloth's tangles reach zero and stay there (every one of the last `TAIL` frames clean); with
+//! `--no-untangle` they do not: with collision on, the tangle is locked in.
 //!
 //! The matrix is every mock scene at sizes where this holds with the daemon's default
-//! settings, the default demo (drape 24) among them. Where it does not hold yet (other sizes;
-//! see RELIABILITY.md, "mock convergence"; `examples/mock_sweep.rs` runs the same frames in one
-//! process), it is not asserted here.
+//! settings, the default demo (drape 24) among them, with collision (the default) and without
+//! (`--no-collision`), and the default demo at 1 g and 0.1 g a vertex, which must untangle in
+//! about the same number of frames. Where it does not hold yet (offset 24 and 32 with
+//! collision; drape 32, offset 24 and 32 without: `untangle::mock::run_in_process_with` runs
+//! the same frames in one process), it is not asserted here.
 
 mod common;
 
@@ -15,11 +20,13 @@ use std::process::{Command, Stdio};
 
 /// Frames simulated per run (10 s of simulated time at 60 frames a second).
 const FRAMES: usize = 600;
-/// The last frames that must all be clean (with the daemon) or all tangled (without).
-const TAIL: usize = 100;
+/// The last frames that must all be clean (with the daemon) or all tangled (without): the last
+/// 20%.
+const TAIL: usize = FRAMES / 5;
 
-/// Runs the mock against a fresh daemon: per-frame intersecting pairs, and the summary.
-fn run(scene: &str, size: usize, untangle: bool) -> (Vec<u64>, serde_json::Value) {
+/// Runs the mock against a fresh daemon with `extra` arguments: per-frame intersecting pairs,
+/// and the summary.
+fn run(scene: &str, size: usize, untangle: bool, extra: &[&str]) -> (Vec<u64>, serde_json::Value) {
     let s = session(&format!("{scene}-{size}"));
     let _d = Daemon::start(&s, None);
     let size_arg = size.to_string();
@@ -39,6 +46,7 @@ fn run(scene: &str, size: usize, untangle: bool) -> (Vec<u64>, serde_json::Value
     if !untangle {
         args.push("--no-untangle");
     }
+    args.extend_from_slice(extra);
     let out = Command::new(bin())
         .args(&args)
         .env("RUST_LOG", "error")
@@ -74,106 +82,170 @@ fn run(scene: &str, size: usize, untangle: bool) -> (Vec<u64>, serde_json::Value
 }
 
 /// With the daemon (default settings): the cloth tangled, then the tangles reached zero and
-/// stayed there.
-fn untangles_and_stays(scene: &str, size: usize) {
-    let (pairs, summary) = run(scene, size, true);
+/// stayed there. Returns the last tangled frame.
+fn untangles_and_stays(scene: &str, size: usize, extra: &[&str]) -> usize {
+    let (pairs, summary) = run(scene, size, true, extra);
     assert!(
         summary["max_intersecting_pairs"].as_u64().unwrap() > 0,
-        "{scene} {size} never tangled: {summary}"
+        "{scene} {size} {extra:?} never tangled: {summary}"
     );
-    assert_eq!(summary["final_intersecting_pairs"], 0, "{summary}");
+    assert_eq!(
+        summary["final_intersecting_pairs"], 0,
+        "{extra:?} {summary}"
+    );
     let tail = &pairs[FRAMES - TAIL..];
     assert!(
         tail.iter().all(|&p| p == 0),
-        "{scene} {size}: tangles in the last {TAIL} frames: {tail:?}"
+        "{scene} {size} {extra:?}: tangles in the last {TAIL} frames: {tail:?}"
     );
+    pairs.iter().rposition(|&p| p > 0).unwrap()
 }
 
 /// Without the daemon's corrections: tangled at the end and in every one of the last frames.
-fn stays_tangled_without_the_daemon(scene: &str, size: usize) {
-    let (pairs, summary) = run(scene, size, false);
+fn stays_tangled_without_the_daemon(scene: &str, size: usize, extra: &[&str]) {
+    let (pairs, summary) = run(scene, size, false, extra);
     assert!(
         summary["final_intersecting_pairs"].as_u64().unwrap() > 0,
-        "{summary}"
+        "{extra:?} {summary}"
     );
     let tail = &pairs[FRAMES - TAIL..];
     assert!(
         tail.iter().all(|&p| p > 0),
-        "{scene} {size} untangled by itself: {tail:?}"
+        "{scene} {size} {extra:?} untangled by itself: {tail:?}"
     );
 }
 
+const NO_COLLISION: &[&str] = &["--no-collision"];
+
 #[test]
 fn drape_8_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 8);
+    untangles_and_stays("drape", 8, &[]);
 }
 
 #[test]
 fn drape_12_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 12);
+    untangles_and_stays("drape", 12, &[]);
 }
 
 #[test]
 fn drape_16_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 16);
+    untangles_and_stays("drape", 16, &[]);
 }
 
 #[test]
 fn drape_24_the_default_demo_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 24);
+    untangles_and_stays("drape", 24, &[]);
 }
 
 #[test]
 fn drape_32_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 32);
-}
-
-#[test]
-fn offset_16_untangles_and_stays_untangled() {
-    untangles_and_stays("offset", 16);
+    untangles_and_stays("drape", 32, &[]);
 }
 
 #[test]
 fn offset_6_untangles_and_stays_untangled() {
-    untangles_and_stays("offset", 6);
+    untangles_and_stays("offset", 6, &[]);
 }
 
 #[test]
 fn offset_12_untangles_and_stays_untangled() {
-    untangles_and_stays("offset", 12);
+    untangles_and_stays("offset", 12, &[]);
+}
+
+#[test]
+fn offset_16_untangles_and_stays_untangled() {
+    untangles_and_stays("offset", 16, &[]);
+}
+
+#[test]
+fn drape_8_untangles_without_collision() {
+    untangles_and_stays("drape", 8, NO_COLLISION);
+}
+
+#[test]
+fn drape_24_untangles_without_collision() {
+    untangles_and_stays("drape", 24, NO_COLLISION);
+}
+
+#[test]
+fn offset_12_untangles_without_collision() {
+    untangles_and_stays("offset", 12, NO_COLLISION);
+}
+
+#[test]
+fn offset_16_untangles_without_collision() {
+    untangles_and_stays("offset", 16, NO_COLLISION);
+}
+
+/// Issue 11, "done when": a cloth of 1 g vertices and one of 0.1 g vertices, same shape, same
+/// tangle, untangle in about the same number of steps (with collision and without).
+#[test]
+fn one_gram_and_a_tenth_of_a_gram_untangle_alike() {
+    for collision in [&[][..], NO_COLLISION] {
+        let heavy = untangles_and_stays(
+            "drape",
+            24,
+            &[&["--vertex-mass", "0.001"], collision].concat(),
+        );
+        let light = untangles_and_stays(
+            "drape",
+            24,
+            &[&["--vertex-mass", "0.0001"], collision].concat(),
+        );
+        let slack = 10.max(heavy / 5);
+        assert!(
+            heavy.abs_diff(light) <= slack,
+            "{collision:?}: last tangled frame {heavy} at 1 g, {light} at 0.1 g"
+        );
+    }
 }
 
 #[test]
 fn drape_8_stays_tangled_with_no_untangle() {
-    stays_tangled_without_the_daemon("drape", 8);
+    stays_tangled_without_the_daemon("drape", 8, &[]);
 }
 
 #[test]
 fn offset_12_stays_tangled_with_no_untangle() {
-    stays_tangled_without_the_daemon("offset", 12);
+    stays_tangled_without_the_daemon("offset", 12, &[]);
 }
 
 #[test]
 fn drape_24_stays_tangled_with_no_untangle() {
-    stays_tangled_without_the_daemon("drape", 24);
+    stays_tangled_without_the_daemon("drape", 24, &[]);
 }
 
 #[test]
 fn drape_32_stays_tangled_with_no_untangle() {
-    stays_tangled_without_the_daemon("drape", 32);
+    stays_tangled_without_the_daemon("drape", 32, &[]);
+}
+
+#[test]
+fn drape_24_stays_tangled_with_no_untangle_and_no_collision() {
+    stays_tangled_without_the_daemon("drape", 24, NO_COLLISION);
+}
+
+#[test]
+fn offset_12_stays_tangled_with_no_untangle_and_no_collision() {
+    stays_tangled_without_the_daemon("offset", 12, NO_COLLISION);
 }
 
 /// `untangle::mock::run_in_process` (the sweeps' harness, `examples/mock_sweep.rs`) sees the
-/// two-process run's frames exactly, with the daemon and without.
+/// two-process run's frames exactly, with the daemon and without, with collision and without.
 #[test]
 fn the_in_process_harness_reproduces_the_two_process_run() {
-    for untangle in [true, false] {
-        let (pairs, _) = run("drape", 24, untangle);
-        let mut scene = untangle::mock::build_scene("drape", 24).unwrap();
+    for (untangle, collision) in [(true, true), (false, true), (true, false)] {
+        let extra: &[&str] = if collision { &[] } else { NO_COLLISION };
+        let (pairs, _) = run("drape", 24, untangle, extra);
+        let cloth = untangle::mock::ClothSettings {
+            self_collision: collision,
+            ..Default::default()
+        };
+        let mut scene = untangle::mock::build_scene_with("drape", 24, cloth).unwrap();
         let settings = untangle::response::ResponseSettings::default();
         let local =
             untangle::mock::run_in_process(&mut scene, FRAMES as u64, untangle, &settings).unwrap();
         let local: Vec<u64> = local.into_iter().map(u64::from).collect();
-        assert_eq!(local, pairs, "untangle {untangle}");
+        assert_eq!(local, pairs, "untangle {untangle}, collision {collision}");
     }
 }

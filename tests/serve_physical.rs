@@ -5,12 +5,12 @@
 
 mod common;
 
-use common::ipc::{session, status_name, Daemon, RawPeer};
+use common::ipc::{session, status_name, Daemon, RawPeer, TestMesh};
 use untangle_client::{ClientError, Mass, Physics};
 use untangle_proto::{units, StateHeader, Status, MESH_ACK_FRAME};
 
 /// The built-in default scene (two sheets tangled through each other), as a client sends it.
-fn tangled() -> (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>) {
+fn tangled() -> TestMesh {
     let m = untangle::scenes::build("default", None).unwrap();
     assert!(m.tri_uvs == m.triangles, "per-vertex uvs");
     let pos = m.positions.iter().map(|p| p.map(|x| x as f32)).collect();

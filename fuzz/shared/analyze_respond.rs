@@ -411,7 +411,7 @@ pub fn check_analysis(mesh: &Mesh, topo: &Topology, a: &Analysis) -> Result<(), 
 fn physics_from_bytes(r: &mut ByteReader, nv: usize) -> Physics {
     let dt = [5e-4, 2e-3, 1.0 / 120.0, 8e-3][(r.byte() % 4) as usize];
     let scale = [1e-4, 1e-3, 1e-2, 1.0][(r.byte() % 4) as usize];
-    let masses = if r.byte() % 2 == 0 {
+    let masses = if r.byte().is_multiple_of(2) {
         Masses::Uniform(scale)
     } else {
         let mut m: Vec<f64> = (0..nv)
@@ -469,10 +469,10 @@ fn check_physical(
         if m == 0.0 && len != 0.0 {
             return Err(format!("pinned vertex {v} moves {len}"));
         }
-        for k in 0..3 {
-            let vel = f64::from(resp.velocities[v][k]);
-            p[k] += m * vel;
-            scale += (m * vel).abs();
+        for (pk, &vk) in p.iter_mut().zip(&resp.velocities[v]) {
+            let mv = m * f64::from(vk);
+            *pk += mv;
+            scale += mv.abs();
         }
     }
     if p.iter().any(|x| x.abs() > 1e-5 * scale + 1e-12) {

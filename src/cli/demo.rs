@@ -1,7 +1,7 @@
 //! `untangle demo`: a daemon and the mock simulator as two processes, the run shown live, the
 //! summary at the end.
 
-use super::{fail, EXIT_FAILURE};
+use super::{fail, EXIT_BAD_INPUT, EXIT_FAILURE};
 use std::path::PathBuf;
 use std::process::{Child, Command, ExitCode, Stdio};
 
@@ -39,6 +39,8 @@ pub struct DemoArgs {
     /// Draw no picture.
     #[arg(long)]
     pub no_picture: bool,
+    #[command(flatten)]
+    pub cloth: super::mock::ClothArgs,
 }
 
 /// Stops the daemon (SIGTERM, then waits) however the demo ends.
@@ -66,6 +68,9 @@ impl Drop for DaemonGuard {
 
 /// Runs the demo. Exit 0 when the mock ran to the end and the daemon stopped cleanly.
 pub fn run(args: &DemoArgs) -> ExitCode {
+    if let Err(e) = args.cloth.check() {
+        return fail(e, EXIT_BAD_INPUT);
+    }
     match demo(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(e, EXIT_FAILURE),
@@ -80,8 +85,11 @@ fn demo(args: &DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| format!("demo-{}", std::process::id()));
     if !args.json {
         println!(
-            "untangle demo: daemon `untangle serve --session {session}` + simulator `untangle mock --scene {} --size {}` ({} frames)",
-            args.scene, args.size, args.frames
+            "untangle demo: daemon `untangle serve --session {session}` + simulator `untangle mock --scene {} --size {} {}` ({} frames)",
+            args.scene,
+            args.size,
+            args.cloth.to_args().join(" "),
+            args.frames
         );
     }
     let daemon = Command::new(&exe)
@@ -98,7 +106,8 @@ fn demo(args: &DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
     mock.args(["mock", "--session", &session, "--scene", &args.scene])
         .args(["--size", &args.size.to_string()])
         .args(["--frames", &args.frames.to_string()])
-        .args(["--rate", &args.rate.to_string()]);
+        .args(["--rate", &args.rate.to_string()])
+        .args(args.cloth.to_args());
     if args.no_untangle {
         mock.arg("--no-untangle");
     }

@@ -1,7 +1,7 @@
 //! `untangle mock`: the bundled cloth simulator, coupled to a daemon like an external simulator.
 
 use super::{fail, EXIT_BAD_INPUT, EXIT_FAILURE};
-use crate::mock::{run_mock, FrameLine, MockError, MockOptions, Summary};
+use crate::mock::{run_mock, ClothSettings, FrameLine, MockError, MockOptions, Summary};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -40,6 +40,82 @@ pub struct MockArgs {
     /// Seconds to wait for each answer (and for the daemon at start).
     #[arg(long, default_value_t = 5.0)]
     pub timeout: f64,
+    #[command(flatten)]
+    pub cloth: ClothArgs,
+}
+
+/// The cloth's physics and collision (shared by `untangle mock` and `untangle demo`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct ClothArgs {
+    /// Mass of each vertex, kg (declared to the daemon).
+    #[arg(long, default_value_t = ClothSettings::default().vertex_mass)]
+    pub vertex_mass: f32,
+    /// Time step of one frame, seconds (declared to the daemon).
+    #[arg(long, default_value_t = ClothSettings::default().dt)]
+    pub dt: f32,
+    /// No self-collision: only the weak vertex/vertex repulsion, for the whole run.
+    #[arg(long)]
+    pub no_collision: bool,
+    /// Seconds of simulated time the cloth falls with self-collision off (the drop that
+    /// tangles it) before collision switches on.
+    #[arg(long, default_value_t = ClothSettings::default().collision_after)]
+    pub collision_after: f32,
+    /// Collision thickness, in grid spacings.
+    #[arg(long, default_value_t = ClothSettings::default().thickness)]
+    pub thickness: f32,
+    /// Declare no masses or time step: corrections in response units, applied as forces.
+    #[arg(long)]
+    pub no_physics: bool,
+}
+
+impl ClothArgs {
+    /// Checks the values (exit 2 on a bad one).
+    pub fn check(&self) -> Result<(), String> {
+        let ok = |x: f32| x.is_finite() && x > 0.0;
+        if !ok(self.vertex_mass) {
+            return Err(format!(
+                "--vertex-mass {} must be > 0 (kg)",
+                self.vertex_mass
+            ));
+        }
+        if !(ok(self.dt) && self.dt <= 1.0) {
+            return Err(format!("--dt {} must be in (0, 1] seconds", self.dt));
+        }
+        if !(self.collision_after.is_finite() && self.collision_after >= 0.0) {
+            return Err(format!(
+                "--collision-after {} must be >= 0",
+                self.collision_after
+            ));
+        }
+        if !(self.thickness.is_finite() && self.thickness >= 0.0 && self.thickness < 1.0) {
+            return Err(format!(
+                "--thickness {} must be in [0, 1) grid spacings",
+                self.thickness
+            ));
+        }
+        Ok(())
+    }
+
+    /// The arguments again, for a child `untangle mock`.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut a = vec![
+            "--vertex-mass".to_string(),
+            self.vertex_mass.to_string(),
+            "--dt".to_string(),
+            self.dt.to_string(),
+            "--collision-after".to_string(),
+            self.collision_after.to_string(),
+            "--thickness".to_string(),
+            self.thickness.to_string(),
+        ];
+        if self.no_collision {
+            a.push("--no-collision".to_string());
+        }
+        if self.no_physics {
+            a.push("--no-physics".to_string());
+        }
+        a
+    }
 }
 
 /// Prints a frame line: JSON, a live line on a terminal, or nothing.
@@ -91,6 +167,9 @@ pub(crate) fn print_summary(s: &Summary, json: bool, live: bool) {
 /// daemon cannot be reached or stops answering (a timeout, never a hang).
 pub fn run(args: &MockArgs) -> ExitCode {
     crate::serve::init_tracing("warn");
+    if let Err(e) = args.cloth.check() {
+        return fail(e, EXIT_BAD_INPUT);
+    }
     let timeout = Duration::from_secs_f64(args.timeout.max(0.001));
     let opts = MockOptions {
         session: args.session.clone(),
@@ -103,6 +182,12 @@ pub fn run(args: &MockArgs) -> ExitCode {
         picture: args.picture.clone(),
         connect_timeout: timeout.max(Duration::from_secs(10)),
         answer_timeout: timeout,
+        vertex_mass: args.cloth.vertex_mass,
+        dt: args.cloth.dt,
+        collision: !args.cloth.no_collision,
+        collision_after: args.cloth.collision_after,
+        thickness: args.cloth.thickness,
+        physics: !args.cloth.no_physics,
     };
     let live = !args.json && std::io::stdout().is_terminal();
     match run_mock(&opts, |line| print_line(line, args.json, live)) {

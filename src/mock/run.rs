@@ -1,14 +1,22 @@
 //! The mock simulator's loop, coupled to the daemon through `untangle-client` exactly as an
 //! external simulator would be: send the mesh, then each frame publish the positions, wait for
-//! the corrections, apply the forces and honour the CCD flags, step.
+//! the corrections, apply them and honour the CCD flags, step.
+//!
+//! With physics (the default) the mesh declares the cloth's vertex mass, frame time step and
+//! collision thickness (`Client::set_mesh_with`), every frame declares the time step again, and
+//! the answer's `velocity` is added to the vertex velocities as sent (the cloth is
+//! velocity-based; see `cloth`). `physics: false` (`--no-physics`) declares nothing: the daemon
+//! answers in response units and the mock applies `force` with its `force_gain`, as before.
+//! Whatever was declared, the mock applies what the answer's `units` says it carries.
 
+use super::cloth::{ClothSettings, External};
 use super::record::{Record, RecordError, Recorder};
-use super::scene::{build, MockScene, MockSceneError};
+use super::scene::{build_with, MockScene, MockSceneError};
 use super::summary::{FrameLine, Summary, SummaryBuilder};
 use std::path::Path;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use untangle_client::{Client, ClientError, ClientOptions};
+use untangle_client::{units, Client, ClientError, ClientOptions, Mass, Physics};
 
 /// Options of a mock run.
 #[derive(Clone, Debug)]
@@ -30,10 +38,44 @@ pub struct MockOptions {
     pub connect_timeout: Duration,
     /// How long to wait for each answer.
     pub answer_timeout: Duration,
+    /// Mass of each vertex, kg.
+    pub vertex_mass: f32,
+    /// Time step of one frame, seconds.
+    pub dt: f32,
+    /// Vertex-triangle self-collision after the drop (false: `--no-collision`, the weak
+    /// repulsion of before for the whole run).
+    pub collision: bool,
+    /// Seconds of simulated time before self-collision switches on.
+    pub collision_after: f32,
+    /// Collision thickness in grid spacings.
+    pub thickness: f32,
+    /// Declare masses, time step and thickness to the daemon (false: `--no-physics`, response
+    /// units).
+    pub physics: bool,
+}
+
+impl MockOptions {
+    /// The cloth settings these options ask for (the rest default).
+    pub fn cloth_settings(&self) -> ClothSettings {
+        ClothSettings {
+            vertex_mass: self.vertex_mass,
+            dt: self.dt,
+            self_collision: self.collision,
+            collision_after: self.collision_after,
+            thickness: self.thickness,
+            ..ClothSettings::default()
+        }
+    }
+
+    /// The scene these options ask for.
+    pub fn build_scene(&self) -> Result<MockScene, MockSceneError> {
+        build_with(&self.scene, self.size, self.cloth_settings())
+    }
 }
 
 impl Default for MockOptions {
     fn default() -> Self {
+        let c = ClothSettings::default();
         MockOptions {
             session: "demo".into(),
             scene: "drape".into(),
@@ -45,6 +87,12 @@ impl Default for MockOptions {
             picture: None,
             connect_timeout: Duration::from_secs(10),
             answer_timeout: Duration::from_secs(5),
+            vertex_mass: c.vertex_mass,
+            dt: c.dt,
+            collision: c.self_collision,
+            collision_after: c.collision_after,
+            thickness: c.thickness,
+            physics: true,
         }
     }
 }
@@ -101,7 +149,7 @@ pub fn run_mock(
     opts: &MockOptions,
     mut on_frame: impl FnMut(&FrameLine),
 ) -> Result<Summary, MockError> {
-    let mut scene = build(&opts.scene, opts.size)?;
+    let mut scene = opts.build_scene()?;
     let nv = scene.cloth.positions.len();
     let mut client = connect_with_retry(
         &opts.session,
@@ -111,7 +159,17 @@ pub fn run_mock(
         },
         opts.connect_timeout,
     )?;
-    client.set_mesh(&scene.triangles, &scene.uvs)?;
+    if opts.physics {
+        let physics = Physics {
+            mass: Mass::Uniform(scene.cloth.settings.vertex_mass),
+            dt: scene.cloth.settings.dt,
+            thickness: scene.cloth.thickness_world(),
+        };
+        client.set_mesh_with(&scene.triangles, &scene.uvs, &physics)?;
+        client.set_dt(scene.cloth.settings.dt);
+    } else {
+        client.set_mesh(&scene.triangles, &scene.uvs)?;
+    }
     let mut recorder = match &opts.record {
         Some(path) => {
             let mut r = Recorder::create(path, &scene.name)?;
@@ -125,6 +183,7 @@ pub fn run_mock(
     };
     let mut summary = SummaryBuilder::new(&scene.name, nv, opts.untangle);
     let mut forces = vec![[0.0f32; 3]; nv];
+    let mut velocities = vec![[0.0f32; 3]; nv];
     let mut flags = vec![0u32; nv];
     let mut picture = opts.picture.clone();
     let period = (opts.rate_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / opts.rate_hz));
@@ -148,17 +207,21 @@ pub fn run_mock(
                 (c.force[0] * c.force[0] + c.force[1] * c.force[1] + c.force[2] * c.force[2]).sqrt()
             })
             .fold(0.0f32, f32::max);
+        let physical = h.units == units::PHYSICAL;
         if ok && opts.untangle {
-            for ((f, g), c) in forces
+            for (((f, v), g), c) in forces
                 .iter_mut()
+                .zip(velocities.iter_mut())
                 .zip(flags.iter_mut())
                 .zip(answer.corrections())
             {
                 *f = c.force;
+                *v = c.velocity;
                 *g = c.flags;
             }
         } else {
             forces.iter_mut().for_each(|f| *f = [0.0; 3]);
+            velocities.iter_mut().for_each(|f| *f = [0.0; 3]);
             flags.iter_mut().for_each(|g| *g = 0);
         }
         let line = FrameLine {
@@ -178,9 +241,17 @@ pub fn run_mock(
         }
         summary.add(&line, h.frames_skipped);
         on_frame(&line);
-        scene
-            .cloth
-            .step(opts.untangle.then_some((&forces[..], &flags[..])));
+        scene.cloth.step_with(match (opts.untangle, physical) {
+            (false, _) => External::None,
+            (true, true) => External::Velocities {
+                velocities: &velocities,
+                flags: &flags,
+            },
+            (true, false) => External::Forces {
+                forces: &forces,
+                flags: &flags,
+            },
+        });
         if let Some(p) = period {
             let due = start + p * (frame as u32 + 1);
             let now = Instant::now();

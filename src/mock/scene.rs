@@ -40,13 +40,22 @@ impl MockScene {
     }
 }
 
-/// Builds scene `name` with `size` vertices along a side.
+/// Builds scene `name` with `size` vertices along a side and the default cloth settings.
+pub fn build(name: &str, size: usize) -> Result<MockScene, MockSceneError> {
+    build_with(name, size, ClothSettings::default())
+}
+
+/// Builds scene `name` with `size` vertices along a side and the given cloth settings.
 ///
 /// - `drape`: a 2 x 2 sheet dropped onto a sphere of radius 0.45 slightly off its centre; the
 ///   skirt buckles into folds that pass through each other.
 /// - `offset`: the sheet dropped with the sphere under one quarter: most of it slides off and
 ///   folds over itself.
-pub fn build(name: &str, size: usize) -> Result<MockScene, MockSceneError> {
+pub fn build_with(
+    name: &str,
+    size: usize,
+    settings: ClothSettings,
+) -> Result<MockScene, MockSceneError> {
     if !(4..=1000).contains(&size) {
         return Err(MockSceneError::BadSize(size));
     }
@@ -89,13 +98,7 @@ pub fn build(name: &str, size: usize) -> Result<MockScene, MockSceneError> {
             }
         }
     }
-    let cloth = Cloth::new(
-        ClothSettings::default(),
-        positions,
-        &triangles,
-        grid,
-        spacing,
-    );
+    let cloth = Cloth::new(settings, positions, &triangles, grid, spacing);
     Ok(MockScene {
         name: name.to_string(),
         triangles,

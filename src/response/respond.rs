@@ -956,7 +956,12 @@ mod with_core {
             let mesh = crate::scenes::build(name, None).unwrap();
             let topo = Topology::build(&mesh).unwrap();
             let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
-            for physics in [&Physics::default(), &physical, &physical, &Physics::default()] {
+            for physics in [
+                &Physics::default(),
+                &physical,
+                &physical,
+                &Physics::default(),
+            ] {
                 r.run_with(&mesh, &topo, &a, &ResponseSettings::default(), physics)
                     .unwrap();
                 let touched: std::collections::HashSet<u32> = r.touched().iter().copied().collect();

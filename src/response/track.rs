@@ -220,7 +220,8 @@ impl Tracker {
                 } else {
                     settings.settle_gap * h
                 };
-                if !(gap_now < gap) {
+                // (A NaN distance holds nothing.)
+                if gap_now.partial_cmp(&gap) != Some(std::cmp::Ordering::Less) {
                     continue;
                 }
                 active = true;
