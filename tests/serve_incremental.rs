@@ -16,6 +16,9 @@ fn incremental_frames_equal_full_analyses_on_a_recorded_stream() {
     rec.write(&Record::Mesh {
         triangles: scene.triangles.clone(),
         uvs: scene.uvs.clone(),
+        mass: 0.0,
+        dt: 0.0,
+        thickness: 0.0,
     })
     .unwrap();
     for frame in 0..120 {
@@ -36,7 +39,7 @@ fn incremental_frames_equal_full_analyses_on_a_recorded_stream() {
     let (mut frames, mut tangled) = (0, 0);
     for r in &records {
         match r {
-            Record::Mesh { triangles, uvs } => {
+            Record::Mesh { triangles, uvs, .. } => {
                 mesh.triangles = triangles.clone();
                 mesh.tri_uvs = triangles.clone();
                 mesh.uvs = uvs.iter().map(|u| [u[0] as f64, u[1] as f64]).collect();

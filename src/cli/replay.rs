@@ -75,7 +75,26 @@ fn play(
     for record in records {
         match record {
             Record::Header { .. } => {}
-            Record::Mesh { triangles, uvs } => client.set_mesh(triangles, uvs)?,
+            Record::Mesh {
+                triangles,
+                uvs,
+                mass,
+                dt,
+                thickness,
+            } => {
+                // The physics the recorded simulator declared, declared again.
+                let physics = untangle_client::Physics {
+                    mass: if *mass > 0.0 {
+                        untangle_client::Mass::Uniform(*mass)
+                    } else {
+                        untangle_client::Mass::Unknown
+                    },
+                    dt: *dt,
+                    thickness: *thickness,
+                };
+                client.set_mesh_with(triangles, uvs, &physics)?;
+                client.set_dt(*dt);
+            }
             Record::Frame { frame, positions } => {
                 let t0 = Instant::now();
                 let answer = client.step(*frame, positions)?;

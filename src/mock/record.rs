@@ -7,7 +7,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::Path;
 
 /// First bytes of every recording's header record.
-pub const RECORDING_MAGIC: [u8; 8] = *b"UNTGREC1";
+pub const RECORDING_MAGIC: [u8; 8] = *b"UNTGREC2";
 /// Largest record accepted when reading (a hostile file cannot make the reader allocate more).
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
 
@@ -20,6 +20,12 @@ pub enum Record {
     Mesh {
         triangles: Vec<[u32; 3]>,
         uvs: Vec<[f32; 2]>,
+        /// The mass of every vertex the simulator declared (0: none declared).
+        mass: f32,
+        /// The time step it declared, seconds (0: none).
+        dt: f32,
+        /// The collision thickness it declared, world units (0: none).
+        thickness: f32,
     },
     /// The positions of one frame.
     Frame {
@@ -146,6 +152,9 @@ mod tests {
         let mesh = Record::Mesh {
             triangles: vec![[0, 1, 2]],
             uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            mass: 1e-3,
+            dt: 0.01,
+            thickness: 0.0,
         };
         let frame = Record::Frame {
             frame: 3,

@@ -173,9 +173,25 @@ pub fn run_mock(
     let mut recorder = match &opts.record {
         Some(path) => {
             let mut r = Recorder::create(path, &scene.name)?;
+            let declared = opts.physics;
             r.write(&Record::Mesh {
                 triangles: scene.triangles.clone(),
                 uvs: scene.uvs.clone(),
+                mass: if declared {
+                    scene.cloth.settings.vertex_mass
+                } else {
+                    0.0
+                },
+                dt: if declared {
+                    scene.cloth.settings.dt
+                } else {
+                    0.0
+                },
+                thickness: if declared {
+                    scene.cloth.thickness_world()
+                } else {
+                    0.0
+                },
             })?;
             Some(r)
         }
