@@ -459,10 +459,10 @@ fn check_physical(
             })
             .sum::<f64>()
             / edges.len().max(1) as f64;
-        if len > settings.step_bound * h * (1.0 + 1e-6) {
+        if len > settings.step_limit(physics.dt) * h * (1.0 + 1e-6) {
             return Err(format!(
                 "vertex {v} moves {len}, more than the step bound of {} x {h}",
-                settings.step_bound
+                settings.step_limit(physics.dt)
             ));
         }
         let m = physics.mass(v);

@@ -17,13 +17,20 @@
 //!   of the moves is `lambda - lambda = 0`: momentum is conserved, and a pinned vertex (`w = 0`)
 //!   never moves while its partner takes the whole correction.
 //! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`
-//!   and `B_v = step_bound * h_v` (its local edge length), every pull is scaled by
+//!   and `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length), every pull is
+//!   scaled by
 //!   `min(1, min over its vertices of B_v / G_v)`. By the triangle inequality no vertex moves
 //!   more than `B_v`, whatever the masses, the time step and the number of pulls on it; and a
 //!   pull scaled as a whole still conserves momentum.
 //!
 //! The move `dx` of each vertex is then given as `displacement = dx`, `velocity = dx / dt` and
 //! `force = m dx / dt^2`.
+//!
+//! A correction given as a velocity stays in the simulator after the step. So when a point the
+//! last frame pulled is pulled no more (its path cleared, or it left the inside region), a
+//! *release* pull brakes the relative motion of its two points along the old pull's direction
+//! to zero, once: what the daemon gave is taken back instead of carrying the vertex on through
+//! the other layer.
 
 use super::geom;
 use super::track::Tracker;
@@ -86,6 +93,16 @@ pub(crate) struct Pull {
     pub(crate) goal: [f64; 3],
     /// The path the pull belongs to (its id in the analysis), or `u32::MAX` for a settling pull.
     pub(crate) path: u32,
+    /// A release: the last frame pulled these points and this frame does not. The relative
+    /// motion along `goal`'s direction is braked to zero (what the pull gave is taken back).
+    pub(crate) release: bool,
+}
+
+impl Pull {
+    /// What identifies a pull from frame to frame: its inside point's corners.
+    fn key(&self) -> ([u32; 3], u8) {
+        (self.a.v, self.a.n)
+    }
 }
 
 /// The report numbers of one physical frame.
@@ -119,9 +136,18 @@ pub(crate) struct Corrector {
     h: FxHashMap<u32, f64>,
     /// Per pull: its unscaled moves of `a`'s and `b`'s corners.
     lambdas: Vec<[f64; 3]>,
+    /// The last frame's pulls (for releases) and this frame's with the releases added.
+    last: Vec<Pull>,
+    work: Vec<Pull>,
+    keys: rustc_hash::FxHashSet<([u32; 3], u8)>,
 }
 
 impl Corrector {
+    /// Whether the last frame pulled anything (the next frame releases what it no longer pulls).
+    pub(crate) fn has_pulls(&self) -> bool {
+        !self.last.is_empty()
+    }
+
     /// Forgets everything (a new mesh).
     pub(crate) fn reset(&mut self) {
         *self = Corrector::default();
@@ -167,8 +193,23 @@ impl Corrector {
         self.h.clear();
         self.lambdas.clear();
         self.next_prev.clear();
+        // This frame's pulls, and a release for every point the last frame pulled and this one
+        // does not.
+        self.keys.clear();
+        self.keys.extend(pulls.iter().map(Pull::key));
+        self.work.clear();
+        self.work.extend_from_slice(pulls);
+        for p in &self.last {
+            if !p.release && !self.keys.contains(&p.key()) {
+                self.work.push(Pull {
+                    release: true,
+                    ..*p
+                });
+            }
+        }
+        let pulls = std::mem::take(&mut self.work);
         let pos = |v: u32| mesh.positions[v as usize];
-        for p in pulls {
+        for p in &pulls {
             // The relative motion of the two points over the last step (zero where a vertex was
             // not involved last frame: its motion is unknown).
             let moved = |c: &Corners| {
@@ -189,7 +230,8 @@ impl Corrector {
             let mut c = [0.0; 3];
             if gl > 0.0 && gl.is_finite() {
                 let along = (rel[0] * p.goal[0] + rel[1] * p.goal[1] + rel[2] * p.goal[2]) / gl;
-                let s = (gl - along) / gl;
+                let want = if p.release { 0.0 } else { gl };
+                let s = (want - along) / gl;
                 c = p.goal.map(|g| g * s);
             }
             let wsum: f64 =
@@ -210,13 +252,14 @@ impl Corrector {
             self.lambdas.push(lambda);
         }
         // Scale each pull so that no vertex's moves add up past its bound.
+        let limit = settings.step_limit(physics.dt);
         for (i, p) in pulls.iter().enumerate() {
             let lambda = self.lambdas[i];
             let mut scale: f64 = 1.0;
             for (v, _) in p.a.iter().chain(p.b.iter()) {
                 let g = self.gross.get(&v).copied().unwrap_or(0.0);
                 if g > 0.0 {
-                    let bound = settings.step_bound * self.local_edge(mesh, topo, v);
+                    let bound = limit * self.local_edge(mesh, topo, v);
                     scale = scale.min(bound / g);
                 }
             }
@@ -255,6 +298,10 @@ impl Corrector {
             out.forces[i] = dx.map(|x| (m * x / (dt * dt)) as f32);
         }
         std::mem::swap(&mut self.prev, &mut self.next_prev);
+        self.last.clear();
+        self.last
+            .extend(pulls.iter().filter(|p| !p.release).copied());
+        self.work = pulls;
         max_step
     }
 }
@@ -339,7 +386,7 @@ mod tests {
                 for v in 0..mesh.vertex_count() {
                     let d = r.displacements[v].map(f64::from);
                     let len = crate::response::geom::norm3(d);
-                    let bound = s.step_bound * local_edge(&mesh, &topo, v);
+                    let bound = s.step_limit(dt) * local_edge(&mesh, &topo, v);
                     assert!(
                         len <= bound * (1.0 + 1e-6),
                         "m {mass} dt {dt} v {v}: {len} > {bound}"

@@ -181,10 +181,10 @@ impl Responder {
         &self.corrector.tracker.current
     }
 
-    /// Whether a cleared path is still held apart: the next frame has corrections even if it
-    /// has no path.
+    /// Whether the next frame has corrections even if it has no path: a cleared path is still
+    /// held apart, or the last frame's pulls are to be released (physical units).
     pub fn is_settling(&self) -> bool {
-        self.corrector.tracker.is_settling()
+        self.corrector.tracker.is_settling() || self.corrector.has_pulls()
     }
 
     /// The last frame's response.
@@ -414,13 +414,14 @@ impl Responder {
                     + crate::response::geom::norm3(crate::response::geom::sub3(tc, tb))
                     + crate::response::geom::norm3(crate::response::geom::sub3(ta, tc)))
                     / 3.0;
-                let step = settings.step_bound * h / fl;
+                let step = settings.step_limit(physics.dt) * h / fl;
                 for (i, &v) in self.va.iter().enumerate() {
                     self.pulls.push(Pull {
                         a: Corners::vertex(v),
                         b: Corners::vertex(self.vb[i % self.vb.len()]),
                         goal: f.map(|x| x * step),
                         path: path.id as u32,
+                        release: false,
                     });
                 }
             }
@@ -514,6 +515,7 @@ impl Responder {
                 b: Corners::of_location(mesh, &t.at),
                 goal: crate::response::geom::sub3(aim, x),
                 path: t.path,
+                release: false,
             });
         }
         let tracker = &mut self.corrector.tracker;

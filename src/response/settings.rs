@@ -88,8 +88,15 @@ pub struct ResponseSettings {
     /// would pull them back.
     pub moved_mobility: f64,
     /// Physical units: no correction moves a vertex more than this many of its local edge
-    /// lengths (the mean length of its edges) in one step, whatever the masses and the time step.
+    /// lengths (the mean length of its edges) in one step, whatever the masses and the time step
+    /// (a move of more than an edge length a step can carry a vertex through the other layer).
     pub step_bound: f64,
+    /// Physical units: nor faster than this many of its local edge lengths per second of
+    /// simulated time. A correction given as a velocity stays in the simulator's cloth after the
+    /// step, and the cloth's own dynamics (gravity, stretching, contact) are paced in seconds,
+    /// not steps: at a small time step `step_bound` alone would ask for speeds the cloth cannot
+    /// follow. The bound of a step is `min(step_bound, max_speed * dt)` edge lengths.
+    pub max_speed: f64,
     /// Physical units: the share of its remaining distance a new path asks its points to move
     /// in one step (within the step bound).
     pub gain: f64,
@@ -169,6 +176,7 @@ impl Default for ResponseSettings {
             far_mobility: 0.05,
             moved_mobility: 0.03,
             step_bound: 0.25,
+            max_speed: 50.0,
             gain: 0.5,
             gain_rise: 1.25,
             gain_fall: 0.9,
@@ -258,6 +266,7 @@ impl ResponseSettings {
         nonneg("settle_gap", self.settle_gap)?;
         for (field, x) in [
             ("step_bound", self.step_bound),
+            ("max_speed", self.max_speed),
             ("gain", self.gain),
             ("gain_rise", self.gain_rise),
             ("gain_fall", self.gain_fall),
@@ -302,6 +311,12 @@ impl ResponseSettings {
             });
         }
         Ok(())
+    }
+
+    /// The bound on one step's move in local edge lengths for a time step `dt` (physical units):
+    /// `min(step_bound, max_speed * dt)`.
+    pub fn step_limit(&self, dt: f64) -> f64 {
+        self.step_bound.min(self.max_speed * dt)
     }
 
     /// The number of RBF centers for a path of `segments` segments.
