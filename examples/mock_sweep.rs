@@ -12,8 +12,9 @@
 //! asserts, with the daemon or, with `--no-untangle`, without). One line per cell: final and max
 //! pairs, last tangled frame, how many of the last `tail` frames are tangled, and `HOLDS` when the final frame and every one of the
 //! last `tail` frames are clean (with `--no-untangle`: when every one of them is tangled).
-//! `--cloth` overrides fields of the mock's `ClothSettings` (damping, force_gain,
-//! repulsion_radius, max_external_accel, iterations, substeps).
+//! `--cloth` overrides fields of the mock's `ClothSettings` (damping, repulsion_radius,
+//! iterations, substeps, dt, vertex_mass, thickness, self_collision 0/1, collision_after;
+//! force_gain and max_external_accel only act on response-unit runs, which this does not make).
 //! `--trace` also prints the pairs of every 10th frame and the last 40 tangled frames.
 
 use untangle::response::ResponseSettings;
@@ -58,6 +59,11 @@ fn run(
             "max_external_accel" => c.max_external_accel = *v,
             "iterations" => c.iterations = *v as u32,
             "substeps" => c.substeps = *v as u32,
+            "dt" => c.dt = *v,
+            "vertex_mass" => c.vertex_mass = *v,
+            "thickness" => c.thickness = *v,
+            "self_collision" => c.self_collision = *v != 0.0,
+            "collision_after" => c.collision_after = *v,
             _ => fail(&format!("--cloth: unknown field `{k}`")),
         }
     }

@@ -1,4 +1,4 @@
-//! Issue 4, point 5, and issue 11, points 4 and 6, end to end: `untangle serve --session S` and
+//! The mock's convergence end to end: `untangle serve --session S` and
 //! `untangle mock --session S --scene X --size N --frames F --json` as two processes. The mock
 //! declares its vertex masses and time step (the corrections come in physical units; it adds
 //! their `velocity` as sent) and, after the drop that tangles it, handles its own
@@ -177,7 +177,7 @@ fn offset_16_untangles_without_collision() {
     untangles_and_stays("offset", 16, NO_COLLISION);
 }
 
-/// Issue 11, "done when": a cloth of 1 g vertices and one of 0.1 g vertices, same shape, same
+/// A cloth of 1 g vertices and one of 0.1 g vertices, same shape, same
 /// tangle, untangle in about the same number of steps (with collision and without).
 #[test]
 fn one_gram_and_a_tenth_of_a_gram_untangle_alike() {
