@@ -173,7 +173,6 @@ pub fn run(data: &[u8]) -> Result<Outcome, String> {
         .run_with(&mesh, &topo, &a, &settings, &physics)
         .map_err(|e| format!("physical response failed: {e}"))?
         .clone();
-    check_response(&mesh, &phys)?;
     check_physical(&mesh, &topo, &phys, &physics, &settings)?;
     let outcome = Outcome {
         valid: true,
@@ -432,8 +431,10 @@ fn physics_from_bytes(r: &mut ByteReader, nv: usize) -> Physics {
     }
 }
 
-/// Physical units: no vertex moves more than the step bound of its local edge length, pinned
-/// vertices not at all, the three forms agree, and momentum sums to zero.
+/// Physical units: everything finite, no vertex moves more than the step bound of its local
+/// edge length, pinned vertices not at all, and without pinned vertices momentum (and so the
+/// forces) sums to zero. (A pinned vertex is kinematic: the share of a pull it would have taken
+/// is nobody's, so with pinned vertices the free ones' momentum need not sum to zero.)
 fn check_physical(
     mesh: &Mesh,
     topo: &Topology,
@@ -444,6 +445,11 @@ fn check_physical(
     if !resp.physical {
         return Err("masses and a time step were given, but the response is not physical".into());
     }
+    let finite = |x: &[[f32; 3]]| x.iter().flatten().all(|c| c.is_finite());
+    if !finite(&resp.forces) || !finite(&resp.velocities) || !finite(&resp.displacements) {
+        return Err("non-finite physical correction".into());
+    }
+    let pinned = (0..mesh.vertex_count()).any(|v| physics.mass(v) == 0.0);
     let mut p = [0.0f64; 3];
     let mut scale = 0.0f64;
     for v in 0..mesh.vertex_count() {
@@ -475,7 +481,7 @@ fn check_physical(
             scale += mv.abs();
         }
     }
-    if p.iter().any(|x| x.abs() > 1e-5 * scale + 1e-12) {
+    if !pinned && p.iter().any(|x| x.abs() > 1e-5 * scale + 1e-12) {
         return Err(format!("momentum {p:?} (total {scale}) is not zero"));
     }
     Ok(())

@@ -12,10 +12,12 @@
 //!   moving by: the relative motion of `a` and `b` over the last step, measured from the last
 //!   two frames, is subtracted along the pull's direction, so a correction the simulator
 //!   carries as velocity is not given again (and one that overshoots is braked);
-//! - `lambda = c / W`, `W = sum_a alpha_i^2 w_i + sum_b beta_j^2 w_j`; corner `i` of `a` moves
-//!   `alpha_i w_i lambda`, corner `j` of `b` moves `-beta_j w_j lambda`. The mass-weighted sum
-//!   of the moves is `lambda - lambda = 0`: momentum is conserved, and a pinned vertex (`w = 0`)
-//!   never moves while its partner takes the whole correction.
+//! - `lambda = c / W`, `W = sum_a alpha_i^2 w_i + sum_b beta_j^2 w_j` (a vertex among both
+//!   points' corners counts in each sum); corner `i` of `a` moves
+//!   `alpha_i w_i lambda`, corner `j` of `b` moves `-beta_j w_j lambda`. Without pinned corners
+//!   the mass-weighted sum of the moves is `lambda - lambda = 0`: momentum is conserved. A pinned
+//!   vertex (`w = 0`) never moves, its partner takes the whole correction, and the momentum the
+//!   pinned vertex would have taken is not given to anyone.
 //! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`
 //!   and `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length), every pull is
 //!   scaled by
@@ -25,12 +27,6 @@
 //!
 //! The move `dx` of each vertex is then given as `displacement = dx`, `velocity = dx / dt` and
 //! `force = m dx / dt^2`.
-//!
-//! A correction given as a velocity stays in the simulator after the step. So when a point the
-//! last frame pulled is pulled no more (its path cleared, or it left the inside region), a
-//! *release* pull brakes the relative motion of its two points along the old pull's direction
-//! to zero, once: what the daemon gave is taken back instead of carrying the vertex on through
-//! the other layer.
 
 use super::geom;
 use super::track::Tracker;
@@ -93,15 +89,28 @@ pub(crate) struct Pull {
     pub(crate) goal: [f64; 3],
     /// The path the pull belongs to (its id in the analysis), or `u32::MAX` for a settling pull.
     pub(crate) path: u32,
-    /// A release: the last frame pulled these points and this frame does not. The relative
-    /// motion along `goal`'s direction is braked to zero (what the pull gave is taken back).
-    pub(crate) release: bool,
 }
 
 impl Pull {
-    /// What identifies a pull from frame to frame: its inside point's corners.
-    fn key(&self) -> ([u32; 3], u8) {
-        (self.a.v, self.a.n)
+    /// The relative position `a - b` as weighted corners: `+alpha` for `a`'s, `-beta` for `b`'s.
+    /// A vertex among both points' corners is listed twice, on purpose: merged, a pull between
+    /// two points made of nearly the same corners (adjacent triangles meeting at a loop vertex)
+    /// would have a vanishing `W` and ask every step for the largest move the bound allows; kept
+    /// apart, `W` is that of two independent points.
+    fn coefficients(&self) -> ([(u32, f64); 6], usize) {
+        let mut out = [(0u32, 0.0f64); 6];
+        let mut n = 0;
+        let mut add = |v: u32, c: f64| {
+            out[n] = (v, c);
+            n += 1;
+        };
+        for (v, w) in self.a.iter() {
+            add(v, w);
+        }
+        for (v, w) in self.b.iter() {
+            add(v, -w);
+        }
+        (out, n)
     }
 }
 
@@ -136,16 +145,13 @@ pub(crate) struct Corrector {
     h: FxHashMap<u32, f64>,
     /// Per pull: its unscaled moves of `a`'s and `b`'s corners.
     lambdas: Vec<[f64; 3]>,
-    /// The last frame's pulls (for releases) and this frame's with the releases added.
-    last: Vec<Pull>,
-    work: Vec<Pull>,
-    keys: rustc_hash::FxHashSet<([u32; 3], u8)>,
 }
 
 impl Corrector {
-    /// Whether the last frame pulled anything (the next frame releases what it no longer pulls).
-    pub(crate) fn has_pulls(&self) -> bool {
-        !self.last.is_empty()
+    /// Forgets the motion measured so far (a frame without the physical solve passed, or frames
+    /// were skipped: the last positions are not one step old).
+    pub(crate) fn forget_motion(&mut self) {
+        self.prev.clear();
     }
 
     /// Forgets everything (a new mesh).
@@ -193,60 +199,40 @@ impl Corrector {
         self.h.clear();
         self.lambdas.clear();
         self.next_prev.clear();
-        // This frame's pulls, and a release for every point the last frame pulled and this one
-        // does not.
-        self.keys.clear();
-        self.keys.extend(pulls.iter().map(Pull::key));
-        self.work.clear();
-        self.work.extend_from_slice(pulls);
-        for p in &self.last {
-            if !p.release && !self.keys.contains(&p.key()) {
-                self.work.push(Pull {
-                    release: true,
-                    ..*p
-                });
-            }
-        }
-        let pulls = std::mem::take(&mut self.work);
         let pos = |v: u32| mesh.positions[v as usize];
-        for p in &pulls {
-            // The relative motion of the two points over the last step (zero where a vertex was
-            // not involved last frame: its motion is unknown).
-            let moved = |c: &Corners| {
-                let mut m = [0.0; 3];
-                for (v, w) in c.iter() {
-                    if let Some(x0) = self.prev.get(&v) {
-                        let x = pos(v);
-                        for k in 0..3 {
-                            m[k] += w * (x[k] - x0[k]);
-                        }
+        for p in pulls {
+            let (coef, n) = p.coefficients();
+            let coef = &coef[..n];
+            // The relative motion of the two points over the last step: known only when every
+            // corner was involved last frame (else taken as none).
+            let mut rel = [0.0; 3];
+            if coef.iter().all(|(v, _)| self.prev.contains_key(v)) {
+                for &(v, c) in coef {
+                    let (x, x0) = (pos(v), self.prev[&v]);
+                    for k in 0..3 {
+                        rel[k] += c * (x[k] - x0[k]);
                     }
                 }
-                m
-            };
-            let (ma, mb) = (moved(&p.a), moved(&p.b));
-            let rel = geom::sub3(ma, mb);
+            }
             let gl = geom::norm3(p.goal);
             let mut c = [0.0; 3];
             if gl > 0.0 && gl.is_finite() {
                 let along = (rel[0] * p.goal[0] + rel[1] * p.goal[1] + rel[2] * p.goal[2]) / gl;
-                let want = if p.release { 0.0 } else { gl };
-                let s = (want - along) / gl;
+                let s = (gl - along) / gl;
                 c = p.goal.map(|g| g * s);
             }
-            let wsum: f64 =
-                p.a.iter()
-                    .chain(p.b.iter())
-                    .map(|(v, w)| w * w * physics.inv_mass(v as usize))
-                    .sum();
+            let wsum: f64 = coef
+                .iter()
+                .map(|&(v, c)| c * c * physics.inv_mass(v as usize))
+                .sum();
             let lambda = if wsum > 0.0 && c.iter().all(|x| x.is_finite()) {
                 c.map(|x| x / wsum)
             } else {
                 [0.0; 3]
             };
             let ll = geom::norm3(lambda);
-            for (v, w) in p.a.iter().chain(p.b.iter()) {
-                let g = w.abs() * physics.inv_mass(v as usize) * ll;
+            for &(v, c) in coef {
+                let g = c.abs() * physics.inv_mass(v as usize) * ll;
                 *self.gross.entry(v).or_insert(0.0) += g;
             }
             self.lambdas.push(lambda);
@@ -254,9 +240,11 @@ impl Corrector {
         // Scale each pull so that no vertex's moves add up past its bound.
         let limit = settings.step_limit(physics.dt);
         for (i, p) in pulls.iter().enumerate() {
+            let (coef, n) = p.coefficients();
+            let coef = &coef[..n];
             let lambda = self.lambdas[i];
             let mut scale: f64 = 1.0;
-            for (v, _) in p.a.iter().chain(p.b.iter()) {
+            for &(v, _) in coef {
                 let g = self.gross.get(&v).copied().unwrap_or(0.0);
                 if g > 0.0 {
                     let bound = limit * self.local_edge(mesh, topo, v);
@@ -264,21 +252,12 @@ impl Corrector {
                 }
             }
             let lambda = lambda.map(|x| x * scale);
-            for (v, w) in p.a.iter() {
-                let wi = w * physics.inv_mass(v as usize);
+            for &(v, c) in coef {
+                let wi = c * physics.inv_mass(v as usize);
                 let m = self.moves.entry(v).or_insert([0.0; 3]);
                 for k in 0..3 {
                     m[k] += wi * lambda[k];
                 }
-            }
-            for (v, w) in p.b.iter() {
-                let wi = w * physics.inv_mass(v as usize);
-                let m = self.moves.entry(v).or_insert([0.0; 3]);
-                for k in 0..3 {
-                    m[k] -= wi * lambda[k];
-                }
-            }
-            for (v, _) in p.a.iter().chain(p.b.iter()) {
                 self.next_prev.insert(v, pos(v));
             }
         }
@@ -293,15 +272,13 @@ impl Corrector {
                 max_step = max_step.max(len / h);
             }
             let m = physics.mass(i);
-            out.displacements[i] = dx.map(|x| x as f32);
-            out.velocities[i] = dx.map(|x| (x / dt) as f32);
-            out.forces[i] = dx.map(|x| (m * x / (dt * dt)) as f32);
+            // (Clamped to the largest f32: only absurd positions, 1e20 and up, reach it.)
+            let f32_of = |x: f64| x.clamp(-(f32::MAX as f64), f32::MAX as f64) as f32;
+            out.displacements[i] = dx.map(f32_of);
+            out.velocities[i] = dx.map(|x| f32_of(x / dt));
+            out.forces[i] = dx.map(|x| f32_of(m * x / (dt * dt)));
         }
         std::mem::swap(&mut self.prev, &mut self.next_prev);
-        self.last.clear();
-        self.last
-            .extend(pulls.iter().filter(|p| !p.release).copied());
-        self.work = pulls;
         max_step
     }
 }

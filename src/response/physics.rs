@@ -56,7 +56,7 @@ impl Physics {
 
     /// Checks the values a client sent, for `vertices` vertices: masses finite, in `0..=MAX_MASS`,
     /// at least one `> 0`; `dt` 0 (not given) or in `MIN_DT..=MAX_DT` seconds; `thickness` finite
-    /// and `>= 0`. The bounds keep every correction a finite `f32`.
+    /// and `>= 0`.
     pub fn check(&self, vertices: usize) -> Result<(), PhysicsError> {
         match &self.masses {
             Masses::Unknown => {}
@@ -100,8 +100,8 @@ impl Physics {
 
 /// The largest vertex mass accepted (in the simulator's mass unit).
 pub const MAX_MASS: f64 = 1e9;
-/// The shortest time step accepted, in seconds.
-pub const MIN_DT: f64 = 1e-6;
+/// The shortest time step accepted, in seconds (1e-6 as the f32 a client sends).
+pub const MIN_DT: f64 = 1e-6f32 as f64;
 /// The longest time step accepted, in seconds.
 pub const MAX_DT: f64 = 1.0;
 

@@ -181,10 +181,16 @@ impl Responder {
         &self.corrector.tracker.current
     }
 
-    /// Whether the next frame has corrections even if it has no path: a cleared path is still
-    /// held apart, or the last frame's pulls are to be released (physical units).
+    /// Forgets the measured motion (the next frame is not one step after the last one
+    /// analysed, or this frame is not answered in physical units).
+    pub fn forget_motion(&mut self) {
+        self.corrector.forget_motion();
+    }
+
+    /// Whether a cleared path is still held apart: the next frame has corrections even if it
+    /// has no path.
     pub fn is_settling(&self) -> bool {
-        self.corrector.tracker.is_settling() || self.corrector.has_pulls()
+        self.corrector.tracker.is_settling()
     }
 
     /// The last frame's response.
@@ -421,7 +427,6 @@ impl Responder {
                         b: Corners::vertex(self.vb[i % self.vb.len()]),
                         goal: f.map(|x| x * step),
                         path: path.id as u32,
-                        release: false,
                     });
                 }
             }
@@ -515,7 +520,6 @@ impl Responder {
                 b: Corners::of_location(mesh, &t.at),
                 goal: crate::response::geom::sub3(aim, x),
                 path: t.path,
-                release: false,
             });
         }
         let tracker = &mut self.corrector.tracker;
@@ -525,19 +529,13 @@ impl Responder {
             p.goal = p.goal.map(|x| x * g);
         }
         self.held.clear();
-        let flags = &out.flags;
-        let inside = |v: u32| {
-            flags
-                .get(v as usize)
-                .is_some_and(|&f| f & super::INSIDE != 0)
-        };
-        // (INSIDE is marked after this; a vertex inside a live path is one of its targets.)
+        // A vertex a live path pulls (one of its targets) is not held apart.
         let live: rustc_hash::FxHashSet<u32> = self.targets.iter().map(|t| t.vertex).collect();
         tracker.settle_pulls(
             mesh,
             physics.thickness,
             settings,
-            |v| live.contains(&v) || inside(v),
+            |v| live.contains(&v),
             &mut self.pulls,
             &mut self.held,
         );

@@ -232,7 +232,6 @@ impl Tracker {
                     b,
                     goal: dir.map(|c| c * g),
                     path: u32::MAX,
-                    release: false,
                 });
             }
             s.frames_left = s.frames_left.saturating_sub(1);

@@ -29,6 +29,9 @@ struct Daemon<'p> {
     /// The last sequence number received for the held generation, to count samples that were
     /// overwritten in the subscriber buffer (never received) as skipped.
     last_seen: Option<u32>,
+    /// The sequence number of the last frame processed without error (the closed loop measures
+    /// motion between consecutive frames only).
+    last_processed: Option<u32>,
     started: Instant,
     last_log: Instant,
     logged: Counters,
@@ -76,6 +79,7 @@ pub fn serve(
         },
         last_frame: 0,
         last_seen: None,
+        last_processed: None,
         started: Instant::now(),
         last_log: Instant::now(),
         logged: Counters::default(),
@@ -228,6 +232,7 @@ impl Daemon<'_> {
                     }
                     self.held = Some(state);
                     self.last_seen = None;
+                    self.last_processed = None;
                     (Status::Ok, String::new())
                 }
                 Err(e) => {
@@ -287,9 +292,21 @@ impl Daemon<'_> {
                     have: None,
                 })?;
                 self.processor.set_frame_dt(h.dt as f64);
+                // Unnumbered frames (sequence 0) are taken as consecutive.
+                let consecutive = h.sequence == 0
+                    || self
+                        .last_processed
+                        .is_some_and(|l| l.wrapping_add(1).max(1) == h.sequence);
+                if !consecutive {
+                    self.processor.motion_unknown();
+                }
                 self.processor
                     .process(sample.payload(), &mut state.mesh, &state.topo)
             });
+        self.last_processed = match &result {
+            Ok(_) if h.sequence != 0 => Some(h.sequence),
+            _ => None,
+        };
         match result {
             Ok(out) => {
                 drop(sample);

@@ -135,6 +135,9 @@ pub trait FrameProcessor {
     fn set_physics(&mut self, _physics: &Physics) {}
     /// The time step of the next frames (0: the one [`FrameProcessor::set_physics`] gave).
     fn set_frame_dt(&mut self, _dt: f64) {}
+    /// The next frame is not one step after the last one processed (frames were skipped or
+    /// rejected in between): motion measured across them is not a step's.
+    fn motion_unknown(&mut self) {}
     /// Processes one frame: `flat` is its positions as sent (x, y, z per vertex as f32, exactly
     /// `3 * mesh.vertex_count()` values: the daemon checked the count, not the values). The
     /// processor checks them (NaN and infinities are a [`FrameError::NonFinite`]) and loads them
@@ -230,6 +233,10 @@ impl FrameProcessor for GiaProcessor {
         self.physics.dt = if dt > 0.0 { dt } else { self.mesh_dt };
     }
 
+    fn motion_unknown(&mut self) {
+        self.responder.forget_motion();
+    }
+
     fn process(
         &mut self,
         flat: &[f32],
@@ -290,6 +297,12 @@ impl FrameProcessor for GiaProcessor {
                     );
                 }
             }
+        } else {
+            // No solve this frame: the positions it kept are no longer the last step's.
+            self.responder.forget_motion();
+        }
+        if !physical {
+            self.responder.forget_motion();
         }
         self.had_paths = has_paths;
         self.out.physical = physical;
