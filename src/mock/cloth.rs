@@ -120,6 +120,22 @@ pub enum External<'a> {
 }
 
 impl<'a> External<'a> {
+    /// What a frame applies: nothing unless `untangle`, else the velocities when the answer is
+    /// in physical units, the forces when it is in response units.
+    pub fn of(
+        untangle: bool,
+        physical: bool,
+        forces: &'a [[f32; 3]],
+        velocities: &'a [[f32; 3]],
+        flags: &'a [u32],
+    ) -> Self {
+        match (untangle, physical) {
+            (false, _) => External::None,
+            (true, true) => External::Velocities { velocities, flags },
+            (true, false) => External::Forces { forces, flags },
+        }
+    }
+
     fn flags(&self) -> Option<&'a [u32]> {
         match *self {
             External::None => None,

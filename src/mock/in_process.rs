@@ -102,17 +102,13 @@ pub fn run_in_process_with(
             velocities.copy_from_slice(&out.velocities);
             flags.copy_from_slice(&out.flags);
         }
-        scene.cloth.step_with(match (opts.untangle, opts.physics) {
-            (false, _) => External::None,
-            (true, true) => External::Velocities {
-                velocities: &velocities,
-                flags: &flags,
-            },
-            (true, false) => External::Forces {
-                forces: &forces,
-                flags: &flags,
-            },
-        });
+        scene.cloth.step_with(External::of(
+            opts.untangle,
+            opts.physics,
+            &forces,
+            &velocities,
+            &flags,
+        ));
     }
     Ok(pairs)
 }

@@ -257,17 +257,13 @@ pub fn run_mock(
         }
         summary.add(&line, h.frames_skipped);
         on_frame(&line);
-        scene.cloth.step_with(match (opts.untangle, physical) {
-            (false, _) => External::None,
-            (true, true) => External::Velocities {
-                velocities: &velocities,
-                flags: &flags,
-            },
-            (true, false) => External::Forces {
-                forces: &forces,
-                flags: &flags,
-            },
-        });
+        scene.cloth.step_with(External::of(
+            opts.untangle,
+            physical,
+            &forces,
+            &velocities,
+            &flags,
+        ));
         if let Some(p) = period {
             let due = start + p * (frame as u32 + 1);
             let now = Instant::now();
