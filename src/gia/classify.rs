@@ -1,5 +1,6 @@
 //! Classification: the parameter-domain paths of each world chain, their kinds, splits and
-//! partners (the table in `shared/paper/NOTES.md`, "A way to see the kinds").
+//! partners (the world-chain table of Wicke, Lanker and Gross, "Untangling Cloth With
+//! Boundaries").
 //!
 //! | world chain                                   | paths                                   |
 //! |-----------------------------------------------|-----------------------------------------|

@@ -8,8 +8,8 @@
 //! intersection point lies on two mesh edges; where a scene is meant to be degenerate
 //! (`flat_floor`, `two_layers_same_grid`) the degeneracy is exact (integer or dyadic coordinates).
 //!
-//! The kinds each scene produces are given in terms of the paper's path kinds (see
-//! `../shared/paper/NOTES.md`, "A way to see the kinds"):
+//! The kinds each scene produces are given in terms of the path kinds of Wicke, Lanker and Gross,
+//! "Untangling Cloth With Boundaries":
 //!
 //! | scene | world chains | paths |
 //! |---|---|---|

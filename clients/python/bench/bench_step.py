@@ -11,7 +11,7 @@ Prints a table; the columns are medians (and p90 of the step) over `--frames` fr
     python clients/python/bench/bench_step.py            # sizes 1k 10k 100k
     UNTANGLE_BIN=path/to/untangle python clients/python/bench/bench_step.py --sizes 100000
 
-The goal (issue 5) is client <= 2 ms median at 100k vertices.
+The target is a client step of at most 2 ms median at 100k vertices.
 """
 
 from __future__ import annotations
