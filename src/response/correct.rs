@@ -129,6 +129,9 @@ pub struct CouplingReport {
     pub settling_vertices: u32,
     /// The largest move, in local edge lengths.
     pub max_step: f32,
+    /// Vertices pushed apart this frame because they were about to come closer than the gap to
+    /// a triangle (only with [`super::SelfContact::Daemon`]).
+    pub kept_apart: u32,
 }
 
 /// The state of the physical corrections kept between frames: the positions of the vertices
@@ -351,6 +354,7 @@ mod tests {
                     masses: Masses::Uniform(mass),
                     dt,
                     thickness: 0.0,
+                    self_contact: crate::response::SelfContact::Simulator,
                 };
                 let r = Responder::default()
                     .run_with(&mesh, &topo, &a, &s, &physics)
@@ -398,6 +402,7 @@ mod tests {
                 masses: Masses::Uniform(mass),
                 dt: 2e-3,
                 thickness: 0.0,
+                self_contact: crate::response::SelfContact::Simulator,
             };
             Responder::default()
                 .run_with(&mesh, &topo, &a, &s, &physics)
@@ -425,6 +430,7 @@ mod tests {
             masses: Masses::Uniform(1e-3),
             dt: 2e-3,
             thickness: 0.0,
+            self_contact: crate::response::SelfContact::Simulator,
         };
         let mut masses = vec![1e-3; mesh.vertex_count()];
         masses[nb..].iter_mut().for_each(|m| *m = 0.0);
@@ -470,6 +476,7 @@ mod tests {
             masses: Masses::Uniform(1e-3),
             dt: 0.0,
             thickness: 0.0,
+            self_contact: crate::response::SelfContact::Simulator,
         };
         let r = Responder::default()
             .run_with(&mesh, &topo, &a, &s, &no_dt)
@@ -490,6 +497,7 @@ mod tests {
             masses: Masses::Uniform(1e-3),
             dt: 2e-3,
             thickness: 0.0,
+            self_contact: crate::response::SelfContact::Simulator,
         };
         let mut r = Responder::default();
         r.run_with(&mesh, &topo, &a, &s, &physics).unwrap();

@@ -55,7 +55,7 @@ pub use boundary_push::{boundary_force, BoundaryField};
 pub use correct::CouplingReport;
 pub use forces::penalty_force;
 pub use masks::{BOUNDARY_PUSH, INSIDE, NEAR_PATH, SETTLING};
-pub use physics::{check_dt, Masses, Physics, PhysicsError};
+pub use physics::{check_dt, Masses, Physics, PhysicsError, SelfContact};
 pub use rbf::{RbfError, RbfFit};
 pub(crate) use respond::Touched;
 pub use respond::{respond, PathIssue, Responder, Response, ResponseError, ResponseTimings};

@@ -21,6 +21,20 @@ pub struct Physics {
     pub dt: f64,
     /// Collision thickness in world units (0: unknown).
     pub thickness: f64,
+    /// Who keeps the cloth's layers apart where no path is.
+    pub self_contact: SelfContact,
+}
+
+/// Who keeps the layers of the cloth apart between tangles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SelfContact {
+    /// The simulator has cloth-cloth collision of its own (the daemon only untangles).
+    #[default]
+    Simulator,
+    /// The simulator has none: the daemon also pushes apart every vertex that is about to come
+    /// closer than the thickness to a triangle of the cloth ([`crate::response::ResponseSettings::keep_gap`]
+    /// local edge lengths when no thickness is declared), so a cleared cloth stays clear.
+    Daemon,
 }
 
 impl Physics {

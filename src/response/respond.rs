@@ -951,6 +951,7 @@ mod with_core {
             masses: crate::response::Masses::Uniform(1e-3),
             dt: 2e-3,
             thickness: 0.0,
+            self_contact: crate::response::SelfContact::Simulator,
         };
         for name in crate::scenes::NAMES {
             let mesh = crate::scenes::build(name, None).unwrap();
