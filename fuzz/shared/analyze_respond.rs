@@ -20,8 +20,8 @@ use untangle::gia::{
 };
 use untangle::mesh::{validate, Mesh, Topology};
 use untangle::response::{
-    respond, Masses, Physics, Responder, ResponseSettings, BOUNDARY_PUSH, INSIDE, NEAR_PATH,
-    SETTLING,
+    respond, Masses, Physics, Responder, ResponseSettings, SelfContact, BOUNDARY_PUSH, INSIDE,
+    NEAR_PATH, SETTLING,
 };
 
 /// Reads bytes one at a time; zeros once the input is exhausted.
@@ -424,10 +424,16 @@ fn physics_from_bytes(r: &mut ByteReader, nv: usize) -> Physics {
         }
         Masses::PerVertex(m)
     };
+    let self_contact = if r.byte() % 2 == 0 {
+        SelfContact::Simulator
+    } else {
+        SelfContact::Daemon
+    };
     Physics {
         masses,
         dt,
         thickness: 0.0,
+        self_contact,
     }
 }
 

@@ -9,7 +9,7 @@
 use super::cloth::External;
 use super::scene::MockScene;
 use crate::mesh::Topology;
-use crate::response::{Masses, Physics, ResponseSettings};
+use crate::response::{Masses, Physics, ResponseSettings, SelfContact};
 use crate::serve::{FrameProcessor, GiaProcessor};
 
 /// Why an in-process run stopped.
@@ -40,6 +40,11 @@ pub fn declared_physics(scene: &MockScene) -> Physics {
         masses: Masses::Uniform(f64::from(s.vertex_mass)),
         dt: f64::from(s.dt),
         thickness: f64::from(scene.cloth.thickness_world()),
+        self_contact: if s.self_collision {
+            SelfContact::Simulator
+        } else {
+            SelfContact::Daemon
+        },
     }
 }
 

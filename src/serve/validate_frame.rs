@@ -284,6 +284,7 @@ pub fn decode_mesh(
         },
         dt: h.dt as f64,
         thickness: h.thickness as f64,
+        self_contact: crate::response::SelfContact::Simulator,
     };
     physics.check(mesh.vertex_count())?;
     Ok(())
