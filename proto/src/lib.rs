@@ -26,7 +26,7 @@ pub mod services;
 /// `b"UNTG"` read as a little-endian `u32`: the first four bytes of every header.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"UNTG");
 /// The protocol version this crate speaks. A header with another version is rejected.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 /// `frame` of the corrections sample that answers a mesh (its acknowledgement or rejection).
 pub const MESH_ACK_FRAME: u64 = u64::MAX;
 /// Length of [`CorrectionsHeader::reason`].
@@ -53,6 +53,18 @@ pub mod mass_mode {
     /// One mass per vertex: `vertex_count` IEEE-754 `f32` bit patterns after the uvs in the mesh
     /// payload. `0` marks a pinned or kinematic vertex (never moved by a correction).
     pub const PER_VERTEX: u32 = 2;
+}
+
+/// Who keeps the cloth from passing through itself ([`MeshHeader::self_contact`]).
+pub mod self_contact {
+    /// The simulator has cloth-cloth (self-)collision of its own; the daemon only untangles
+    /// what got past it.
+    pub const SIMULATOR: u32 = 0;
+    /// The simulator has no self-collision: besides untangling, the daemon pushes apart vertices
+    /// about to come closer to a triangle of the cloth than the thickness
+    /// ([`super::MeshHeader::thickness`], or a fraction of the local edge length when it is 0).
+    /// [`super::CorrectionsHeader::kept_apart`] counts them.
+    pub const DAEMON: u32 = 1;
 }
 
 /// What the corrections of an answer are measured in ([`CorrectionsHeader::units`]).
@@ -131,7 +143,8 @@ pub enum Status {
     AnalysisFailed = 10,
     /// The header's `uv_mode` is unknown.
     BadUvMode = 11,
-    /// A mass, the time step or the thickness is out of range, or `mass_mode` is unknown.
+    /// A mass, the time step or the thickness is out of range, or `mass_mode` or
+    /// `self_contact` is unknown.
     BadPhysics = 12,
 }
 
@@ -212,12 +225,15 @@ pub struct MeshHeader {
     pub dt: f32,
     /// The simulator's collision thickness in world units (0: not given).
     pub thickness: f32,
+    /// [`self_contact::SIMULATOR`] or [`self_contact::DAEMON`].
+    pub self_contact: u32,
     /// Reserved, zero.
-    pub reserved: u64,
+    pub reserved: u32,
 }
 
 impl MeshHeader {
-    /// A header with magic and version set, and no masses, time step or thickness.
+    /// A header with magic and version set, no masses, time step or thickness, and
+    /// [`self_contact::SIMULATOR`].
     pub fn new(
         generation: u64,
         vertex_count: u32,
@@ -238,6 +254,7 @@ impl MeshHeader {
             mass: 0.0,
             dt: 0.0,
             thickness: 0.0,
+            self_contact: self_contact::SIMULATOR,
             reserved: 0,
         }
     }
@@ -381,8 +398,13 @@ pub struct CorrectionsHeader {
     pub settling_vertices: u32,
     /// The largest correction of this answer, in local edge lengths (the step bound caps it).
     pub max_step: f32,
+    /// Vertices the daemon pushed apart this frame to keep the cloth from passing through
+    /// itself (only with [`self_contact::DAEMON`]; 0 otherwise).
+    pub kept_apart: u32,
     /// Reserved, zero.
-    pub reserved: [u64; 8],
+    pub reserved0: u32,
+    /// Reserved, zero.
+    pub reserved: [u64; 7],
 }
 
 impl Default for CorrectionsHeader {
@@ -411,7 +433,9 @@ impl Default for CorrectionsHeader {
             oldest_path_frames: 0,
             settling_vertices: 0,
             max_step: 0.0,
-            reserved: [0; 8],
+            kept_apart: 0,
+            reserved0: 0,
+            reserved: [0; 7],
         }
     }
 }
@@ -530,6 +554,8 @@ mod tests {
         assert_eq!(size_of::<MeshHeader>(), 64);
         assert_eq!(std::mem::offset_of!(MeshHeader, mass_mode), 40);
         assert_eq!(std::mem::offset_of!(MeshHeader, thickness), 52);
+        assert_eq!(std::mem::offset_of!(MeshHeader, self_contact), 56);
+        assert_eq!(std::mem::offset_of!(MeshHeader, reserved), 60);
         assert_eq!(size_of::<StateHeader>(), 48);
         assert_eq!(std::mem::offset_of!(StateHeader, dt), 40);
         assert_eq!(size_of::<VertexCorrection>(), 40);
@@ -537,7 +563,9 @@ mod tests {
         assert_eq!(std::mem::offset_of!(VertexCorrection, flags), 36);
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, units), 256);
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, max_step), 284);
-        assert_eq!(std::mem::offset_of!(CorrectionsHeader, reserved), 288);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, kept_apart), 288);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, reserved0), 292);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, reserved), 296);
         assert_eq!(align_of::<VertexCorrection>(), 4);
         assert_eq!(size_of::<CorrectionsHeader>(), 352);
         assert_eq!(size_of::<Stats>(), 96);
