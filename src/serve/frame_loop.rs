@@ -225,6 +225,7 @@ impl Daemon<'_> {
                         physical = state.physics.is_physical(),
                         dt = state.physics.dt,
                         thickness = state.physics.thickness,
+                        self_contact = ?state.physics.self_contact,
                         "mesh accepted"
                     );
                     if !state.physics.is_physical() {
@@ -336,6 +337,7 @@ impl Daemon<'_> {
                 header.oldest_path_frames = c.oldest_path_frames;
                 header.settling_vertices = c.settling_vertices;
                 header.max_step = c.max_step;
+                header.kept_apart = c.kept_apart;
                 self.counters.answered += 1;
                 self.last_frame = h.frame;
                 header.frames_skipped = self.counters.skipped;

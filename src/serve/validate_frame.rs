@@ -3,9 +3,9 @@
 
 use super::settings::Limits;
 use crate::mesh::{Mesh, MeshError};
-use crate::response::{check_dt, Masses, Physics, PhysicsError};
+use crate::response::{check_dt, Masses, Physics, PhysicsError, SelfContact};
 use untangle_proto::{
-    mass_mode, uv_mode, MeshHeader, StateHeader, Status, MAGIC, PROTOCOL_VERSION,
+    mass_mode, self_contact, uv_mode, MeshHeader, StateHeader, Status, MAGIC, PROTOCOL_VERSION,
 };
 
 /// Why a mesh or frame was rejected. The text is what the client reads as the reason.
@@ -56,6 +56,8 @@ pub enum FrameError {
     AnalysisFailed(String),
     #[error("unknown mass mode {0}: 0 is none, 1 is one mass for all, 2 is one a vertex")]
     BadMassMode(u32),
+    #[error("unknown self_contact {0}: 0 is the simulator's, 1 is the daemon's")]
+    BadSelfContact(u32),
     #[error("bad physics: {0}")]
     BadPhysics(#[from] PhysicsError),
 }
@@ -85,7 +87,9 @@ impl FrameError {
             }
             FrameError::InvalidMesh(_) => Status::InvalidMesh,
             FrameError::AnalysisFailed(_) => Status::AnalysisFailed,
-            FrameError::BadMassMode(_) | FrameError::BadPhysics(_) => Status::BadPhysics,
+            FrameError::BadMassMode(_)
+            | FrameError::BadSelfContact(_)
+            | FrameError::BadPhysics(_) => Status::BadPhysics,
         }
     }
 }
@@ -195,6 +199,11 @@ pub fn decode_mesh(
     ) {
         return Err(FrameError::BadMassMode(h.mass_mode));
     }
+    let contact = match h.self_contact {
+        self_contact::SIMULATOR => SelfContact::Simulator,
+        self_contact::DAEMON => SelfContact::Daemon,
+        other => return Err(FrameError::BadSelfContact(other)),
+    };
     let expected = h.payload_words().ok_or(FrameError::BadUvMode(h.uv_mode))?;
     if words.len() != expected {
         return Err(FrameError::PayloadSizeMismatch {
@@ -284,7 +293,7 @@ pub fn decode_mesh(
         },
         dt: h.dt as f64,
         thickness: h.thickness as f64,
-        self_contact: crate::response::SelfContact::Simulator,
+        self_contact: contact,
     };
     physics.check(mesh.vertex_count())?;
     Ok(())
@@ -377,6 +386,23 @@ mod tests {
                 .status(),
             Status::BadUvMode
         );
+        let (mut h, w) = quad_words();
+        h.self_contact = 2;
+        let e = decode_mesh(&h, &w, &lim, &mut m, &mut Physics::default()).unwrap_err();
+        assert_eq!(e.status(), Status::BadPhysics);
+        assert!(e.to_string().contains("self_contact 2"), "{e}");
+    }
+
+    #[test]
+    fn self_contact_is_decoded() {
+        let (mut h, w) = quad_words();
+        let mut m = Mesh::default();
+        let mut p = Physics::default();
+        decode_mesh(&h, &w, &Limits::default(), &mut m, &mut p).unwrap();
+        assert_eq!(p.self_contact, SelfContact::Simulator);
+        h.self_contact = self_contact::DAEMON;
+        decode_mesh(&h, &w, &Limits::default(), &mut m, &mut p).unwrap();
+        assert_eq!(p.self_contact, SelfContact::Daemon);
     }
 
     #[test]
