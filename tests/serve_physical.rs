@@ -1,13 +1,17 @@
 //! Corrections in physical units over IPC, through the Rust client: a simulator that declares
 //! its masses and time step gets one correction per vertex in three consistent forms, bounded
 //! and momentum-conserving; bad physics is refused with `bad_physics` and the next good frame is
-//! served; a simulator that declares nothing gets response units, and the header says so.
+//! served; a simulator that declares nothing gets response units, and the header says so; who keeps
+//! the cloth from passing through itself is declared, and the answer counts what the daemon kept
+//! apart.
 
 mod common;
 
-use common::ipc::{session, status_name, Daemon, RawPeer, TestMesh};
-use untangle_client::{ClientError, Mass, Physics};
-use untangle_proto::{units, StateHeader, Status, MESH_ACK_FRAME};
+use common::ipc::{mesh_words, session, status_name, Daemon, RawPeer, TestMesh};
+use untangle_client::{ClientError, Mass, Physics, SelfContact};
+use untangle_proto::{
+    self_contact, units, uv_mode, MeshHeader, StateHeader, Status, MESH_ACK_FRAME,
+};
 
 /// The built-in default scene (two sheets tangled through each other), as a client sends it.
 fn tangled() -> TestMesh {
@@ -60,6 +64,7 @@ fn declared_masses_and_step_give_bounded_physical_corrections() {
                 mass: Mass::Uniform(mass),
                 dt,
                 thickness: 0.0,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -143,6 +148,7 @@ fn bad_physics_is_refused_by_name_and_the_next_good_frame_is_served() {
                 mass: Mass::Uniform(-1.0),
                 dt: 0.01,
                 thickness: 0.0,
+                ..Default::default()
             },
             "mass",
         ),
@@ -151,6 +157,7 @@ fn bad_physics_is_refused_by_name_and_the_next_good_frame_is_served() {
                 mass: Mass::PerVertex(vec![0.0; nv]),
                 dt: 0.01,
                 thickness: 0.0,
+                ..Default::default()
             },
             "pinned",
         ),
@@ -159,6 +166,7 @@ fn bad_physics_is_refused_by_name_and_the_next_good_frame_is_served() {
                 mass: Mass::Uniform(1e-3),
                 dt: 2.0,
                 thickness: 0.0,
+                ..Default::default()
             },
             "time step",
         ),
@@ -167,6 +175,7 @@ fn bad_physics_is_refused_by_name_and_the_next_good_frame_is_served() {
                 mass: Mass::Uniform(1e-3),
                 dt: 0.01,
                 thickness: f32::NAN,
+                ..Default::default()
             },
             "thickness",
         ),
@@ -190,6 +199,7 @@ fn bad_physics_is_refused_by_name_and_the_next_good_frame_is_served() {
                 mass: Mass::PerVertex(masses.clone()),
                 dt: 0.004,
                 thickness: 0.0,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -219,4 +229,47 @@ fn bad_physics_is_refused_by_name_and_the_next_good_frame_is_served() {
         .iter()
         .any(|c| c.displacement != [0.0; 3]));
     assert_ne!(answer.header().frame, MESH_ACK_FRAME);
+}
+
+#[test]
+fn self_contact_is_declared_and_kept_apart_is_answered() {
+    let s = session("selfc");
+    let d = Daemon::start(&s, None);
+    let (tris, uvs, pos) = tangled();
+    let nv = pos.len();
+    // An unknown declaration is refused by name.
+    let raw = RawPeer::open(&s);
+    let mut h = MeshHeader::new(
+        41,
+        nv as u32,
+        tris.len() as u32,
+        uvs.len() as u32,
+        uv_mode::PER_VERTEX,
+    );
+    h.self_contact = 7;
+    let (st, reason) = raw.send_mesh(h, &mesh_words(&tris, &uvs));
+    assert_eq!(status_name(st), "bad_physics", "{reason}");
+    assert!(reason.contains("self_contact 7"), "{reason}");
+    h.self_contact = self_contact::DAEMON;
+    let (st, reason) = raw.send_mesh(h, &mesh_words(&tris, &uvs));
+    assert_eq!(st, Status::Ok.code(), "{reason}");
+    drop(raw);
+    let mut client = d.client();
+    for contact in [SelfContact::Simulator, SelfContact::Daemon] {
+        let physics = Physics {
+            mass: Mass::Uniform(1e-3),
+            dt: 0.004,
+            self_contact: contact,
+            ..Default::default()
+        };
+        client.set_mesh_with(&tris, &uvs, &physics).unwrap();
+        for frame in 0..3 {
+            let answer = client.step(frame, &pos).unwrap();
+            assert!(answer.is_ok(), "{contact:?}: {}", answer.reason());
+            assert!(answer.kept_apart() as usize <= nv);
+            if contact == SelfContact::Simulator {
+                assert_eq!(answer.kept_apart(), 0);
+            }
+        }
+    }
 }

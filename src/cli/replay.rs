@@ -91,6 +91,7 @@ fn play(
                     },
                     dt: *dt,
                     thickness: *thickness,
+                    ..Default::default()
                 };
                 client.set_mesh_with(triangles, uvs, &physics)?;
                 client.set_dt(*dt);

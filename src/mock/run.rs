@@ -164,6 +164,7 @@ pub fn run_mock(
             mass: Mass::Uniform(scene.cloth.settings.vertex_mass),
             dt: scene.cloth.settings.dt,
             thickness: scene.cloth.thickness_world(),
+            ..Default::default()
         };
         client.set_mesh_with(&scene.triangles, &scene.uvs, &physics)?;
         client.set_dt(scene.cloth.settings.dt);

@@ -63,6 +63,16 @@
 // this step (`force = mass * velocity / dt`, `displacement = velocity * dt`).
 #define UNTANGLE_UNITS_PHYSICAL 1
 
+// `untangle_physics.self_contact`: the simulator has cloth-cloth (self-)collision of its own;
+// the daemon only untangles.
+#define UNTANGLE_SELF_CONTACT_SIMULATOR 0
+
+// `untangle_physics.self_contact`: the simulator has no self-collision. Besides untangling,
+// the daemon pushes apart vertices about to come closer than the thickness (`thickness`, or a
+// fraction of the local edge length when 0) to a triangle of the cloth
+// (`untangle_report.kept_apart` counts them).
+#define UNTANGLE_SELF_CONTACT_DAEMON 1
+
 // A connection to the daemon of one session (opaque).
 typedef struct untangle_client untangle_client;
 
@@ -80,6 +90,9 @@ typedef struct untangle_physics {
   float dt;
   // The simulator's collision thickness in world units (0: not given).
   float thickness;
+  // Who keeps the cloth from passing through itself: `UNTANGLE_SELF_CONTACT_SIMULATOR` (0)
+  // or `UNTANGLE_SELF_CONTACT_DAEMON`.
+  uint32_t self_contact;
 } untangle_physics;
 
 // Called by `untangle_step_with` to write the positions (3 floats per vertex, zeroed) straight
@@ -104,8 +117,9 @@ typedef struct untangle_report {
   uint32_t path_counts[8];
   // Vertices with nonzero flags.
   uint32_t flagged_vertices;
-  // Reserved (zero).
-  uint32_t reserved;
+  // Vertices the daemon pushed apart this frame to keep the cloth from passing through itself
+  // (0 unless the mesh declared `UNTANGLE_SELF_CONTACT_DAEMON`).
+  uint32_t kept_apart;
   // Frames the daemon has skipped so far.
   uint64_t frames_skipped;
   // Milliseconds: load (positions widened and checked), broad phase, narrow phase, paths,
@@ -173,10 +187,11 @@ int32_t untangle_connect(const char *session, double timeout_s, size_t expected_
 // `c` from `untangle_connect`; the arrays valid for the given counts (NULL allowed for 0).
 int32_t untangle_set_mesh(struct untangle_client *c, const uint32_t *triangles, size_t triangle_count, const float *uvs, size_t vertex_count);
 
-// Like `untangle_set_mesh`, declaring the simulator's masses, time step and thickness
-// (`physics`; NULL declares nothing). With masses and a time step (here or from
+// Like `untangle_set_mesh`, declaring the simulator's masses, time step, thickness and
+// self-contact (`physics`; NULL declares nothing). With masses and a time step (here or from
 // `untangle_set_dt`) the corrections come in physical units (`UNTANGLE_UNITS_PHYSICAL`). A
-// mass, time step or thickness out of range is `UNTANGLE_ERR_MESH_REJECTED` (`bad_physics`).
+// mass, time step or thickness out of range is `UNTANGLE_ERR_MESH_REJECTED` (`bad_physics`);
+// an unknown `self_contact` is `UNTANGLE_ERR_BAD_ARGUMENT`.
 //
 // # Safety
 // As `untangle_set_mesh`; `physics` NULL or valid, its `masses` NULL or `vertex_count` floats.

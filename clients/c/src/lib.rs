@@ -27,7 +27,7 @@ use std::cell::RefCell;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
-use untangle_client::{Answer, Client, ClientError, ClientOptions, Mass, Physics};
+use untangle_client::{Answer, Client, ClientError, ClientOptions, Mass, Physics, SelfContact};
 use untangle_proto::{Status, VertexCorrection};
 
 /// Success.
@@ -72,6 +72,15 @@ pub const UNTANGLE_UNITS_RESPONSE: u32 = 0;
 /// this step (`force = mass * velocity / dt`, `displacement = velocity * dt`).
 pub const UNTANGLE_UNITS_PHYSICAL: u32 = 1;
 
+/// `untangle_physics.self_contact`: the simulator has cloth-cloth (self-)collision of its own;
+/// the daemon only untangles.
+pub const UNTANGLE_SELF_CONTACT_SIMULATOR: u32 = 0;
+/// `untangle_physics.self_contact`: the simulator has no self-collision. Besides untangling,
+/// the daemon pushes apart vertices about to come closer than the thickness (`thickness`, or a
+/// fraction of the local edge length when 0) to a triangle of the cloth
+/// (`untangle_report.kept_apart` counts them).
+pub const UNTANGLE_SELF_CONTACT_DAEMON: u32 = 1;
+
 /// A connection to the daemon of one session (opaque).
 pub struct UntangleClient {
     session: String,
@@ -104,6 +113,9 @@ pub struct UntanglePhysics {
     pub dt: f32,
     /// The simulator's collision thickness in world units (0: not given).
     pub thickness: f32,
+    /// Who keeps the cloth from passing through itself: `UNTANGLE_SELF_CONTACT_SIMULATOR` (0)
+    /// or `UNTANGLE_SELF_CONTACT_DAEMON`.
+    pub self_contact: u32,
 }
 
 /// The correction of one vertex: the protocol's `VertexCorrection` (40 bytes). With
@@ -158,8 +170,9 @@ pub struct UntangleReport {
     pub path_counts: [u32; 8],
     /// Vertices with nonzero flags.
     pub flagged_vertices: u32,
-    /// Reserved (zero).
-    pub reserved: u32,
+    /// Vertices the daemon pushed apart this frame to keep the cloth from passing through itself
+    /// (0 unless the mesh declared `UNTANGLE_SELF_CONTACT_DAEMON`).
+    pub kept_apart: u32,
     /// Frames the daemon has skipped so far.
     pub frames_skipped: u64,
     /// Milliseconds: load (positions widened and checked), broad phase, narrow phase, paths,
@@ -186,6 +199,17 @@ pub struct UntangleReport {
     /// bound caps it).
     pub max_step: f32,
 }
+
+// The layouts `include/untangle.h` declares (`tests/header_check.cpp` checks the C side).
+const _: () = {
+    use std::mem::{offset_of, size_of};
+    assert!(size_of::<UntanglePhysics>() == 24);
+    assert!(offset_of!(UntanglePhysics, thickness) == 16);
+    assert!(offset_of!(UntanglePhysics, self_contact) == 20);
+    assert!(offset_of!(UntangleReport, kept_apart) == 68);
+    assert!(offset_of!(UntangleReport, max_step) == 148);
+    assert!(size_of::<UntangleReport>() == 152);
+};
 
 /// Called by `untangle_step_with` to write the positions (3 floats per vertex, zeroed) straight
 /// into the shared-memory sample. Must not unwind (no C++ exception may leave it).
@@ -461,10 +485,18 @@ unsafe fn physics_from(
         let m = unsafe { chunks::<f32, 1>(p.masses, vertex_count, "physics.masses")? };
         Mass::PerVertex(m.as_flattened().to_vec())
     };
+    let self_contact = SelfContact::from_code(p.self_contact).ok_or_else(|| {
+        FfiError::bad(format!(
+            "unknown physics.self_contact {}: UNTANGLE_SELF_CONTACT_SIMULATOR (0) or \
+             UNTANGLE_SELF_CONTACT_DAEMON (1)",
+            p.self_contact
+        ))
+    })?;
     Ok(Physics {
         mass,
         dt: p.dt,
         thickness: p.thickness,
+        self_contact,
     })
 }
 
@@ -497,10 +529,11 @@ pub unsafe extern "C" fn untangle_set_mesh(
     }
 }
 
-/// Like `untangle_set_mesh`, declaring the simulator's masses, time step and thickness
-/// (`physics`; NULL declares nothing). With masses and a time step (here or from
+/// Like `untangle_set_mesh`, declaring the simulator's masses, time step, thickness and
+/// self-contact (`physics`; NULL declares nothing). With masses and a time step (here or from
 /// `untangle_set_dt`) the corrections come in physical units (`UNTANGLE_UNITS_PHYSICAL`). A
-/// mass, time step or thickness out of range is `UNTANGLE_ERR_MESH_REJECTED` (`bad_physics`).
+/// mass, time step or thickness out of range is `UNTANGLE_ERR_MESH_REJECTED` (`bad_physics`);
+/// an unknown `self_contact` is `UNTANGLE_ERR_BAD_ARGUMENT`.
 ///
 /// # Safety
 /// As `untangle_set_mesh`; `physics` NULL or valid, its `masses` NULL or `vertex_count` floats.
@@ -712,7 +745,7 @@ pub unsafe extern "C" fn untangle_get_report(
             segments: h.segments,
             path_counts: h.path_counts,
             flagged_vertices: h.flagged_vertices,
-            reserved: 0,
+            kept_apart: h.kept_apart,
             frames_skipped: h.frames_skipped,
             timings_ms: h.timings_ms,
             roundtrip_ms: a
@@ -918,6 +951,14 @@ mod tests {
         assert_eq!(UNTANGLE_FLAG_SETTLING, flags::SETTLING);
         assert_eq!(UNTANGLE_UNITS_RESPONSE, units::RESPONSE);
         assert_eq!(UNTANGLE_UNITS_PHYSICAL, units::PHYSICAL);
+        assert_eq!(
+            UNTANGLE_SELF_CONTACT_SIMULATOR,
+            untangle_proto::self_contact::SIMULATOR
+        );
+        assert_eq!(
+            UNTANGLE_SELF_CONTACT_DAEMON,
+            untangle_proto::self_contact::DAEMON
+        );
     }
 
     #[test]
@@ -927,6 +968,7 @@ mod tests {
             mass: 0.0,
             dt: 0.0,
             thickness: 0.0,
+            self_contact: UNTANGLE_SELF_CONTACT_SIMULATOR,
         };
         // SAFETY: the pointers are null or point to `masses` (3 floats, for 3 vertices).
         unsafe {
@@ -956,6 +998,19 @@ mod tests {
             let both = UntanglePhysics { mass: 1.0, ..each };
             let e = physics_from(&both, 3).err().unwrap();
             assert_eq!(e.code, UNTANGLE_ERR_BAD_ARGUMENT);
+            let daemon = UntanglePhysics {
+                self_contact: UNTANGLE_SELF_CONTACT_DAEMON,
+                ..none
+            };
+            let p = physics_from(&daemon, 3).ok().unwrap();
+            assert_eq!(p.self_contact, SelfContact::Daemon);
+            let unknown = UntanglePhysics {
+                self_contact: 2,
+                ..none
+            };
+            let e = physics_from(&unknown, 3).err().unwrap();
+            assert_eq!(e.code, UNTANGLE_ERR_BAD_ARGUMENT);
+            assert!(e.message.contains("self_contact 2"), "{}", e.message);
         }
     }
 }

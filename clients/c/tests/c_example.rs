@@ -336,6 +336,7 @@ fn a_mesh_with_masses_and_dt_is_answered_in_physical_units() {
         mass: 0.0,
         dt: 0.0,
         thickness: 0.0,
+        self_contact: UNTANGLE_SELF_CONTACT_SIMULATOR,
     };
     let mut frame = 0u64;
     // SAFETY: `name` is NUL-terminated, `c` a valid out pointer; the arrays hold the counts

@@ -13,6 +13,13 @@ static_assert(offsetof(untangle_correction, force) == 0, "force at 0");
 static_assert(offsetof(untangle_correction, velocity) == 12, "velocity at 12");
 static_assert(offsetof(untangle_correction, displacement) == 24, "displacement at 24");
 static_assert(offsetof(untangle_correction, flags) == 36, "flags at 36");
+// The structs passed by pointer have the library's layout (its const asserts say the same).
+static_assert(sizeof(untangle_physics) == 24, "untangle_physics is 24 bytes");
+static_assert(offsetof(untangle_physics, self_contact) == 20, "self_contact at 20");
+static_assert(sizeof(untangle_report) == 152, "untangle_report is 152 bytes");
+static_assert(offsetof(untangle_report, kept_apart) == 68, "kept_apart at 68");
+static_assert(offsetof(untangle_report, max_step) == 148, "max_step at 148");
+static_assert(UNTANGLE_SELF_CONTACT_DAEMON == 1, "self_contact daemon is 1");
 
 int main(int argc, char **argv) {
     const char *session = argc > 1 ? argv[1] : "no-such-session";

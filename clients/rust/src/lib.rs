@@ -1,9 +1,10 @@
 //! Rust client of the `untangle` sidecar daemon.
 //!
 //! A simulator connects to a session served by `untangle serve --session NAME`, sends its mesh
-//! (triangles, uvs and its [`Physics`]: vertex masses, time step, collision thickness) once, then
-//! every step publishes its positions and waits for that frame's corrections: per vertex one
-//! correction as a force, a velocity change and a position change, and CCD flags.
+//! (triangles, uvs and its [`Physics`]: vertex masses, time step, collision thickness, and whether
+//! it has self-collision of its own) once, then every step publishes its positions and waits for
+//! that frame's corrections: per vertex one correction as a force, a velocity change and a
+//! position change, and CCD flags.
 //!
 //! # A simulator loop
 //! ```no_run
@@ -12,7 +13,11 @@
 //! # let (triangles, uvs, mut positions): (Vec<[u32; 3]>, Vec<[f32; 2]>, Vec<[f32; 3]>) = (vec![], vec![], vec![]);
 //! let mut client = Client::connect("demo", ClientOptions::default())?;
 //! // 1 g a vertex, a 2 ms step: the corrections come in physical units.
-//! let physics = untangle_client::Physics { mass: untangle_client::Mass::Uniform(0.001), dt: 0.002, thickness: 0.0 };
+//! let physics = untangle_client::Physics {
+//!     mass: untangle_client::Mass::Uniform(0.001),
+//!     dt: 0.002,
+//!     ..Default::default()
+//! };
 //! client.set_mesh_with(&triangles, &uvs, &physics)?;  // waits for the daemon's acknowledgement
 //! for frame in 0..600u64 {
 //!     let answer = client.step(frame, &positions)?;   // publish zero-copy, wait (with timeout)
@@ -34,8 +39,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use std::time::{Duration, Instant};
 use untangle_proto::{
-    event, mass_mode, services, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader,
-    Stats, Status, VertexCorrection, MESH_ACK_FRAME,
+    event, mass_mode, self_contact, services, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames,
+    StateHeader, Stats, Status, VertexCorrection, MESH_ACK_FRAME,
 };
 
 pub use untangle_proto as proto;
@@ -96,6 +101,38 @@ pub struct Physics {
     pub dt: f32,
     /// Collision thickness in world units (0: not given).
     pub thickness: f32,
+    /// Whether the simulator keeps the cloth from passing through itself, or the daemon does.
+    pub self_contact: SelfContact,
+}
+
+/// Who keeps the cloth from passing through itself ([`Physics::self_contact`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SelfContact {
+    /// The simulator has cloth-cloth (self-)collision of its own; the daemon only untangles.
+    #[default]
+    Simulator,
+    /// The simulator has none: besides untangling, the daemon pushes apart vertices about to come
+    /// closer than the thickness to a triangle of the cloth ([`Answer::kept_apart`] counts them).
+    Daemon,
+}
+
+impl SelfContact {
+    /// The wire value ([`untangle_proto::self_contact`]).
+    pub fn code(self) -> u32 {
+        match self {
+            SelfContact::Simulator => self_contact::SIMULATOR,
+            SelfContact::Daemon => self_contact::DAEMON,
+        }
+    }
+
+    /// The declaration of wire value `code`, if known.
+    pub fn from_code(code: u32) -> Option<SelfContact> {
+        match code {
+            self_contact::SIMULATOR => Some(SelfContact::Simulator),
+            self_contact::DAEMON => Some(SelfContact::Daemon),
+            _ => None,
+        }
+    }
 }
 
 /// Connection options.
@@ -151,6 +188,11 @@ impl Answer {
     /// Intersecting triangle pairs in the frame.
     pub fn intersecting_pairs(&self) -> u32 {
         self.header().intersecting_pairs
+    }
+    /// Vertices the daemon pushed apart this frame to keep the cloth from passing through itself
+    /// (0 unless the mesh declared [`SelfContact::Daemon`]).
+    pub fn kept_apart(&self) -> u32 {
+        self.header().kept_apart
     }
     /// When this client received the answer.
     pub fn received_at(&self) -> Instant {
@@ -399,6 +441,7 @@ impl Client {
         };
         header.dt = physics.dt;
         header.thickness = physics.thickness;
+        header.self_contact = physics.self_contact.code();
         let words = header
             .payload_words()
             .ok_or_else(|| too_big("mesh size", triangles.len()))?;
