@@ -19,6 +19,7 @@ fn incremental_frames_equal_full_analyses_on_a_recorded_stream() {
         mass: 0.0,
         dt: 0.0,
         thickness: 0.0,
+        self_contact: untangle_proto::self_contact::SIMULATOR,
     })
     .unwrap();
     for frame in 0..120 {

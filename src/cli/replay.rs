@@ -81,6 +81,7 @@ fn play(
                 mass,
                 dt,
                 thickness,
+                self_contact,
             } => {
                 // The physics the recorded simulator declared, declared again.
                 let physics = untangle_client::Physics {
@@ -91,7 +92,9 @@ fn play(
                     },
                     dt: *dt,
                     thickness: *thickness,
-                    ..Default::default()
+                    // (`read_recording` refuses an unknown value.)
+                    self_contact: untangle_client::SelfContact::from_code(*self_contact)
+                        .unwrap_or_default(),
                 };
                 client.set_mesh_with(triangles, uvs, &physics)?;
                 client.set_dt(*dt);

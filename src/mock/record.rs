@@ -7,7 +7,10 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::Path;
 
 /// First bytes of every recording's header record.
-pub const RECORDING_MAGIC: [u8; 8] = *b"UNTGREC2";
+pub const RECORDING_MAGIC: [u8; 8] = *b"UNTGREC3";
+/// The header magic of recordings whose meshes carry no `self_contact` (read as
+/// [`untangle_proto::self_contact::SIMULATOR`]).
+pub const RECORDING_MAGIC_2: [u8; 8] = *b"UNTGREC2";
 /// Largest record accepted when reading (a hostile file cannot make the reader allocate more).
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
 
@@ -26,12 +29,58 @@ pub enum Record {
         dt: f32,
         /// The collision thickness it declared, world units (0: none).
         thickness: f32,
+        /// Who it declared keeps the cloth from passing through itself: a
+        /// [`untangle_proto::self_contact`] value.
+        self_contact: u32,
     },
     /// The positions of one frame.
     Frame {
         frame: u64,
         positions: Vec<[f32; 3]>,
     },
+}
+
+/// A record of an [`RECORDING_MAGIC_2`] recording (its meshes have no `self_contact`).
+#[derive(Deserialize)]
+enum Record2 {
+    Header {
+        magic: [u8; 8],
+        scene: String,
+    },
+    Mesh {
+        triangles: Vec<[u32; 3]>,
+        uvs: Vec<[f32; 2]>,
+        mass: f32,
+        dt: f32,
+        thickness: f32,
+    },
+    Frame {
+        frame: u64,
+        positions: Vec<[f32; 3]>,
+    },
+}
+
+impl From<Record2> for Record {
+    fn from(r: Record2) -> Record {
+        match r {
+            Record2::Header { magic, scene } => Record::Header { magic, scene },
+            Record2::Mesh {
+                triangles,
+                uvs,
+                mass,
+                dt,
+                thickness,
+            } => Record::Mesh {
+                triangles,
+                uvs,
+                mass,
+                dt,
+                thickness,
+                self_contact: untangle_proto::self_contact::SIMULATOR,
+            },
+            Record2::Frame { frame, positions } => Record::Frame { frame, positions },
+        }
+    }
 }
 
 /// Why a recording could not be written or read.
@@ -115,8 +164,10 @@ pub fn read_recording(path: &Path) -> Result<(String, Vec<Record>), RecordError>
     };
     let first: Record = bincode::serde::decode_from_std_read(&mut input, config())
         .map_err(|e| fmt(e.to_string()))?;
-    let scene = match first {
-        Record::Header { magic, scene } if magic == RECORDING_MAGIC => scene,
+    // (The header record is encoded alike in both formats.)
+    let (scene, current) = match first {
+        Record::Header { magic, scene } if magic == RECORDING_MAGIC => (scene, true),
+        Record::Header { magic, scene } if magic == RECORDING_MAGIC_2 => (scene, false),
         _ => {
             return Err(fmt(
                 "it does not start with an untangle recording header".into()
@@ -125,7 +176,23 @@ pub fn read_recording(path: &Path) -> Result<(String, Vec<Record>), RecordError>
     };
     let mut records = Vec::new();
     loop {
-        match bincode::serde::decode_from_std_read::<Record, _, _>(&mut input, config()) {
+        let next = if current {
+            bincode::serde::decode_from_std_read::<Record, _, _>(&mut input, config())
+        } else {
+            bincode::serde::decode_from_std_read::<Record2, _, _>(&mut input, config())
+                .map(Record::from)
+        };
+        match next {
+            Ok(Record::Mesh { self_contact, .. })
+                if !matches!(
+                    self_contact,
+                    untangle_proto::self_contact::SIMULATOR | untangle_proto::self_contact::DAEMON
+                ) =>
+            {
+                return Err(fmt(format!(
+                    "a mesh declares unknown self_contact {self_contact}"
+                )))
+            }
             Ok(r) => records.push(r),
             Err(bincode::error::DecodeError::UnexpectedEnd { .. }) => break,
             Err(bincode::error::DecodeError::Io { inner, .. })
@@ -155,6 +222,7 @@ mod tests {
             mass: 1e-3,
             dt: 0.01,
             thickness: 0.0,
+            self_contact: untangle_proto::self_contact::DAEMON,
         };
         let frame = Record::Frame {
             frame: 3,
@@ -165,7 +233,47 @@ mod tests {
         r.finish().unwrap();
         let (scene, recs) = read_recording(&path).unwrap();
         assert_eq!(scene, "drape");
-        assert_eq!(recs, vec![mesh, frame]);
+        assert_eq!(recs, vec![mesh, frame.clone()]);
+        // A recording of the format before: its meshes are kept apart by the simulator.
+        let mut old = Vec::new();
+        let header = Record::Header {
+            magic: RECORDING_MAGIC_2,
+            scene: "old".into(),
+        };
+        bincode::serde::encode_into_std_write(&header, &mut old, config()).unwrap();
+        #[derive(Serialize)]
+        enum Old {
+            _Header,
+            Mesh {
+                triangles: Vec<[u32; 3]>,
+                uvs: Vec<[f32; 2]>,
+                mass: f32,
+                dt: f32,
+                thickness: f32,
+            },
+        }
+        let old_mesh = Old::Mesh {
+            triangles: vec![[0, 1, 2]],
+            uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            mass: 1e-3,
+            dt: 0.01,
+            thickness: 0.0,
+        };
+        bincode::serde::encode_into_std_write(&old_mesh, &mut old, config()).unwrap();
+        bincode::serde::encode_into_std_write(&frame, &mut old, config()).unwrap();
+        std::fs::write(&path, &old).unwrap();
+        let (scene, recs) = read_recording(&path).unwrap();
+        assert_eq!(scene, "old");
+        assert_eq!(recs.len(), 2);
+        assert!(matches!(
+            recs[0],
+            Record::Mesh {
+                self_contact: untangle_proto::self_contact::SIMULATOR,
+                mass: 1e-3,
+                ..
+            }
+        ));
+        assert_eq!(recs[1], frame);
         std::fs::write(&path, b"garbage!garbage!").unwrap();
         assert!(read_recording(&path).is_err());
     }

@@ -16,7 +16,7 @@ use super::summary::{FrameLine, Summary, SummaryBuilder};
 use std::path::Path;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
-use untangle_client::{units, Client, ClientError, ClientOptions, Mass, Physics};
+use untangle_client::{units, Client, ClientError, ClientOptions, Mass, Physics, SelfContact};
 
 /// Options of a mock run.
 #[derive(Clone, Debug)]
@@ -159,12 +159,19 @@ pub fn run_mock(
         },
         opts.connect_timeout,
     )?;
+    // Without self-collision of its own, the cloth is kept apart by the daemon (as
+    // `declared_physics` declares it in process).
+    let self_contact = if scene.cloth.settings.self_collision {
+        SelfContact::Simulator
+    } else {
+        SelfContact::Daemon
+    };
     if opts.physics {
         let physics = Physics {
             mass: Mass::Uniform(scene.cloth.settings.vertex_mass),
             dt: scene.cloth.settings.dt,
             thickness: scene.cloth.thickness_world(),
-            ..Default::default()
+            self_contact,
         };
         client.set_mesh_with(&scene.triangles, &scene.uvs, &physics)?;
         client.set_dt(scene.cloth.settings.dt);
@@ -193,6 +200,7 @@ pub fn run_mock(
                 } else {
                     0.0
                 },
+                self_contact: if declared { self_contact.code() } else { 0 },
             })?;
             Some(r)
         }
