@@ -347,6 +347,10 @@ def test_the_daemon_rejects_an_absurd_time_step_with_bad_physics(daemon: Daemon)
         {"thickness": -0.001},
         {"thickness": float("nan")},
         {"thickness": np.zeros(3)},
+        {"self_contact": "both"},
+        {"self_contact": "Daemon"},
+        {"self_contact": 1},
+        {"self_contact": None},
     ],
     ids=lambda k: "-".join(f"{a}={b}" for a, b in k.items()),
 )
@@ -371,6 +375,21 @@ def test_bad_masses_time_steps_and_thicknesses_are_a_value_error(daemon: Daemon,
         # Nothing was sent: the client is still usable.
         c.set_mesh(tri, uv, mass=np.r_[0.0, np.ones(v - 1)], dt=0.002, thickness=0.001)
         assert c.step(flat(uv), frame=0).status == "ok"
+
+
+def test_self_contact_is_declared_and_kept_apart_reported(daemon: Daemon) -> None:
+    tri, uv, pos = crossing_sheets()
+    with uc.Client(session=daemon.session, timeout=5.0) as c:
+        with pytest.raises(ValueError, match='"simulator" or "daemon"'):
+            c.set_mesh(tri, uv, self_contact="none")
+        for contact in ("simulator", "daemon"):
+            c.set_mesh(tri, uv, mass=0.001, dt=0.002, self_contact=contact)
+            for frame in range(3):
+                r = c.step(pos, frame=frame)
+                assert r.status == "ok", r.reason
+                assert 0 <= r.report["kept_apart"] <= len(uv)
+                if contact == "simulator":
+                    assert r.report["kept_apart"] == 0
 
 
 @pytest.mark.parametrize("dt", [-1.0, float("nan"), float("inf"), "0.1", [0.1], True])

@@ -131,6 +131,10 @@ def test_type_names_and_constants_match_the_protocol_crate() -> None:
         "PER_VERTEX": wire.MASS_PER_VERTEX,
     }
     assert consts("units") == {"RESPONSE": wire.UNITS_RESPONSE, "PHYSICAL": wire.UNITS_PHYSICAL}
+    assert consts("self_contact") == {
+        "SIMULATOR": wire.SELF_CONTACT_SIMULATOR,
+        "DAEMON": wire.SELF_CONTACT_DAEMON,
+    }
     assert consts("uv_mode") == {"PER_VERTEX": wire.UV_PER_VERTEX, "PER_CORNER": wire.UV_PER_CORNER}
 
 
@@ -145,7 +149,8 @@ def test_layouts() -> None:
     assert wire.MeshHeader.mass.offset == 44
     assert wire.MeshHeader.dt.offset == 48
     assert wire.MeshHeader.thickness.offset == 52
-    assert wire.MeshHeader.reserved.offset == 56
+    assert wire.MeshHeader.self_contact.offset == 56
+    assert wire.MeshHeader.reserved.offset == 60
     assert wire.StateHeader.dt.offset == 40 and wire.StateHeader.reserved.offset == 44
     assert wire.VertexCorrection.velocity.offset == 12
     assert wire.VertexCorrection.displacement.offset == 24
@@ -158,9 +163,12 @@ def test_layouts() -> None:
     assert wire.CorrectionsHeader.oldest_path_frames.offset == 276
     assert wire.CorrectionsHeader.settling_vertices.offset == 280
     assert wire.CorrectionsHeader.max_step.offset == 284
-    assert wire.CorrectionsHeader.reserved.offset == 288
+    assert wire.CorrectionsHeader.kept_apart.offset == 288
+    assert wire.CorrectionsHeader.reserved0.offset == 292
+    assert wire.CorrectionsHeader.reserved.offset == 296
     assert wire.MAGIC.to_bytes(4, "little") == b"UNTG"
-    assert wire.PROTOCOL_VERSION == 2
+    assert wire.PROTOCOL_VERSION == 3
+    assert (wire.SELF_CONTACT_SIMULATOR, wire.SELF_CONTACT_DAEMON) == (0, 1)
     assert wire.status_name(12) == "bad_physics"
     assert wire.status_name(99) == "99"
     assert (wire.units_name(0), wire.units_name(1), wire.units_name(7)) == ("response", "physical", "7")

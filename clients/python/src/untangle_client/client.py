@@ -105,8 +105,10 @@ class StepResult:
     ``frames_skipped``, ``timings_ms`` (by stage), ``units`` (``"physical"`` or
     ``"response"``), ``dt`` (seconds the corrections are for; 0 in response units),
     ``tracked_paths``, ``shrinking_paths``, ``stalled_paths``, ``oldest_path_frames`` (frames),
-    ``settling_vertices``, ``max_step`` (the largest displacement in local edge lengths) and
-    ``roundtrip_ms`` (this client's clock)."""
+    ``settling_vertices``, ``max_step`` (the largest displacement in local edge lengths),
+    ``kept_apart`` (vertices the daemon pushed apart to keep the cloth from passing through
+    itself; 0 unless the mesh declared ``self_contact="daemon"``) and ``roundtrip_ms`` (this
+    client's clock)."""
 
     @property
     def ok(self) -> bool:
@@ -130,6 +132,7 @@ def _report(h: wire.CorrectionsHeader, roundtrip_ms: float) -> Dict[str, Any]:
         "oldest_path_frames": int(h.oldest_path_frames),
         "settling_vertices": int(h.settling_vertices),
         "max_step": float(h.max_step),
+        "kept_apart": int(h.kept_apart),
         "roundtrip_ms": roundtrip_ms,
     }
 
@@ -349,6 +352,7 @@ class Client:
         mass: Any = None,
         dt: Optional[float] = None,
         thickness: Optional[float] = None,
+        self_contact: str = "simulator",
     ) -> None:
         """Sends the mesh and waits until the daemon accepts it.
 
@@ -372,11 +376,16 @@ class Client:
             dt: the simulator's time step in seconds (``None`` or ``0``: not given).
             thickness: the simulator's collision thickness in world units (``None`` or ``0``:
                 not given).
+            self_contact: ``"simulator"`` (the simulator has cloth-cloth self-collision of its
+                own; the daemon only untangles) or ``"daemon"`` (it has none: besides
+                untangling, the daemon pushes apart vertices about to come closer than the
+                thickness, or a fraction of the local edge length without one, to a triangle
+                of the cloth; ``report["kept_apart"]`` counts them).
 
         Raises:
             ValueError: arrays of the wrong shape or dtype, indices that do not fit u32, or a
                 mass, ``dt`` or ``thickness`` that is negative, not finite or of the wrong
-                shape.
+                shape, or a ``self_contact`` other than ``"simulator"`` and ``"daemon"``.
             MeshRejectedError: (a ``ValueError``) the daemon rejected the mesh; its ``status``
                 and ``reason`` say why.
             TimeoutError: no daemon answered within the timeout.
@@ -405,6 +414,9 @@ class Client:
         mass_mode, uniform_mass, masses = _as_masses(mass, nv)
         dt32 = _as_nonnegative_f32(dt, "dt", "seconds")
         thickness32 = _as_nonnegative_f32(thickness, "thickness", "world units")
+        if not isinstance(self_contact, str) or self_contact not in wire.SELF_CONTACT_NAMES:
+            raise ValueError(f'self_contact {self_contact!r}: expected "simulator" or "daemon"')
+        contact = wire.SELF_CONTACT_NAMES[self_contact]
         t3 = 3 * nt
         c3 = t3 if corners is not None else 0
         u2 = 2 * nu
@@ -420,13 +432,8 @@ class Client:
         h = sample.user_header().contents
         h.magic, h.version, h.generation, h.frame = wire.MAGIC, wire.PROTOCOL_VERSION, generation, 0
         h.vertex_count, h.triangle_count, h.uv_count, h.uv_mode = nv, nt, nu, mode
-        h.mass_mode, h.mass, h.dt, h.thickness, h.reserved = (
-            mass_mode,
-            uniform_mass,
-            dt32,
-            thickness32,
-            0,
-        )
+        h.mass_mode, h.mass, h.dt, h.thickness = mass_mode, uniform_mass, dt32, thickness32
+        h.self_contact, h.reserved = contact, 0
         payload = _view(sample.payload_ptr, "<u4", (max(words, 1),), writable=True)
         payload[:t3] = tri.reshape(-1)
         if corners is not None:

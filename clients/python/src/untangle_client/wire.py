@@ -1,4 +1,4 @@
-"""Wire types of the untangle protocol, version 2 (``proto/PROTOCOL.md``), as ``ctypes`` layouts.
+"""Wire types of the untangle protocol, version 3 (``proto/PROTOCOL.md``), as ``ctypes`` layouts.
 
 Every structure has the ``#[repr(C)]`` layout of its Rust twin in ``untangle-proto`` and the
 same iceoryx2 type name (``type_name()``), so the services the daemon creates can be opened from
@@ -14,7 +14,7 @@ import numpy as np
 
 MAGIC: int = 0x47544E55
 """``b"UNTG"`` read as a little-endian u32: the first four bytes of every header."""
-PROTOCOL_VERSION: int = 2
+PROTOCOL_VERSION: int = 3
 MESH_ACK_FRAME: int = 0xFFFF_FFFF_FFFF_FFFF
 """``frame`` of the corrections sample that answers a mesh."""
 REASON_LEN: int = 128
@@ -37,6 +37,13 @@ UV_PER_CORNER: int = 1
 MASS_NONE: int = 0
 MASS_UNIFORM: int = 1
 MASS_PER_VERTEX: int = 2
+
+# Who keeps the cloth from passing through itself (``MeshHeader.self_contact``): the simulator
+# (it has self-collision of its own), or the daemon (it pushes apart vertices about to come
+# closer than the thickness to a triangle of the cloth).
+SELF_CONTACT_SIMULATOR: int = 0
+SELF_CONTACT_DAEMON: int = 1
+SELF_CONTACT_NAMES: Dict[str, int] = {"simulator": SELF_CONTACT_SIMULATOR, "daemon": SELF_CONTACT_DAEMON}
 
 # What the corrections of an answer are measured in (``CorrectionsHeader.units``).
 UNITS_RESPONSE: int = 0
@@ -100,7 +107,8 @@ class MeshHeader(ctypes.Structure):
         ("mass", ctypes.c_float),
         ("dt", ctypes.c_float),
         ("thickness", ctypes.c_float),
-        ("reserved", ctypes.c_uint64),
+        ("self_contact", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
     ]
 
     @staticmethod
@@ -173,7 +181,9 @@ class CorrectionsHeader(ctypes.Structure):
         ("oldest_path_frames", ctypes.c_uint32),
         ("settling_vertices", ctypes.c_uint32),
         ("max_step", ctypes.c_float),
-        ("reserved", ctypes.c_uint64 * 8),
+        ("kept_apart", ctypes.c_uint32),
+        ("reserved0", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint64 * 7),
     ]
 
     @staticmethod
@@ -257,7 +267,8 @@ def _check_layouts() -> None:
     offsets = [
         (MeshHeader.mass_mode, 40),
         (MeshHeader.thickness, 52),
-        (MeshHeader.reserved, 56),
+        (MeshHeader.self_contact, 56),
+        (MeshHeader.reserved, 60),
         (StateHeader.dt, 40),
         (VertexCorrection.velocity, 12),
         (VertexCorrection.flags, 36),
@@ -265,7 +276,9 @@ def _check_layouts() -> None:
         (CorrectionsHeader.reason, 128),
         (CorrectionsHeader.units, 256),
         (CorrectionsHeader.max_step, 284),
-        (CorrectionsHeader.reserved, 288),
+        (CorrectionsHeader.kept_apart, 288),
+        (CorrectionsHeader.reserved0, 292),
+        (CorrectionsHeader.reserved, 296),
     ]
     if any(f.offset != off for f, off in offsets):
         raise ImportError("field offsets differ from PROTOCOL.md")  # pragma: no cover
