@@ -29,6 +29,7 @@
 //! `force = m dx / dt^2`.
 
 use super::geom;
+use super::keep_apart::Keeper;
 use super::track::Tracker;
 use super::{Location, Physics, ResponseSettings, Touched};
 use crate::mesh::{Mesh, Topology};
@@ -87,8 +88,12 @@ pub(crate) struct Pull {
     pub(crate) b: Corners,
     /// The relative displacement of `a` against `b` that reaches the aim (world units).
     pub(crate) goal: [f64; 3],
-    /// The path the pull belongs to (its id in the analysis), or `u32::MAX` for a settling pull.
+    /// The path the pull belongs to (its id in the analysis), `u32::MAX` for a settling pull,
+    /// [`super::keep_apart::KEEP_PATH`] for a keeper's.
     pub(crate) path: u32,
+    /// Whether `goal` already counts the motion of the last step (a prediction): the solve does
+    /// not subtract it again.
+    pub(crate) predicted: bool,
 }
 
 impl Pull {
@@ -142,6 +147,7 @@ pub(crate) struct Corrector {
     prev: FxHashMap<u32, [f64; 3]>,
     next_prev: FxHashMap<u32, [f64; 3]>,
     pub(crate) tracker: Tracker,
+    pub(crate) keeper: Keeper,
     /// Per-vertex scratch: sum of move magnitudes, the move, the local edge length.
     gross: FxHashMap<u32, f64>,
     moves: FxHashMap<u32, [f64; 3]>,
@@ -155,6 +161,7 @@ impl Corrector {
     /// were skipped: the last positions are not one step old).
     pub(crate) fn forget_motion(&mut self) {
         self.prev.clear();
+        self.keeper.forget_motion();
     }
 
     /// Forgets everything (a new mesh).
@@ -209,7 +216,7 @@ impl Corrector {
             // The relative motion of the two points over the last step: known only when every
             // corner was involved last frame (else taken as none).
             let mut rel = [0.0; 3];
-            if coef.iter().all(|(v, _)| self.prev.contains_key(v)) {
+            if !p.predicted && coef.iter().all(|(v, _)| self.prev.contains_key(v)) {
                 for &(v, c) in coef {
                     let (x, x0) = (pos(v), self.prev[&v]);
                     for k in 0..3 {

@@ -174,6 +174,7 @@ pub(crate) fn apply_sample_forces(
                 b: Corners::of_location(mesh, &at),
                 goal: geom::sub3(aim, x),
                 path: path.id as u32,
+                predicted: false,
             });
             add_on_tri(acc, mesh, t, w, f);
             add_on_tri(acc, mesh, at.tri, at.bary, [-f[0], -f[1], -f[2]]);

@@ -16,6 +16,8 @@
 //! - `correct`: corrections in physical units, bounded and momentum-conserving by construction.
 //! - `track`: the closed loop: paths followed across frames, per-path gains, cleared paths held
 //!   apart ([`PathTrack`]).
+//! - `keep_apart`: for a simulator without cloth-cloth collision ([`SelfContact::Daemon`]),
+//!   vertices about to come closer than the gap to a triangle are kept on their side.
 //!
 //! Gains live in [`ResponseSettings`].
 //!
@@ -39,6 +41,7 @@ pub(crate) mod correct;
 pub(crate) mod displace;
 pub(crate) mod forces;
 pub(crate) mod geom;
+pub(crate) mod keep_apart;
 pub(crate) mod masks;
 pub(crate) mod physics;
 pub(crate) mod rbf;

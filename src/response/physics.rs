@@ -32,8 +32,8 @@ pub enum SelfContact {
     #[default]
     Simulator,
     /// The simulator has none: the daemon also pushes apart every vertex that is about to come
-    /// closer than the thickness to a triangle of the cloth ([`crate::response::ResponseSettings::keep_gap`]
-    /// local edge lengths when no thickness is declared), so a cleared cloth stays clear.
+    /// closer than the thickness to a triangle of the cloth ([`crate::response::ResponseSettings::settle_gap`]
+    /// mean edge lengths when no thickness is declared), so a cleared cloth stays clear.
     Daemon,
 }
 

@@ -4,7 +4,7 @@
 use super::correct::{Corners, Corrector, CouplingReport, Outputs, Pull};
 use super::track::PathTrack;
 use super::{
-    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, RbfError, RbfFit,
+    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, SelfContact, RbfError, RbfFit,
     ResponseSettings, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
 };
 use crate::gia::{Analysis, Path, PathKind};
@@ -427,6 +427,7 @@ impl Responder {
                         b: Corners::vertex(self.vb[i % self.vb.len()]),
                         goal: f.map(|x| x * step),
                         path: path.id as u32,
+                        predicted: false,
                     });
                 }
             }
@@ -454,14 +455,7 @@ impl Responder {
         }
         let t3 = Instant::now();
 
-        out.physical = physics.is_physical();
-        out.coupling = CouplingReport::default();
-        if out.physical {
-            self.physical(mesh, topo, analysis, settings, physics);
-        }
-        let out = &mut self.response;
-
-        // CCD-disable mask.
+        // CCD-disable mask (before the physical solve: the keeper leaves flagged vertices alone).
         masks::mark_inside(analysis, &mut out.flags, &mut self.touched);
         masks::mark_band(
             mesh,
@@ -474,12 +468,19 @@ impl Responder {
         );
         let t4 = Instant::now();
 
+        out.physical = physics.is_physical();
+        out.coupling = CouplingReport::default();
+        if out.physical {
+            self.physical(mesh, topo, analysis, settings, physics);
+        }
+        let t5 = Instant::now();
+        let out = &mut self.response;
         out.timings = ResponseTimings {
             correspondence: ms(t0, t1) - t_sample,
-            forces: ms(t1, t2) + t_sample,
+            forces: ms(t1, t2) + t_sample + ms(t4, t5),
             boundary: ms(t2, t3),
             masks: ms(t3, t4),
-            total: ms(t0, t4),
+            total: ms(t0, t5),
         };
         Ok(&self.response)
     }
@@ -520,6 +521,7 @@ impl Responder {
                 b: Corners::of_location(mesh, &t.at),
                 goal: crate::response::geom::sub3(aim, x),
                 path: t.path,
+                predicted: false,
             });
         }
         let tracker = &mut self.corrector.tracker;
@@ -540,6 +542,22 @@ impl Responder {
             &mut self.held,
         );
         let mut report = CouplingReport::default();
+        if physics.self_contact == SelfContact::Daemon {
+            self.held.sort_unstable();
+            self.held.dedup();
+            let (flags, held) = (&out.flags, &self.held);
+            report.kept_apart = self.corrector.keeper.pulls(
+                mesh,
+                topo,
+                physics.thickness,
+                settings.settle_gap,
+                |v| flags[v as usize] != 0 || held.binary_search(&v).is_ok(),
+                &mut self.pulls,
+            );
+        } else {
+            self.corrector.keeper.forget_motion();
+        }
+        let tracker = &self.corrector.tracker;
         for t in &tracker.current {
             if t.tracked {
                 report.tracked_paths += 1;

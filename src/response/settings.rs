@@ -111,7 +111,8 @@ pub struct ResponseSettings {
     /// Physical units: frames a cleared path's vertices are held apart at most.
     pub settle_frames: u32,
     /// Physical units: the separation (in local edge lengths) a cleared path's vertices are held
-    /// apart to when the simulator declared no thickness.
+    /// apart to when the simulator declared no thickness; with `SelfContact::Daemon`, the gap
+    /// (in mean edge lengths) every layer is kept at.
     pub settle_gap: f64,
     /// `untangle resolve`: after this many iterations without fewer intersecting pairs, the
     /// corrected vertices are pinned during relaxation (`moved_mobility` 0).

@@ -232,6 +232,7 @@ impl Tracker {
                     b,
                     goal: dir.map(|c| c * g),
                     path: u32::MAX,
+                    predicted: false,
                 });
             }
             s.frames_left = s.frames_left.saturating_sub(1);

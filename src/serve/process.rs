@@ -268,7 +268,9 @@ impl FrameProcessor for GiaProcessor {
         // cleared apart, or must see that the last frame's paths cleared.
         let physical = self.physics.is_physical();
         let has_paths = !analysis.paths.is_empty();
-        if has_paths || (physical && (self.had_paths || self.responder.is_settling())) {
+        // (A simulator without self-collision has its layers kept apart every frame.)
+        let keeping = self.physics.self_contact == crate::response::SelfContact::Daemon;
+        if has_paths || (physical && (keeping || self.had_paths || self.responder.is_settling())) {
             let response = self
                 .responder
                 .run_with(mesh, topo, &analysis, &self.settings, &self.physics)
