@@ -132,7 +132,10 @@ class Coupling:
         thickness: Optional[float],
         sim: str,
         extra: Optional[Dict[str, Any]] = None,
+        self_contact: str = "simulator",
     ) -> None:
+        """``self_contact``: ``"daemon"`` when the simulator's own self-collision is never on
+        (the daemon then also keeps the layers apart), else ``"simulator"``."""
         self.args = args
         self.sim = sim
         self.triangles = triangles
@@ -143,7 +146,7 @@ class Coupling:
         probe = args.probe_every if args.probe_every > 0 else max(1, self.steps // 50)
         self.probe = 1 if self.untangle else probe
         self.history: List[tuple] = []  # (frame, pairs)
-        self.extra = dict(extra or {})
+        self.extra = {**(extra or {}), "self_contact": self_contact}
         self.client = None
         self.bad = 0
         self.nonfinite = False
@@ -156,7 +159,9 @@ class Coupling:
             self.client = uc.Client(
                 session=args.session, timeout=args.timeout, expected_vertices=self.nv
             )
-            self.client.set_mesh(triangles, uv, mass=masses, dt=dt, thickness=thickness)
+            self.client.set_mesh(
+                triangles, uv, mass=masses, dt=dt, thickness=thickness, self_contact=self_contact
+            )
 
     def close(self) -> None:
         if self.client is not None:

@@ -8,7 +8,8 @@ it falls through itself and tangles. ``--scene ball``: a 20 x 20 grid, 0.8 m, on
 
 ``--selfcollide after`` switches ``m.flex_selfcollide`` on at ``--switch-time`` seconds (0.8 s:
 the cloth has landed and tangled), in the coupled run and in its baseline alike; ``off`` keeps
-it off. Every vertex body's mass is set to ``--mass`` (``m.body_mass[m.flex_vertbodyid]``, then
+it off (and declares ``self_contact="daemon"``: the daemon keeps the layers apart). Every vertex
+body's mass is set to ``--mass`` (``m.body_mass[m.flex_vertbodyid]``, then
 ``mj_setConst``) and the time step to ``--dt`` (``m.opt.timestep``); both go to the daemon with
 the mesh, and the forces are applied as sent (PROTOCOL.md *Units*, force-based integrator):
 ``d.xfrc_applied[vertex body, :3] = force`` for that one step.
@@ -149,6 +150,7 @@ def run(args: argparse.Namespace) -> dict:
         thickness,
         sim=f"mujoco-self-{args.selfcollide}",
         extra={"scene": args.scene, "vertices": vnum, "mass": args.mass, "switch_step": switch_step},
+        self_contact="daemon" if args.selfcollide == "off" else "simulator",
     )
     dropped = 0
     try:

@@ -5,7 +5,8 @@
 A grid cloth in SI units (metres, kilograms, seconds) is dropped onto a ball and a box
 (``--scene ballbox``) or onto a ball (``--scene ball``) with VBD's self-contact off, so it falls
 through itself and tangles. ``--self-contact after`` switches VBD's self-contact on at
-``--switch-time`` seconds (both in the coupled run and in its baseline), ``off`` never does.
+``--switch-time`` seconds (both in the coupled run and in its baseline), ``off`` never does (and
+declares ``self_contact="daemon"``: the daemon keeps the layers apart).
 
 Coupling, per PROTOCOL.md *Units* (VBD is position-based): every step the particle positions
 go to the daemon with the vertex masses and the time step declared in the mesh; the answer's
@@ -269,6 +270,7 @@ def run(args: argparse.Namespace) -> dict:
         args.thickness,
         sim=f"newton-sc-{args.self_contact}",
         extra={"scene": args.scene, "vertices": nv, "mass": args.mass, "switch_step": switch_step},
+        self_contact="simulator" if use_sc else "daemon",
     )
     zero_f = np.zeros((nv, 3), dtype=np.float32)
     zero_flags = np.zeros(nv, dtype=np.int32)

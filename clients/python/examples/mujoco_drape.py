@@ -5,7 +5,9 @@ from passing through itself, so when it drapes over the ball and folds onto the 
 tangles. The script declares the vertex masses (``body_mass`` of each flex vertex body) and the
 time step (``opt.timestep``) with the mesh, so the daemon answers in physical units; every step
 it sends the flex vertex positions and adds the returned forces, as sent, to the vertex bodies
-through ``xfrc_applied``. It prints the intersecting triangle pairs over time.
+through ``xfrc_applied``. It prints the intersecting triangle pairs over time. With MuJoCo's
+self-collision never on (``--selfcollide off``, the default) it declares
+``self_contact="daemon"``: the daemon also keeps the cloth's layers apart.
 
 ``--selfcollide after`` switches MuJoCo's own flex self-collision on at step
 ``--selfcollide-step`` (default 400, 0.8 s simulated: the fold has landed and the cloth is
@@ -219,10 +221,16 @@ def run(
     cloth = FlexCloth(model, data)
     cloth.self_collision = False
     thickness = cloth.thickness if selfcollide == "after" else None
+    self_contact = "simulator" if selfcollide == "after" else "daemon"
     history: List[Frame] = []
     with uc.Client(session=session, timeout=timeout, expected_vertices=cloth.vnum) as client:
         client.set_mesh(
-            cloth.triangles, cloth.uv, mass=cloth.masses, dt=float(model.opt.timestep), thickness=thickness
+            cloth.triangles,
+            cloth.uv,
+            mass=cloth.masses,
+            dt=float(model.opt.timestep),
+            thickness=thickness,
+            self_contact=self_contact,
         )
         t0 = time.perf_counter()
         for step in range(steps):
