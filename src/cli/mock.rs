@@ -53,7 +53,8 @@ pub struct ClothArgs {
     /// Time step of one frame, seconds (declared to the daemon).
     #[arg(long, default_value_t = ClothSettings::default().dt)]
     pub dt: f32,
-    /// No self-collision: only the weak vertex/vertex repulsion, for the whole run.
+    /// No self-collision: only the weak vertex/vertex repulsion, for the whole run (declared to
+    /// the daemon as `self_contact` daemon: it keeps the layers apart).
     #[arg(long)]
     pub no_collision: bool,
     /// Seconds of simulated time the cloth falls with self-collision off (the drop that
