@@ -262,3 +262,126 @@ fn interior(a: [f64; 3], b: [f64; 3], c: [f64; 3], n: [f64; 3], p: [f64; 3]) -> 
     let wc = 1.0 - wa - wb;
     (wa >= 0.0 && wb >= 0.0 && wc >= 0.0).then_some([wa, wb, wc])
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::mesh::{Mesh, Topology};
+    use crate::response::test_meshes::push_sheet;
+    use crate::response::{Masses, Physics, Responder, ResponseSettings, SelfContact};
+
+    /// Sheet A (9 x 9, edge 0.25) at z = 0; sheet B a little above it, offset in x and y by
+    /// half a cell so that B's vertices lie over A's triangle interiors.
+    fn two_layers(gap: f64) -> Mesh {
+        let mut m = Mesh::default();
+        push_sheet(&mut m, 9, |_, _| 0.0);
+        let nb = m.positions.len();
+        push_sheet(&mut m, 9, |_, _| gap);
+        for p in &mut m.positions[nb..] {
+            p[0] += 0.1;
+            p[1] += 0.07;
+        }
+        m
+    }
+
+    fn physics(self_contact: SelfContact) -> Physics {
+        Physics {
+            masses: Masses::Uniform(1e-3),
+            dt: 1e-2,
+            thickness: 0.0,
+            self_contact,
+        }
+    }
+
+    /// Runs two frames: B at `z0`, then at `z1` (the motion of a step), with `flagged_b` ...
+    fn run(z0: f64, z1: f64, self_contact: SelfContact) -> (Mesh, crate::response::Response) {
+        let s = ResponseSettings::default();
+        let p = physics(self_contact);
+        let mut r = Responder::default();
+        let mut resp = None;
+        let mut last = None;
+        for z in [z0, z1] {
+            let mesh = two_layers(z);
+            let topo = Topology::build(&mesh).unwrap();
+            let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
+            assert!(a.paths.is_empty());
+            resp = Some(r.run_with(&mesh, &topo, &a, &s, &p).unwrap().clone());
+            last = Some(mesh);
+        }
+        (last.unwrap(), resp.unwrap())
+    }
+
+    fn dz(r: &crate::response::Response, vs: std::ops::Range<usize>) -> (f64, f64) {
+        let d: Vec<f64> = r.displacements[vs].iter().map(|d| d[2] as f64).collect();
+        (
+            d.iter().cloned().fold(f64::INFINITY, f64::min),
+            d.iter().cloned().fold(f64::NEG_INFINITY, f64::max),
+        )
+    }
+
+    #[test]
+    fn a_layer_about_to_pass_through_is_pushed_back_and_momentum_is_kept() {
+        // B falls from 0.1 to 0.04 over A (edge 0.25): the next step would take it through.
+        let (mesh, r) = run(0.1, 0.04, SelfContact::Daemon);
+        let nb = 81;
+        assert!(r.coupling.kept_apart > 40, "{:?}", r.coupling);
+        let (a_lo, a_hi) = dz(&r, 0..nb);
+        assert!(
+            a_lo < 0.0 && a_hi <= 0.0,
+            "A is pushed down only: {a_lo} {a_hi}"
+        );
+        // B goes up, A down; with equal masses the moves cancel.
+        let sum: f64 = r.displacements.iter().map(|d| d[2] as f64).sum();
+        let gross: f64 = r.displacements.iter().map(|d| (d[2] as f64).abs()).sum();
+        assert!(gross > 0.0 && sum.abs() <= 1e-5 * gross, "{sum} of {gross}");
+        // Enough to stop the approach: B's vertices over A's interior gain at least the 0.06
+        // a step would have taken them down, less A's share, up to the step bound.
+        let inner: Vec<f64> = (nb..2 * nb)
+            .filter(|&v| mesh.positions[v][0] < 1.9 && mesh.positions[v][1] < 1.9)
+            .map(|v| r.displacements[v][2] as f64)
+            .collect();
+        assert!(inner.iter().all(|&d| d > 0.0), "{inner:?}");
+        // (The step bound, with the longest edge, a diagonal, as the local edge length.)
+        let bound = ResponseSettings::default().step_limit(1e-2) * 0.25 * 2f64.sqrt() * 1.0001;
+        assert!(r.displacements.iter().all(|d| (d[2] as f64).abs() <= bound));
+    }
+
+    #[test]
+    fn layers_apart_or_separating_are_left_alone() {
+        // Far apart and at rest.
+        let (_, r) = run(0.5, 0.5, SelfContact::Daemon);
+        assert_eq!(r.coupling.kept_apart, 0);
+        assert!(r.displacements.iter().all(|d| *d == [0.0; 3]));
+        // Close, but moving apart faster than the gap.
+        let (_, r) = run(0.01, 0.1, SelfContact::Daemon);
+        assert_eq!(r.coupling.kept_apart, 0);
+    }
+
+    #[test]
+    fn a_simulator_with_its_own_self_collision_gets_no_push() {
+        let (_, r) = run(0.1, 0.04, SelfContact::Simulator);
+        assert_eq!(r.coupling.kept_apart, 0);
+        assert!(r.displacements.iter().all(|d| *d == [0.0; 3]));
+    }
+
+    #[test]
+    fn a_pinned_layer_stays_and_the_other_takes_the_whole_push() {
+        let s = ResponseSettings::default();
+        let mut masses = vec![1e-3; 162];
+        masses[..81].iter_mut().for_each(|m| *m = 0.0);
+        let p = Physics {
+            masses: Masses::PerVertex(masses),
+            ..physics(SelfContact::Daemon)
+        };
+        let mut r = Responder::default();
+        let mut out = None;
+        for z in [0.1, 0.04] {
+            let mesh = two_layers(z);
+            let topo = Topology::build(&mesh).unwrap();
+            let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
+            out = Some(r.run_with(&mesh, &topo, &a, &s, &p).unwrap().clone());
+        }
+        let r = out.unwrap();
+        assert!(r.displacements[..81].iter().all(|d| *d == [0.0; 3]));
+        assert!(r.displacements[81..].iter().any(|d| d[2] > 0.0));
+    }
+}
