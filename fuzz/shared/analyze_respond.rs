@@ -424,7 +424,7 @@ fn physics_from_bytes(r: &mut ByteReader, nv: usize) -> Physics {
         }
         Masses::PerVertex(m)
     };
-    let self_contact = if r.byte() % 2 == 0 {
+    let self_contact = if r.byte().is_multiple_of(2) {
         SelfContact::Simulator
     } else {
         SelfContact::Daemon
