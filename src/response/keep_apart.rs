@@ -254,7 +254,7 @@ fn normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
 /// when the projection lies in the closed triangle.
 fn interior(a: [f64; 3], b: [f64; 3], c: [f64; 3], n: [f64; 3], p: [f64; 3]) -> Option<[f64; 3]> {
     let area = geom::dot3(geom::cross3(geom::sub3(b, a), geom::sub3(c, a)), n);
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return None;
     }
     let wa = geom::dot3(geom::cross3(geom::sub3(b, p), geom::sub3(c, p)), n) / area;

@@ -4,8 +4,8 @@
 use super::correct::{Corners, Corrector, CouplingReport, Outputs, Pull};
 use super::track::PathTrack;
 use super::{
-    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, SelfContact, RbfError, RbfFit,
-    ResponseSettings, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
+    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, RbfError, RbfFit,
+    ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
 };
 use crate::gia::{Analysis, Path, PathKind};
 use crate::mesh::{Mesh, Topology};
