@@ -60,6 +60,15 @@ impl Corners {
         }
     }
 
+    /// The point at `s` along edge `e` (`e[0]` at 0).
+    pub(crate) fn on_edge(e: [u32; 2], s: f64) -> Self {
+        Corners {
+            v: [e[0], e[1], 0],
+            w: [1.0 - s, s, 0.0],
+            n: 2,
+        }
+    }
+
     pub(crate) fn of_location(mesh: &Mesh, at: &Location) -> Self {
         Self::on_triangle(mesh, at.tri, at.bary)
     }

@@ -11,8 +11,12 @@
 //!   `s (p' - q') . n` falls below the gap gets a pull of `gap - s (p' - q') . n` along `s n`,
 //!   solved with the other pulls (inverse masses, the step bound, momentum conserved; see
 //!   [`super::correct`]). Without a known motion the current positions are the prediction.
-//! - **One pull a vertex**: the triangle it would come closest to (several would push it as
-//!   many times).
+//! - **Edges.** Two edges sharing no vertex whose closest points lie inside both are treated
+//!   alike: predicted closer than the gap along the line between those points, they are pulled
+//!   apart along it. This keeps a fold from closing through itself, where no vertex is over the
+//!   other side's triangles.
+//! - **One pull a vertex, one an edge**: the triangle (edge) it would come closest to (several
+//!   would push it as many times).
 //! - **Flags.** A pair with a flagged vertex (inside a path, in its band, settling, pushed) is
 //!   left alone: there the cloth is on the wrong side, or about to cross back.
 //! - **Search.** Vertices go into a grid of mean-edge-length cells by the box of their current
@@ -186,7 +190,130 @@ impl Keeper {
                 predicted: true,
             });
         }
-        out.len() as u32
+        let mut kept: Vec<u32> = out.iter().map(|&(v, _)| v).collect();
+        self.edge_pulls(mesh, topo, gap, cell, &flagged, pulls, &mut kept);
+        kept.sort_unstable();
+        kept.dedup();
+        kept.len() as u32
+    }
+
+    /// Edge-edge: two edges sharing no vertex whose closest points (inside both) are predicted
+    /// to come closer than the gap are pulled apart along the line between those points, one
+    /// pull per edge (the pair it would come closest in). This is what keeps a fold from
+    /// closing through itself, where no vertex is over the other side's triangles.
+    #[allow(clippy::too_many_arguments)]
+    fn edge_pulls(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        gap: f64,
+        cell: f64,
+        flagged: &impl Fn(u32) -> bool,
+        pulls: &mut Vec<Pull>,
+        kept: &mut Vec<u32>,
+    ) {
+        let x = &mesh.positions;
+        for g in self.grid.values_mut() {
+            g.clear();
+        }
+        let usable = |e: &[u32; 2]| !flagged(e[0]) && !flagged(e[1]);
+        for (i, e) in topo.edges.iter().enumerate() {
+            if !usable(e) {
+                continue;
+            }
+            let pts = [
+                x[e[0] as usize],
+                x[e[1] as usize],
+                self.predicted[e[0] as usize],
+                self.predicted[e[1] as usize],
+            ];
+            let (lo, hi) = bounds(&pts, 0.0);
+            match cells(lo, hi, cell) {
+                Some((a, b)) => {
+                    for ci in a[0]..=b[0] {
+                        for cj in a[1]..=b[1] {
+                            for ck in a[2]..=b[2] {
+                                self.grid.entry((ci, cj, ck)).or_default().push(i as u32);
+                            }
+                        }
+                    }
+                }
+                None => self.too_fast += 1,
+            }
+        }
+        self.grid.retain(|_, g| !g.is_empty());
+        // Per edge: (need, other edge, s, t, direction).
+        let mut best: FxHashMap<u32, (f64, u32, f64, f64, [f64; 3])> = FxHashMap::default();
+        for (i, e) in topo.edges.iter().enumerate() {
+            if !usable(e) {
+                continue;
+            }
+            let (p1, q1) = (x[e[0] as usize], x[e[1] as usize]);
+            let (pp1, pq1) = (self.predicted[e[0] as usize], self.predicted[e[1] as usize]);
+            let (lo, hi) = bounds(&[p1, q1, pp1, pq1], gap);
+            let Some((a, b)) = cells(lo, hi, cell) else {
+                continue;
+            };
+            for ci in a[0]..=b[0] {
+                for cj in a[1]..=b[1] {
+                    for ck in a[2]..=b[2] {
+                        let Some(es) = self.grid.get(&(ci, cj, ck)) else {
+                            continue;
+                        };
+                        for &j in es {
+                            if j <= i as u32 {
+                                continue;
+                            }
+                            let f = topo.edges[j as usize];
+                            if f.contains(&e[0]) || f.contains(&e[1]) {
+                                continue;
+                            }
+                            let (p2, q2) = (x[f[0] as usize], x[f[1] as usize]);
+                            let Some((s, t)) = closest_inner(p1, q1, p2, q2) else {
+                                continue;
+                            };
+                            let c1 = lerp(p1, q1, s);
+                            let c2 = lerp(p2, q2, t);
+                            let d = geom::sub3(c1, c2);
+                            let dist = geom::norm3(d);
+                            if dist.is_nan() || dist <= 0.0 {
+                                continue;
+                            }
+                            let u = d.map(|c| c / dist);
+                            let pc1 = lerp(pp1, pq1, s);
+                            let pc2 = lerp(
+                                self.predicted[f[0] as usize],
+                                self.predicted[f[1] as usize],
+                                t,
+                            );
+                            let dp = geom::dot3(geom::sub3(pc1, pc2), u);
+                            let need = gap - dp;
+                            if need <= 0.0 {
+                                continue;
+                            }
+                            let e = best.entry(i as u32).or_insert((0.0, u32::MAX, s, t, u));
+                            if need > e.0 {
+                                *e = (need, j, s, t, u);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mut out: Vec<_> = best.into_iter().collect();
+        out.sort_unstable_by_key(|&(i, _)| i);
+        for (i, (need, j, s, t, u)) in out {
+            let (e, f) = (topo.edges[i as usize], topo.edges[j as usize]);
+            pulls.push(Pull {
+                a: Corners::on_edge(e, s),
+                b: Corners::on_edge(f, t),
+                goal: u.map(|c| c * need),
+                path: KEEP_PATH,
+                predicted: true,
+            });
+            kept.extend_from_slice(&e);
+            kept.extend_from_slice(&f);
+        }
     }
 }
 
@@ -261,6 +388,32 @@ fn interior(a: [f64; 3], b: [f64; 3], c: [f64; 3], n: [f64; 3], p: [f64; 3]) -> 
     let wb = geom::dot3(geom::cross3(geom::sub3(c, p), geom::sub3(a, p)), n) / area;
     let wc = 1.0 - wa - wb;
     (wa >= 0.0 && wb >= 0.0 && wc >= 0.0).then_some([wa, wb, wc])
+}
+
+fn lerp(a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3] {
+    [
+        a[0] + s * (b[0] - a[0]),
+        a[1] + s * (b[1] - a[1]),
+        a[2] + s * (b[2] - a[2]),
+    ]
+}
+
+/// The parameters `(s, t)` of the closest points of segments `p1 q1` and `p2 q2`, when both
+/// lie strictly inside their segments (the other cases are a vertex's, with its triangles) and
+/// the segments are not parallel.
+fn closest_inner(p1: [f64; 3], q1: [f64; 3], p2: [f64; 3], q2: [f64; 3]) -> Option<(f64, f64)> {
+    let d1 = geom::sub3(q1, p1);
+    let d2 = geom::sub3(q2, p2);
+    let r = geom::sub3(p1, p2);
+    let (a, e) = (geom::dot3(d1, d1), geom::dot3(d2, d2));
+    let (b, c, f) = (geom::dot3(d1, d2), geom::dot3(d1, r), geom::dot3(d2, r));
+    let denom = a * e - b * b;
+    if denom.is_nan() || denom <= 1e-12 * a * e {
+        return None;
+    }
+    let s = (b * f - c * e) / denom;
+    let t = (a * f - b * c) / denom;
+    (s > 0.0 && s < 1.0 && t > 0.0 && t < 1.0).then_some((s, t))
 }
 
 #[cfg(test)]
@@ -383,5 +536,42 @@ mod tests {
         let r = out.unwrap();
         assert!(r.displacements[..81].iter().all(|d| *d == [0.0; 3]));
         assert!(r.displacements[81..].iter().any(|d| d[2] > 0.0));
+    }
+
+    /// Two strips crossing like an X, one falling onto the other: no vertex is over the other
+    /// strip, only their edges would pass through each other.
+    #[test]
+    fn crossing_edges_are_kept_apart() {
+        let strips = |z: f64| {
+            let mut m = Mesh::default();
+            push_sheet(&mut m, 2, |_, _| 0.0);
+            push_sheet(&mut m, 2, |_, _| z);
+            for p in &mut m.positions[..4] {
+                *p = [p[0] / 2.0, 0.4 + 0.1 * p[1], p[2]];
+            }
+            for p in &mut m.positions[4..] {
+                *p = [0.4 + 0.1 * p[0], p[1] / 2.0, p[2]];
+            }
+            m
+        };
+        let s = ResponseSettings::default();
+        let p = physics(SelfContact::Daemon);
+        let mut r = Responder::default();
+        let mut out = None;
+        for z in [0.1, 0.04] {
+            let mesh = strips(z);
+            let topo = Topology::build(&mesh).unwrap();
+            let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
+            assert!(a.paths.is_empty());
+            out = Some(r.run_with(&mesh, &topo, &a, &s, &p).unwrap().clone());
+        }
+        let r = out.unwrap();
+        assert!(r.coupling.kept_apart >= 4, "{:?}", r.coupling);
+        let (a_lo, a_hi) = dz(&r, 0..4);
+        let (b_lo, b_hi) = dz(&r, 4..8);
+        assert!(a_lo < 0.0 && a_hi <= 0.0, "A down: {a_lo} {a_hi}");
+        assert!(b_lo >= 0.0 && b_hi > 0.0, "B up: {b_lo} {b_hi}");
+        let sum: f64 = r.displacements.iter().map(|d| d[2] as f64).sum();
+        assert!(sum.abs() <= 1e-5 * (b_hi - a_lo), "momentum: {sum}");
     }
 }
