@@ -273,3 +273,73 @@ fn self_contact_is_declared_and_kept_apart_is_answered() {
         }
     }
 }
+
+/// Two 9 x 9 sheets, B falling onto A: at frame 0 B is 0.1 above A, at frame 1 0.04 (edges
+/// 0.25), so the next step would carry it through. B is offset in x and y so its vertices lie
+/// over A's triangles.
+fn falling_layers(z: f32) -> TestMesh {
+    let n = 9u32;
+    let (mut tris, mut uvs, mut pos) = (Vec::new(), Vec::new(), Vec::new());
+    for (sheet, dz, dx, du) in [(0u32, 0.0f32, 0.0f32, 0.0f32), (1, z, 0.1, 1.5)] {
+        let v0 = sheet * n * n;
+        for j in 0..n {
+            for i in 0..n {
+                let (u, v) = (i as f32 / (n - 1) as f32, j as f32 / (n - 1) as f32);
+                pos.push([2.0 * u + dx, 2.0 * v + 0.7 * dx, dz]);
+                uvs.push([u + du, v]);
+            }
+        }
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                let id = |i: u32, j: u32| v0 + j * n + i;
+                tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+    }
+    (tris, uvs, pos)
+}
+
+#[test]
+fn a_simulator_without_self_collision_has_its_layers_kept_apart() {
+    let s = session("keep");
+    let d = Daemon::start(&s, None);
+    let mut client = d.client();
+    let nb = 81;
+    for contact in [SelfContact::Daemon, SelfContact::Simulator] {
+        let (tris, uvs, _) = falling_layers(0.1);
+        let physics = Physics {
+            mass: Mass::Uniform(1e-3),
+            dt: 0.01,
+            self_contact: contact,
+            ..Default::default()
+        };
+        client.set_mesh_with(&tris, &uvs, &physics).unwrap();
+        let mut last = None;
+        for (frame, z) in [(0u64, 0.1f32), (1, 0.04)] {
+            let (_, _, pos) = falling_layers(z);
+            let answer = client.step(frame, &pos).unwrap();
+            assert!(answer.is_ok(), "{}", answer.reason());
+            assert_eq!(answer.intersecting_pairs(), 0);
+            last = Some(answer);
+        }
+        let answer = last.unwrap();
+        let c = answer.corrections();
+        if contact == SelfContact::Daemon {
+            assert!(answer.kept_apart() > 40, "{}", answer.kept_apart());
+            // B is pushed up, A down, as velocities and as forces alike, and B's inner
+            // vertices (over A) all of them.
+            assert!(c[..nb].iter().all(|v| v.velocity[2] <= 0.0));
+            assert!(c[nb..].iter().all(|v| v.velocity[2] >= 0.0));
+            let up = c[nb..].iter().filter(|v| v.velocity[2] > 0.0).count();
+            assert!(up >= 49, "{up} of B's vertices pushed up");
+            let p: f64 = c.iter().map(|v| 1e-3 * v.velocity[2] as f64).sum();
+            let g: f64 = c.iter().map(|v| (1e-3 * v.velocity[2] as f64).abs()).sum();
+            assert!(p.abs() <= 1e-5 * g, "momentum {p} of {g}");
+            assert!(c.iter().all(|v| v.flags == 0), "nothing is flagged");
+        } else {
+            assert_eq!(answer.kept_apart(), 0);
+            assert!(c.iter().all(|v| v.velocity == [0.0; 3]));
+        }
+    }
+}
