@@ -39,12 +39,12 @@ def test_with_mujoco_self_collision_after_the_tangle_the_baseline_stays_tangled(
 
 
 @pytest.mark.parametrize("mass", [0.3, 0.03], ids=["0.75g-vertices", "0.075g-vertices"])
-def test_without_any_self_collision_untangle_clears_every_tangle_and_ends_below_the_baseline(
+def test_without_any_self_collision_the_daemon_keeps_the_cloth_untangled(
     daemon: Daemon, mass: float
 ) -> None:
     # With no self-collision at all the cloth keeps passing through itself as it slides on the
-    # ball: the daemon clears each tangle, and new ones form. It must clear them (reach 0 again
-    # after each) and leave the cloth far less tangled than the same drop without it.
+    # ball (the baseline). The example declares self_contact="daemon": the daemon also keeps the
+    # layers apart, so the cloth ends untangled and stays so over the last 500 steps.
     model = mujoco_drape.build_model(mass=mass)
     pairs = pairs_of(mujoco_drape.run(daemon.session, 2000, untangle=True, quiet=True, model=model))
     base = pairs_of(
@@ -52,13 +52,8 @@ def test_without_any_self_collision_untangle_clears_every_tangle_and_ends_below_
             daemon.session, 2000, untangle=False, quiet=True, model=mujoco_drape.build_model(mass=mass)
         )
     )
-    first = next(i for i, p in enumerate(pairs) if p > 0)
-    assert any(p == 0 for p in pairs[first:]), "the first tangle was never cleared"
-    tangled = sum(p > 0 for p in pairs[-500:])
-    base_tangled = sum(p > 0 for p in base[-500:])
-    assert tangled < base_tangled, f"tangled steps of the last 500: {tangled} vs {base_tangled}"
-    assert sum(pairs[-500:]) < sum(base[-500:]) / 4, f"{sum(pairs[-500:])} vs {sum(base[-500:])}"
-    assert pairs[-1] <= base[-1]
+    assert sum(p > 0 for p in base[-500:]) > 250, "the baseline does not tangle: nothing is tested"
+    assert all(p == 0 for p in pairs[-500:]), f"tangled steps of the last 500: {pairs[-500:]}"
 
 
 def test_with_untangle_and_mujoco_self_collision_after_the_tangle_it_goes_down_to_zero(
