@@ -5,12 +5,14 @@ result. The input scenes are checked too, so a MeshLab that sees nothing cannot 
 at least one input must show self-intersections.
 
 Usage: scripts/meshlab_resolve_check.py [path/to/untangle] [--mode forces|displace]
-                                        [--extra NAME:SIZE ...]
+                                        [--extra NAME:SIZE ...] [--obj FILE ...]
 Prints one line per scene (exit code, MeshLab's count before and after, and resolve's own
 summary: iterations, RMS edge-length change, RMS displacement as a fraction of the bounding-box
 diagonal) and a closing `N passed, M failed` line; exits 1 on any failure. `--extra` adds a scene
 at a given size (e.g. `--extra tangled_sheet:126`); the README's resolve table is this output.
+`--obj` resolves the given OBJ files instead of the built-in scenes.
 """
+import shutil
 import argparse
 import json
 import subprocess
@@ -34,13 +36,18 @@ def main() -> int:
     ap.add_argument("--mode", default="forces", choices=["forces", "displace"])
     ap.add_argument("--extra", action="append", default=[], metavar="NAME:SIZE",
                     help="also resolve scene NAME at size SIZE")
+    ap.add_argument("--obj", action="append", default=[], metavar="FILE",
+                    help="resolve this OBJ file instead of the built-in scenes")
     args = ap.parse_args()
     exe = args.untangle
-    names = subprocess.run([exe, "scene", "--list"], check=True, capture_output=True, text=True).stdout.split()
-    if not names:
-        print("no scenes listed", file=sys.stderr)
-        return 1
-    runs = [(name, None) for name in names]
+    if args.obj:
+        names = []
+    else:
+        names = subprocess.run([exe, "scene", "--list"], check=True, capture_output=True, text=True).stdout.split()
+        if not names:
+            print("no scenes listed", file=sys.stderr)
+            return 1
+    runs = [(name, None) for name in names] + [(f, "obj") for f in args.obj]
     for e in args.extra:
         name, _, size = e.partition(":")
         runs.append((name, int(size)))
@@ -49,10 +56,15 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for name, size in runs:
             label = name if size is None else f"{name} {size}"
-            src = Path(tmp) / f"{name}-{size}.obj"
-            dst = Path(tmp) / f"{name}-{size}.resolved.obj"
-            cmd = [exe, "scene", name, "-o", str(src)] + ([] if size is None else ["--size", str(size)])
-            subprocess.run(cmd, check=True)
+            stem = Path(name).stem if size == "obj" else name
+            src = Path(tmp) / f"{stem}-{size}.obj"
+            dst = Path(tmp) / f"{stem}-{size}.resolved.obj"
+            if size == "obj":
+                label = stem
+                shutil.copyfile(name, src)
+            else:
+                cmd = [exe, "scene", name, "-o", str(src)] + ([] if size is None else ["--size", str(size)])
+                subprocess.run(cmd, check=True)
             before = self_intersecting_faces(src)
             tangled_inputs += before > 0
             r = subprocess.run([exe, "resolve", str(src), "-o", str(dst), "--mode", args.mode, "--json"],

@@ -43,6 +43,7 @@ run_check() {
 
 if [ -f scripts/meshlab_check.py ]; then
     run_check "MeshLab agrees on intersecting faces" python3 scripts/meshlab_check.py --untangle target/release/untangle --random 40
+    run_check "MeshLab agrees on the garment fixtures" python3 scripts/meshlab_check.py --untangle target/release/untangle $(printf -- '--obj %s ' tests/fixtures/garments/*.obj)
 fi
 if [ -f scripts/meshlib_contours.py ]; then
     run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle --random 40
@@ -50,6 +51,7 @@ fi
 if [ -f scripts/meshlab_resolve_check.py ]; then
     run_check "MeshLab finds nothing left after resolve (forces)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces
     run_check "MeshLab finds nothing left after resolve (displace)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode displace
+    run_check "MeshLab finds nothing left after resolve (garments)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces --obj tests/fixtures/garments/polo_front_through_back.obj --obj tests/fixtures/garments/polo_placket_through_back.obj
 fi
 
 # The Python client against real daemons (pytest; its closing line is printed above ours).

@@ -63,14 +63,6 @@ fn mesh_level_problems_keep_their_mesh_error() {
         Some(MeshError::MissingUvs { triangle: 1 })
     ));
     assert!(matches!(
-        kind("non_manifold.obj"),
-        Some(MeshError::NonManifoldEdge {
-            a: 0,
-            b: 1,
-            faces: [0, 1, 2]
-        })
-    ));
-    assert!(matches!(
         kind("zero_area.obj"),
         Some(MeshError::ZeroArea { triangle: 1, .. })
     ));

@@ -144,14 +144,13 @@ fn bad_meshes_are_rejected_with_a_reason_and_a_good_one_is_then_accepted() {
         other => panic!("expected a rejection, got {:?}", other.err()),
     }
 
-    // Three triangles on one edge.
-    let mut nonmanifold = tris.clone();
-    nonmanifold.push([0, 1, 7]);
-    nonmanifold.push([0, 1, 8]);
-    match client.set_mesh(&nonmanifold, &uvs) {
+    // A triangle with a repeated corner.
+    let mut repeated = tris.clone();
+    repeated.push([0, 1, 1]);
+    match client.set_mesh(&repeated, &uvs) {
         Err(ClientError::MeshRejected { status, reason }) => {
             assert_eq!(status, "invalid_mesh");
-            assert!(reason.contains("non-manifold"), "{reason}");
+            assert!(reason.contains("zero area"), "{reason}");
         }
         other => panic!("expected a rejection, got {:?}", other.err()),
     }

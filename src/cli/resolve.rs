@@ -48,6 +48,16 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         None => ResponseSettings::default(),
     };
     let (mesh, _topo) = crate::io::load_mesh(&args.input).map_err(|e| e.to_string())?;
+    // The output is opened before the work, so an unwritable path fails at once; an existing
+    // file is truncated only when the result is written, and a file made here is removed again
+    // if the work fails.
+    let existed = args.output.exists();
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&args.output)
+        .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let opts = ResolveOptions {
         max_iters: args.max_iters.max(1),
         mode: args.mode,
@@ -76,11 +86,18 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
             b.set_message(format!("{} intersecting pairs", r.intersecting_pairs));
         }
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| {
+        if !existed {
+            let _ = std::fs::remove_file(&args.output);
+        }
+        e.to_string()
+    })?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let file = std::fs::File::create(&args.output)
+    use std::io::Seek;
+    file.set_len(0)
+        .and_then(|()| file.rewind())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let mut w = std::io::BufWriter::new(file);
     crate::io::write_obj(&outcome.mesh, &mut w)

@@ -28,6 +28,7 @@ pub fn intersect_triangles(mesh: &Mesh, topo: &Topology, a: u32, b: u32) -> Opti
         topo,
         planes: &[],
         flat: &[],
+        weld: &[],
     }
     .intersect(a, b)
 }
@@ -59,6 +60,8 @@ pub struct Analyzer {
     segments: Vec<Segment>,
     fresh: Vec<Segment>,
     regions: regions::RegionCache,
+    /// The cut mesh of a mesh with seams (see [`crate::mesh::sheets`]), kept between frames.
+    cut: Mesh,
 }
 
 /// The last analysed frame's positions (the copy `kind` names), if there is one for `nv`
@@ -111,6 +114,7 @@ impl Analyzer {
         self.loaded = false;
         self.segments.clear();
         self.regions.clear();
+        self.cut = Mesh::default();
     }
 
     /// Loads a frame's positions as a simulator sends them (`flat`: x, y, z per vertex as f32,
@@ -206,10 +210,33 @@ impl Analyzer {
         self.moved_tri.iter().filter(|&&m| m).count()
     }
 
+    /// Analyses `mesh`; one with seams is analysed cut open into its sheets and the result said
+    /// in the input's vertices (triangles are the same in both).
     fn analyse(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
+        incremental: bool,
+    ) -> Result<Analysis, GiaError> {
+        let Some(sheets) = topo.sheets.as_deref() else {
+            return self.analyse_sheets(mesh, topo, &[], incremental);
+        };
+        let mut cut = std::mem::take(&mut self.cut);
+        sheets.load(mesh, &mut cut);
+        let result = self.analyse_sheets(&cut, &sheets.topology, &sheets.input_vertex, incremental);
+        let result = result.map(|mut a| {
+            super::sheet_results::to_input(&mut a, mesh, sheets, topo.component_count);
+            a
+        });
+        self.cut = cut;
+        result
+    }
+
+    fn analyse_sheets(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        weld: &[u32],
         incremental: bool,
     ) -> Result<Analysis, GiaError> {
         use rayon::prelude::*;
@@ -266,6 +293,7 @@ impl Analyzer {
             topo,
             planes: &self.planes,
             flat: &self.flat.flat,
+            weld,
         };
         tri_tri::intersect_pairs(&ctx, &self.candidates, &mut self.fresh);
         if incremental {

@@ -10,6 +10,7 @@
 //! - `chains`: path assembly: segments joined by their end point labels (one hash lookup each).
 //! - `classify`: the parameter-domain paths of each chain, their kinds, splits and partners.
 //! - `regions`: inside regions by parallel flood fill (and the BLI disc).
+//! - `sheet_results`: results on a mesh cut open at its seams, said in the input's vertices.
 //! - `analyze`: the [`Analyzer`] that runs them, incrementally between frames.
 
 pub(crate) mod broad_phase;
@@ -20,6 +21,7 @@ pub(crate) mod flat_fans;
 pub(crate) mod frame_load;
 pub mod predicates;
 pub(crate) mod regions;
+mod sheet_results;
 pub(crate) mod tri_tri;
 
 mod analyze;

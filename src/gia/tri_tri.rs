@@ -31,6 +31,11 @@ pub(crate) struct NarrowContext<'a> {
     pub planes: &'a [PlaneFilter],
     /// Vertices whose fan cannot self-intersect (see `flat_fans`).
     pub flat: &'a [bool],
+    /// For a mesh cut open into sheets (see [`crate::mesh::sheets`]), the input vertex of each
+    /// vertex; empty otherwise. Copies of one input vertex are one vertex here: they are the same
+    /// point, so they share one perturbation, and triangles that share an input vertex or edge
+    /// across a seam are neighbours, not a crossing.
+    pub weld: &'a [u32],
 }
 
 /// Planes of all triangles, for the fast certified side tests.
@@ -72,8 +77,14 @@ impl NarrowContext<'_> {
     fn vertex(&self, v: u32) -> Vertex {
         Vertex {
             p: self.mesh.positions[v as usize],
-            id: v,
+            id: self.welded(v),
         }
+    }
+
+    /// The input vertex of vertex `v` (itself unless the mesh is cut into sheets).
+    #[inline]
+    fn welded(&self, v: u32) -> u32 {
+        self.weld.get(v as usize).copied().unwrap_or(v)
     }
 
     /// The plane filter of triangle `t`: precomputed, or made on the spot when the context has
@@ -138,10 +149,11 @@ impl NarrowContext<'_> {
     pub(crate) fn intersect(&self, a: u32, b: u32) -> Option<Segment> {
         let ta = self.mesh.triangles[a as usize];
         let tb = self.mesh.triangles[b as usize];
+        let (wa, wb) = (ta.map(|v| self.welded(v)), tb.map(|v| self.welded(v)));
         let mut shared = [(0usize, 0usize); 3];
         let mut nshared = 0;
-        for (i, va) in ta.iter().enumerate() {
-            for (j, vb) in tb.iter().enumerate() {
+        for (i, va) in wa.iter().enumerate() {
+            for (j, vb) in wb.iter().enumerate() {
                 if va == vb {
                     shared[nshared] = (i, j);
                     nshared += 1;
@@ -152,7 +164,8 @@ impl NarrowContext<'_> {
             0 => self.disjoint_pair(a, b, ta, tb)?,
             1 => {
                 let (i, j) = shared[0];
-                if self.flat.get(ta[i] as usize).copied().unwrap_or(false) {
+                // A flat fan covers only the triangles of one sheet at the vertex.
+                if ta[i] == tb[j] && self.flat.get(ta[i] as usize).copied().unwrap_or(false) {
                     return None;
                 }
                 self.vertex_pair(a, b, ta, tb, i, j)?
@@ -239,7 +252,8 @@ impl NarrowContext<'_> {
         i: usize,
         j: usize,
     ) -> Option<[Feature; 2]> {
-        let v = ta[i];
+        // Two sheets meeting at a seam vertex have each their copy: the lower triangle's names it.
+        let v = if a < b { ta[i] } else { tb[j] };
         // The edge opposite corner i is edge (i + 1) % 3, joining corners i + 1 and i + 2.
         let (ka, kb) = ((i + 1) % 3, (j + 1) % 3);
         let hit = self

@@ -160,10 +160,6 @@ impl SourceMap {
                     self.at("vertex", &self.vertex, &[*index])
                 }
             }
-            MeshError::NonManifoldEdge { faces, .. } => {
-                let f: Vec<usize> = faces.iter().map(|&t| t as usize).collect();
-                self.at("face", &self.triangle, &f)
-            }
         }
     }
 }

@@ -3,8 +3,9 @@
 //! - [`read_mesh`] / [`load_mesh`]: an OBJ or PLY file (by extension) to a validated [`Mesh`];
 //!   every problem is a [`ReadError`] naming the file, the line (or binary element) and what is
 //!   wrong, including the mesh-level problems of [`crate::mesh::validate`] and
-//!   [`Topology::build`] (missing uvs, indices out of range, non-manifold edges, zero-area
-//!   triangles, non-finite coordinates, an empty mesh).
+//!   [`Topology::build`] (missing uvs, indices out of range, zero-area triangles, non-finite
+//!   coordinates, an empty mesh). Edges with three or more triangles are read: the analysis
+//!   cuts the mesh open along them (see [`crate::mesh::sheets`]).
 //! - [`write_obj`]: a mesh to OBJ, bit-exact on reading back.
 //! - [`Report`] and [`text_summary`]: an [`crate::gia::Analysis`] as the JSON report of
 //!   `untangle analyze --json`, or as a readable summary.

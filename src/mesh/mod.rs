@@ -13,9 +13,11 @@
 //! correspondence, the boundary distance field); there each triangle uses its own corner uvs, and
 //! a per-vertex uv (needed for the BLI disc) is taken from the vertex's first corner.
 
+pub mod sheets;
 mod topology;
 mod validate;
 
+pub use sheets::Sheets;
 pub use topology::{EdgeId, Topology, NO_FACE};
 pub(crate) use validate::is_degenerate;
 pub use validate::{validate, MeshError};

@@ -37,9 +37,6 @@ pub enum MeshError {
     /// A triangle whose corners are collinear or repeated (decided exactly).
     #[error("triangle {triangle} (vertices {vertices:?}) has zero area: its corners are collinear or repeated; remove it or move a corner")]
     ZeroArea { triangle: usize, vertices: [u32; 3] },
-    /// An edge shared by three or more triangles.
-    #[error("non-manifold edge between vertices {a} and {b}: shared by triangles {faces:?} (and maybe more); cloth must have at most two triangles per edge")]
-    NonManifoldEdge { a: u32, b: u32, faces: [u32; 3] },
     /// The per-corner uv table does not match the triangles.
     #[error(
         "{triangles} triangles but {tri_uvs} uv triples: every triangle needs its three corner uvs"
@@ -57,8 +54,8 @@ pub enum MeshError {
     },
 }
 
-/// Validates indices, finiteness and non-degeneracy. Topology (non-manifold edges) is checked by
-/// [`super::Topology::build`].
+/// Validates indices, finiteness and non-degeneracy. Edges with three or more triangles are not
+/// errors: [`super::Topology::build`] cuts the mesh open along them.
 pub fn validate(mesh: &Mesh) -> Result<(), MeshError> {
     if mesh.triangles.is_empty() || mesh.positions.is_empty() {
         return Err(MeshError::Empty);

@@ -46,11 +46,6 @@ pub const BAD_INPUTS: &[BadInput] = &[
         problem: "index 0 is invalid",
     },
     BadInput {
-        file: "non_manifold.obj",
-        at: Some("lines 12, 13 and 14"),
-        problem: "non-manifold edge between vertices 0 and 1",
-    },
-    BadInput {
         file: "zero_area.obj",
         at: Some("line 10"),
         problem: "zero area",

@@ -1,0 +1,149 @@
+//! Real garments (CLO exports from facebookresearch/DiffAvatar, see tests/fixtures/garments) and
+//! the seams they are sewn with: edges with three or more triangles are analysed, not refused.
+
+mod common;
+
+use common::fixture;
+use std::process::Command;
+use untangle::gia::{analyze, PathKind};
+use untangle::io::{read_mesh, read_obj};
+use untangle::mesh::{Mesh, Topology};
+use untangle::resolve::{resolve, ResolveOptions};
+
+fn garment(name: &str) -> Mesh {
+    read_mesh(fixture(&format!("garments/{name}"))).unwrap()
+}
+
+#[test]
+fn the_polo_with_its_sewn_placket_is_read_and_found_clean() {
+    let m = garment("polo.obj");
+    assert_eq!((m.vertex_count(), m.triangle_count()), (3314, 6508));
+    let topo = Topology::build(&m).unwrap();
+    let sheets = topo
+        .sheets
+        .as_ref()
+        .expect("the placket's seam is cut open");
+    assert_eq!(sheets.seam_edges, 11);
+    assert_eq!(topo.component_count, 1, "sewn sheets are one garment");
+    let a = analyze(&m).unwrap();
+    assert!(a.is_clean(), "{} pairs", a.intersecting_pairs.len());
+    assert_eq!(a.vertices, 3314);
+}
+
+#[test]
+fn three_triangles_on_an_edge_are_read() {
+    let m = read_mesh(fixture("non_manifold.obj")).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    assert_eq!(topo.sheets.as_ref().map(|s| s.seam_edges), Some(1));
+    assert!(analyze(&m).unwrap().is_clean());
+}
+
+/// A panel of four triangles in z = 0 (x in 0..2, y in 0..2) with a flap sewn on its middle
+/// edge x = 1 and standing up in the plane x = 1; `extra` adds more OBJ lines.
+fn panel_with_flap(flap_top: [f64; 3], extra: &str) -> Mesh {
+    let obj = format!(
+        "v 0 0 0\nv 1 0 0\nv 1 2 0\nv 0 2 0\nv 2 0 0\nv 2 2 0\nv {} {} {}\n\
+         vt 0 0\nvt 0.5 0\nvt 0.5 1\nvt 0 1\nvt 1 0\nvt 1 1\n\
+         vt 2 0\nvt 2 1\nvt 2.5 0.5\n\
+         f 1/1 2/2 3/3\nf 1/1 3/3 4/4\nf 2/2 5/5 6/6\nf 2/2 6/6 3/3\n\
+         f 2/7 3/8 7/9\n{extra}",
+        flap_top[0], flap_top[1], flap_top[2]
+    );
+    read_obj(obj.as_bytes(), "panel.obj").unwrap()
+}
+
+#[test]
+fn a_flap_folded_flat_onto_its_panel_does_not_intersect_it() {
+    // The flap lies exactly on the panel's right half: it shares the seam edge with the two
+    // panel triangles at it, and copies of a vertex are one vertex to the intersection test.
+    for top in [
+        [2.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 1.0],
+        [1.5, 1.0, 1e-12],
+    ] {
+        let m = panel_with_flap(top, "");
+        let a = analyze(&m).unwrap();
+        assert!(a.is_clean(), "flap top {top:?}: {:?}", a.intersecting_pairs);
+    }
+}
+
+#[test]
+fn a_path_across_a_seam_is_one_path_on_the_panel() {
+    // A sheet in the plane y = 1 cuts the panel across the seam and the flap up from it.
+    let sheet = "v -0.5 1 -0.5\nv 2.5 1 -0.5\nv 2.5 1 0.5\nv -0.5 1 0.5\n\
+                 vt 5 0\nvt 6 0\nvt 6 1\nvt 5 1\n\
+                 f 8/10 9/11 10/12\nf 8/10 10/12 11/13\n";
+    let m = panel_with_flap([1.0, 1.0, 1.0], sheet);
+    let a = analyze(&m).unwrap();
+    let panel = |t: u32| t < 4;
+    let on_panel: Vec<_> = a
+        .paths
+        .iter()
+        .filter(|p| p.segment_tris.iter().all(|&t| panel(t)))
+        .collect();
+    assert_eq!(on_panel.len(), 1, "{:#?}", a.paths);
+    let p = on_panel[0];
+    // It runs through both halves of the panel, from one side of the panel to the other.
+    assert!(p.segment_tris.iter().any(|&t| t < 2) && p.segment_tris.iter().any(|&t| t >= 2));
+    assert_eq!((p.kind, p.boundary_ends), (PathKind::BB, 2));
+    // The flap's own path starts at the seam, which is the flap's boundary.
+    let on_flap: Vec<_> = a
+        .paths
+        .iter()
+        .filter(|p| p.segment_tris.iter().all(|&t| t == 4))
+        .collect();
+    assert_eq!(on_flap.len(), 1, "{:#?}", a.paths);
+    assert!(on_flap[0].boundary_ends >= 1);
+    // Results name the input's vertices only.
+    assert!(a.paths.iter().all(|p| p
+        .inside_vertices
+        .iter()
+        .chain(&p.loop_vertices)
+        .all(|&v| (v as usize) < m.vertex_count())));
+}
+
+#[test]
+fn tangled_polos_resolve_clean_and_keep_their_shape() {
+    for (name, most_edge_change) in [
+        ("polo_front_through_back.obj", 0.02),
+        ("polo_placket_through_back.obj", 0.10),
+    ] {
+        let m = garment(name);
+        let before = analyze(&m).unwrap();
+        assert!(before.intersecting_pairs.len() > 40, "{name}");
+        let out = resolve(&m, &ResolveOptions::default(), |_| {}).unwrap();
+        let s = &out.summary;
+        assert!(s.clean, "{name}: {} pairs left", s.final_pairs);
+        assert!(
+            s.rms_edge_change <= most_edge_change,
+            "{name}: {:.2}% edge change",
+            100.0 * s.rms_edge_change
+        );
+        assert!(analyze(&out.mesh).unwrap().is_clean());
+    }
+}
+
+#[test]
+fn resolve_checks_its_output_before_the_work() {
+    let out = Command::new(env!("CARGO_BIN_EXE_untangle"))
+        .args([
+            "resolve",
+            fixture("garments/polo_front_through_back.obj")
+                .to_str()
+                .unwrap(),
+            "-o",
+            "/nonexistent/dir/x.obj",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        out.stdout.is_empty(),
+        "no iteration ran: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot write /nonexistent/dir/x.obj"), "{err}");
+}
