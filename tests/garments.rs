@@ -147,3 +147,41 @@ fn resolve_checks_its_output_before_the_work() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("cannot write /nonexistent/dir/x.obj"), "{err}");
 }
+
+#[test]
+fn resolve_writes_the_garment_back_as_it_was_exported() {
+    let input = fixture("garments/polo_front_through_back.obj");
+    let dir = std::env::temp_dir().join(format!("untangle-garments-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let output = dir.join("polo.obj");
+    let out = Command::new(env!("CARGO_BIN_EXE_untangle"))
+        .args(["resolve", input.to_str().unwrap(), "-o"])
+        .arg(&output)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let before = std::fs::read_to_string(&input).unwrap();
+    let after = std::fs::read_to_string(&output).unwrap();
+    let count = |s: &str, k: &str| {
+        s.lines()
+            .filter(|l| l.split_whitespace().next() == Some(k))
+            .count()
+    };
+    for k in ["mtllib", "usemtl", "s", "v", "vt", "f"] {
+        assert_eq!(count(&before, k), count(&after, k), "`{k}` lines");
+    }
+    assert!(count(&before, "vn") > 0);
+    assert_eq!(count(&after, "vn"), 0, "normals are dropped");
+    let (a, b) = (read_mesh(&input).unwrap(), read_mesh(&output).unwrap());
+    assert_eq!(
+        (&a.triangles, &a.tri_uvs, &a.uvs),
+        (&b.triangles, &b.tri_uvs, &b.uvs)
+    );
+    assert_ne!(a.positions, b.positions);
+    assert!(analyze(&b).unwrap().is_clean());
+}

@@ -198,3 +198,24 @@ proptest! {
         let _ = read_obj(&bytes[..], "fuzz.obj");
     }
 }
+
+#[test]
+fn errors_count_faces_and_vertices_from_one_as_the_file_does() {
+    // Face 2 is a quad; its second triangle repeats vertex 3.
+    let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+                f 1/1 2/2 3/3\nf 1/1 3/3 3/3 4/4\n";
+    let e = read_obj(text.as_bytes(), "q.obj").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("q.obj line 10: a triangle of face 2 (vertices 1, 3 and 3) has zero area"),
+        "{msg}"
+    );
+    // The 0-based mesh error is still there for programs.
+    assert!(matches!(
+        e.mesh_error(),
+        Some(MeshError::ZeroArea {
+            triangle: 1,
+            vertices: [0, 2, 2]
+        })
+    ));
+}

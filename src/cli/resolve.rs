@@ -16,7 +16,8 @@ use std::process::ExitCode;
 pub struct ResolveArgs {
     /// The tangled mesh (OBJ or PLY with uvs).
     pub input: PathBuf,
-    /// Where to write the untangled mesh (OBJ; same topology and uvs as the input).
+    /// Where to write the untangled mesh (OBJ). An OBJ input is written back as it was (faces,
+    /// materials, groups) with the new positions and without normals; a PLY as triangles.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Most analyse/correct/relax iterations.
@@ -100,7 +101,17 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         .and_then(|()| file.rewind())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let mut w = std::io::BufWriter::new(file);
-    crate::io::write_obj(&outcome.mesh, &mut w)
+    // An OBJ input is written back as it was, with the new positions (see `io::rewrite_obj`);
+    // any other is written as a plain triangle OBJ.
+    let is_obj = crate::io::MeshFormat::from_path(&args.input) == Some(crate::io::MeshFormat::Obj);
+    let written = if is_obj {
+        std::fs::File::open(&args.input).and_then(|f| {
+            crate::io::rewrite_obj(std::io::BufReader::new(f), &outcome.mesh.positions, &mut w)
+        })
+    } else {
+        crate::io::write_obj(&outcome.mesh, &mut w)
+    };
+    written
         .and_then(|()| w.flush())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let s = &outcome.summary;

@@ -77,6 +77,17 @@ pub enum ReadError {
         #[source]
         source: MeshError,
     },
+    /// As [`ReadError::Mesh`], said in the file's own numbering: an OBJ counts vertices, uvs and
+    /// faces from 1, and a face with more than three corners is one face (`source` keeps the
+    /// 0-based indices of the triangulated mesh).
+    #[error("{file}{at}: {message}")]
+    MeshInFile {
+        file: String,
+        at: Location,
+        #[source]
+        source: Box<MeshError>,
+        message: Box<str>,
+    },
 }
 
 impl ReadError {
@@ -84,6 +95,7 @@ impl ReadError {
     pub fn mesh_error(&self) -> Option<&MeshError> {
         match self {
             ReadError::Mesh { source, .. } => Some(source),
+            ReadError::MeshInFile { source, .. } => Some(source),
             _ => None,
         }
     }
@@ -91,7 +103,9 @@ impl ReadError {
     /// The place in the file, if the error has one.
     pub fn location(&self) -> Option<&Location> {
         match self {
-            ReadError::Syntax { at, .. } | ReadError::Mesh { at, .. } => Some(at),
+            ReadError::Syntax { at, .. }
+            | ReadError::Mesh { at, .. }
+            | ReadError::MeshInFile { at, .. } => Some(at),
             _ => None,
         }
     }
@@ -108,6 +122,8 @@ pub(crate) struct SourceMap {
     /// What a binary file's `uv` numbers index: `vertex`, or `face` for per-corner texcoords.
     pub uv_element: &'static str,
     pub triangle: Vec<u32>,
+    /// `Some` for a format that counts from 1 (OBJ): the 0-based input face of each triangle.
+    pub face: Option<Vec<u32>>,
 }
 
 impl Default for SourceMap {
@@ -118,6 +134,7 @@ impl Default for SourceMap {
             uv: Vec::new(),
             uv_element: "vertex",
             triangle: Vec::new(),
+            face: None,
         }
     }
 }
@@ -140,6 +157,57 @@ impl SourceMap {
                 indices: v,
             }
         }
+    }
+
+    /// The mesh error in the file's numbering, for a format that counts from 1 (see
+    /// [`SourceMap::face`]); `None` for one that counts from 0.
+    pub fn in_file_terms(&self, e: &MeshError) -> Option<String> {
+        let faces = self.face.as_ref()?;
+        let face = |t: usize| {
+            let f = faces.get(t).map_or(t as u64, |&f| f as u64) + 1;
+            let split = faces.iter().filter(|&&x| Some(&x) == faces.get(t)).count() > 1;
+            if split {
+                format!("a triangle of face {f}")
+            } else {
+                format!("face {f}")
+            }
+        };
+        Some(match e {
+            MeshError::VertexIndexOutOfRange {
+                triangle,
+                index,
+                count,
+            } => format!(
+                "{} refers to vertex {}, but the file has {count} vertices",
+                face(*triangle),
+                index + 1
+            ),
+            MeshError::UvIndexOutOfRange {
+                triangle,
+                index,
+                count,
+            } => format!(
+                "{} refers to texture coordinate {}, but the file has {count}",
+                face(*triangle),
+                index + 1
+            ),
+            MeshError::MissingUvs { triangle } => format!(
+                "missing uvs: {} has no texture coordinates (write faces as `f v/vt`; the analysis needs the cloth's 2D parameterization)",
+                face(*triangle)
+            ),
+            MeshError::NonFinite { what, index, value } => {
+                let what = if *what == "uv" { "texture coordinate" } else { what };
+                format!("non-finite coordinate in {what} {}: {value}", index + 1)
+            }
+            MeshError::ZeroArea { triangle, vertices } => format!(
+                "{} (vertices {}, {} and {}) has zero area: its corners are collinear or repeated; remove it or move a corner",
+                face(*triangle),
+                vertices[0] as u64 + 1,
+                vertices[1] as u64 + 1,
+                vertices[2] as u64 + 1
+            ),
+            other => other.to_string(),
+        })
     }
 
     /// The place of the element a mesh error names.

@@ -7,16 +7,19 @@
 //!   coordinates, an empty mesh). Edges with three or more triangles are read: the analysis
 //!   cuts the mesh open along them (see [`crate::mesh::sheets`]).
 //! - [`write_obj`]: a mesh to OBJ, bit-exact on reading back.
+//! - [`rewrite_obj`]: new positions into an OBJ as it was given (its faces, materials, groups).
 //! - [`Report`] and [`text_summary`]: an [`crate::gia::Analysis`] as the JSON report of
 //!   `untangle analyze --json`, or as a readable summary.
 
 mod error;
 mod obj;
+mod obj_rewrite;
 mod ply;
 mod report;
 
 pub use error::{Location, ReadError};
 pub use obj::write_obj;
+pub use obj_rewrite::rewrite_obj;
 pub use report::{text_summary, KindCounts, PathReport, Report, TimingsReport};
 
 use crate::mesh::{validate, Mesh, Topology};
@@ -87,10 +90,18 @@ pub fn read_ply(data: &[u8], file: &str) -> Result<Mesh, ReadError> {
 
 /// Validation and topology, with errors placed at their line or element.
 fn check(mesh: Mesh, map: &SourceMap, file: &str) -> Result<(Mesh, Topology), ReadError> {
-    let located = |source| ReadError::Mesh {
-        file: file.to_string(),
-        at: map.locate(&source),
-        source,
+    let located = |source| match map.in_file_terms(&source) {
+        Some(message) => ReadError::MeshInFile {
+            file: file.to_string(),
+            at: map.locate(&source),
+            source: Box::new(source),
+            message: message.into(),
+        },
+        None => ReadError::Mesh {
+            file: file.to_string(),
+            at: map.locate(&source),
+            source,
+        },
     };
     validate(&mesh).map_err(located)?;
     let topo = Topology::build(&mesh).map_err(located)?;

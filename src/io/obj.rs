@@ -35,6 +35,8 @@ pub(crate) fn parse_obj<R: BufRead>(
         lines: true,
         ..SourceMap::default()
     };
+    let mut face_of: Vec<u32> = Vec::new();
+    let mut faces = 0u32;
     // Faces whose uv indices are still to be range-checked: (triangle corners, line).
     let mut tri_vt: Vec<[u64; 3]> = Vec::new();
     let mut tri_v: Vec<[u64; 3]> = Vec::new();
@@ -204,7 +206,9 @@ pub(crate) fn parse_obj<R: BufRead>(
                         });
                     }
                     map.triangle.push(start_line as u32);
+                    face_of.push(faces);
                 }
+                faces = faces.saturating_add(1);
             }
             "vn" | "vp" => {
                 for t in tok {
@@ -224,6 +228,7 @@ pub(crate) fn parse_obj<R: BufRead>(
         }
     }
 
+    map.face = Some(face_of);
     // Range checks against the final counts (positive indices may refer ahead).
     let nv = mesh.positions.len();
     let nuv = mesh.uvs.len();
@@ -245,10 +250,15 @@ pub(crate) fn parse_obj<R: BufRead>(
         mesh.triangles.push(out);
     }
     if let Some((triangle, line)) = missing_uv {
-        return Err(ReadError::Mesh {
+        let source = MeshError::MissingUvs { triangle };
+        return Err(ReadError::MeshInFile {
             file: file.to_string(),
             at: Location::Lines(vec![line]),
-            source: MeshError::MissingUvs { triangle },
+            message: map
+                .in_file_terms(&source)
+                .unwrap_or_else(|| source.to_string())
+                .into(),
+            source: Box::new(source),
         });
     }
     mesh.tri_uvs.reserve_exact(tri_vt.len());

@@ -28,7 +28,7 @@ pub const BAD_INPUTS: &[BadInput] = &[
     BadInput {
         file: "missing_uvs.obj",
         at: Some("line 9"),
-        problem: "missing uvs",
+        problem: "missing uvs: face 2 has no texture coordinates",
     },
     BadInput {
         file: "index_out_of_range.obj",
@@ -48,12 +48,12 @@ pub const BAD_INPUTS: &[BadInput] = &[
     BadInput {
         file: "zero_area.obj",
         at: Some("line 10"),
-        problem: "zero area",
+        problem: "face 2 (vertices 1, 2 and 4) has zero area",
     },
     BadInput {
         file: "nan.obj",
         at: Some("line 3"),
-        problem: "non-finite coordinate",
+        problem: "non-finite coordinate in vertex 3",
     },
     BadInput {
         file: "inf.obj",
