@@ -106,7 +106,19 @@ pub struct ResolveSummary {
     /// Largest vertex displacement against the input, same units.
     pub max_displacement: f64,
     pub mode: Mode,
+    /// Why the iterations stopped before `max_iters` without a clean mesh, if they did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
 }
+
+/// Iterations in a row whose intersecting pairs grew, above the best count seen, after which
+/// `resolve` stops (the best mesh is kept): a correction that keeps making things worse does not
+/// turn around by itself.
+pub const GROWTH_STOP: usize = 5;
+
+/// Iterations in a row in which the correction moved no vertex and the pairs did not go down,
+/// after which `resolve` stops and says why the response gave nothing to move.
+pub const IDLE_STOP: usize = 3;
 
 /// Why `resolve` could not run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -156,6 +168,10 @@ pub fn resolve(
     let mut last_target: Vec<Option<Location>> = vec![None; mesh.vertex_count()];
     let mut relax_passes = opts.settings.relax_iterations;
     let mut since_best = 0usize;
+    let mut growing = 0usize;
+    let mut idle = 0usize;
+    let mut previous_pairs = usize::MAX;
+    let mut stopped: Option<String> = None;
     let mut iterations = 0;
     let s = &opts.settings;
     let max_iters = opts.max_iters.max(1);
@@ -175,10 +191,24 @@ pub fn resolve(
         } else {
             since_best += 1;
         }
+        growing = if pairs > previous_pairs && pairs > best_pairs {
+            growing + 1
+        } else {
+            0
+        };
+        if pairs < previous_pairs {
+            idle = 0;
+        }
+        previous_pairs = pairs;
         if pairs <= best_pairs {
             best_pairs = pairs;
             best.clone_from(&cur.positions);
             best_iteration = it;
+        }
+        if growing >= GROWTH_STOP {
+            stopped = Some(format!(
+                "the intersecting pairs grew for {growing} iterations in a row (to {pairs}); kept the best mesh, {best_pairs} pairs at iteration {best_iteration}"
+            ));
         }
         let mut report = IterationReport {
             iteration: it,
@@ -191,7 +221,7 @@ pub fn resolve(
             analysis_ms,
             response_ms: 0.0,
         };
-        if pairs == 0 || it + 1 == max_iters {
+        if pairs == 0 || it + 1 == max_iters || stopped.is_some() {
             on_iteration(&report);
             if pairs == 0 && it > 0 {
                 polish(
@@ -252,6 +282,26 @@ pub fn resolve(
         );
         for t in responder.targets() {
             last_target[t.vertex as usize] = Some(t.at);
+        }
+        if report.max_move > 0.0 {
+            idle = 0;
+        } else {
+            idle += 1;
+            if idle >= IDLE_STOP {
+                let why = match report.issues.first() {
+                    Some(issue) => format!(
+                        "{} of {} paths could not be corrected, first: {issue}",
+                        report.skipped_paths,
+                        analysis.paths.len()
+                    ),
+                    None => format!("the response found {} targets", report.targets),
+                };
+                stopped = Some(format!(
+                    "the correction moved no vertex for {idle} iterations ({why}); kept the best mesh, {best_pairs} pairs at iteration {best_iteration}"
+                ));
+                on_iteration(&report);
+                break;
+            }
         }
         // The mobile band grows with the penetration depth (in edge lengths), so a deep
         // intersection on a fine mesh spreads its correction over as many rings as it needs.
@@ -324,6 +374,10 @@ pub fn resolve(
         best_pairs,
         opts.mode,
     );
+    let summary = ResolveSummary {
+        stopped: stopped.filter(|_| !summary.clean),
+        ..summary
+    };
     Ok(ResolveOutcome { mesh: out, summary })
 }
 
@@ -726,6 +780,7 @@ fn summarize(
         rms_displacement: (d2 / nv).sqrt() / diag,
         max_displacement: dmax / diag,
         mode,
+        stopped: None,
     }
 }
 

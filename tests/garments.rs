@@ -185,3 +185,49 @@ fn resolve_writes_the_garment_back_as_it_was_exported() {
     assert_ne!(a.positions, b.positions);
     assert!(analyze(&b).unwrap().is_clean());
 }
+
+#[test]
+fn resolve_says_why_when_the_correction_moves_nothing() {
+    let m = garment("polo_front_through_back.obj");
+    let mut opts = ResolveOptions::default();
+    opts.settings.force_step = 0.0;
+    opts.settings.min_step = 0.0;
+    let out = resolve(&m, &opts, |_| {}).unwrap();
+    let s = &out.summary;
+    assert!(!s.clean);
+    assert!(s.iterations < 10, "{} iterations", s.iterations);
+    let why = s.stopped.as_deref().unwrap_or("");
+    assert!(why.contains("moved no vertex"), "{why:?}");
+    // The mesh returned is no worse than the input.
+    assert!(s.final_pairs <= s.initial_pairs);
+}
+
+#[test]
+fn resolve_never_returns_a_garment_worse_than_it_was_given() {
+    use untangle::resolve::Mode;
+    for mode in [Mode::Forces, Mode::Displace] {
+        for name in [
+            "polo_front_through_back.obj",
+            "polo_placket_through_back.obj",
+        ] {
+            let m = garment(name);
+            let opts = ResolveOptions {
+                mode,
+                ..ResolveOptions::default()
+            };
+            let out = resolve(&m, &opts, |_| {}).unwrap();
+            let s = &out.summary;
+            assert!(s.final_pairs <= s.initial_pairs, "{name} {mode:?}");
+            assert_eq!(
+                analyze(&out.mesh).unwrap().intersecting_pairs.len(),
+                s.final_pairs,
+                "{name} {mode:?}: the summary counts the mesh returned"
+            );
+            // Clean, or it says why it stopped before its iterations ran out.
+            assert!(
+                s.clean || s.stopped.is_some() || s.iterations == opts.max_iters,
+                "{name} {mode:?}"
+            );
+        }
+    }
+}

@@ -130,6 +130,10 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
             100.0 * s.rms_displacement,
             args.output.display()
         );
+        let line = match &s.stopped {
+            Some(why) => format!("{line}; stopped early: {why}"),
+            None => line,
+        };
         super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
     }
     Ok(s.clean)
