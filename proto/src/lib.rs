@@ -125,7 +125,7 @@ pub enum Status {
     IndexOutOfRange = 7,
     /// The mesh exceeds the daemon's configured size limits.
     MeshTooLarge = 8,
-    /// The mesh is not a valid cloth mesh (empty, zero-area triangle, non-manifold edge, ...).
+    /// The mesh is not a valid cloth mesh (empty, zero-area triangle, repeated corner, ...).
     InvalidMesh = 9,
     /// The analysis or response failed on this frame.
     AnalysisFailed = 10,
