@@ -43,7 +43,9 @@ const TOP_KEYS: &[&str] = &[
     "timings_ms",
 ];
 /// Documented extra fields (the issue allows extras).
-const EXTRA_KEYS: &[&str] = &["paths_by_kind"];
+const EXTRA_KEYS: &[&str] = &["paths_by_kind", "seam_edges"];
+/// Present for an OBJ input only.
+const OBJ_KEYS: &[&str] = &["intersecting_faces"];
 const PATH_KEYS: &[&str] = &[
     "id",
     "kind",
@@ -68,6 +70,9 @@ fn set(a: &[&str]) -> BTreeSet<String> {
 fn check_shape(v: &Value) {
     let mut want = set(TOP_KEYS);
     want.extend(set(EXTRA_KEYS));
+    if v.get("intersecting_faces").is_some() {
+        want.extend(set(OBJ_KEYS));
+    }
     assert_eq!(keys(v), want);
     for k in ["vertices", "triangles", "components", "segments"] {
         assert!(v[k].is_u64(), "{k} is not a count: {}", v[k]);

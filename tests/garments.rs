@@ -231,3 +231,37 @@ fn resolve_never_returns_a_garment_worse_than_it_was_given() {
         }
     }
 }
+
+#[test]
+fn analyze_names_the_files_faces_and_seams() {
+    let dir = std::env::temp_dir().join(format!("untangle-garments-faces-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Two quads (faces 1 and 2), the second standing through the first.
+    let path = dir.join("quads.obj");
+    std::fs::write(
+        &path,
+        "mtllib m.mtl\no a\nv 0 0 0\nv 2 0 0\nv 2 2 0\nv 0 2 0\n\
+         v 0.5 1 -1\nv 1.5 1 -1\nv 1.5 1 1\nv 0.5 1 1\n\
+         vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\nusemtl c\ns 1\n\
+         f 1/1/1 2/2/1 3/3/1 4/4/1\nf 5/1/1 6/2/1 7/3/1 8/4/1\n",
+    )
+    .unwrap();
+    let run = |p: &std::path::Path, json: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_untangle"));
+        c.arg("analyze").arg(p);
+        if json {
+            c.arg("--json");
+        }
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let report: serde_json::Value = serde_json::from_str(&run(&path, true)).unwrap();
+    assert_eq!(report["triangles"], 4);
+    assert_eq!(report["intersecting_faces"], serde_json::json!([[1, 2]]));
+    assert_eq!(report["seam_edges"], 0);
+    let polo = fixture("garments/polo.obj");
+    let report: serde_json::Value = serde_json::from_str(&run(&polo, true)).unwrap();
+    assert_eq!(report["seam_edges"], 11);
+    assert!(run(&polo, false).contains("11 seam edge(s) with three or more triangles"));
+}

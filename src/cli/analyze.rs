@@ -2,7 +2,7 @@
 
 use super::{fail, write_stdout, EXIT_BAD_INPUT, EXIT_FAILURE};
 use crate::gia::{self, GiaError};
-use crate::io::{load_mesh, text_summary, Report};
+use crate::io::{load_mesh_faces, text_summary, Report};
 use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,7 +21,7 @@ pub struct AnalyzeArgs {
 /// not), 2 on bad input, 1 if the analysis itself fails (an internal error, reported, never a
 /// panic).
 pub fn run(args: &AnalyzeArgs) -> ExitCode {
-    let (mesh, topo) = match load_mesh(&args.mesh) {
+    let (mesh, topo, faces) = match load_mesh_faces(&args.mesh) {
         Ok(m) => m,
         Err(e) => return fail(e, EXIT_BAD_INPUT),
     };
@@ -38,11 +38,29 @@ pub fn run(args: &AnalyzeArgs) -> ExitCode {
         }
     };
     let text = if args.json {
-        let mut s = Report::new(&analysis).to_json();
+        let mut s = Report::new(&analysis)
+            .with_source(&topo, faces.as_deref())
+            .to_json();
         s.push('\n');
         s
     } else {
-        text_summary(&analysis, &args.mesh.display().to_string())
+        let mut s = text_summary(&analysis, &args.mesh.display().to_string());
+        if let Some(sheets) = &topo.sheets {
+            let at = s.find('\n').map_or(s.len(), |i| i + 1);
+            s.insert_str(
+                at,
+                &if sheets.seam_edges > 0 {
+                    format!(
+                        "{} seam edge(s) with three or more triangles: analysed cut open into sheets\n",
+                        sheets.seam_edges
+                    )
+                } else {
+                    "fans of triangles meeting at a vertex: analysed cut open into sheets\n"
+                        .to_string()
+                },
+            );
+        }
+        s
     };
     match write_stdout(&text) {
         Ok(()) => ExitCode::SUCCESS,

@@ -54,6 +54,14 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<Mesh, ReadError> {
 /// Like [`read_mesh`], also returning the topology built while validating (so callers such as
 /// [`crate::gia::analyze_with_topology`] need not build it again).
 pub fn load_mesh(path: impl AsRef<Path>) -> Result<(Mesh, Topology), ReadError> {
+    load_mesh_faces(path).map(|(m, t, _)| (m, t))
+}
+
+/// Like [`load_mesh`], also returning, for an OBJ, the 0-based input face of each triangle (a
+/// quad or n-gon is split into several triangles of one face); `None` for a PLY.
+pub fn load_mesh_faces(
+    path: impl AsRef<Path>,
+) -> Result<(Mesh, Topology, Option<Vec<u32>>), ReadError> {
     let path = path.as_ref();
     let file = path.display().to_string();
     let format = MeshFormat::from_path(path)
@@ -63,7 +71,7 @@ pub fn load_mesh(path: impl AsRef<Path>) -> Result<(Mesh, Topology), ReadError> 
         source,
     };
     let f = std::fs::File::open(path).map_err(io)?;
-    let (mesh, map) = match format {
+    let (mesh, mut map) = match format {
         MeshFormat::Obj => obj::parse_obj(std::io::BufReader::new(f), &file)?,
         MeshFormat::Ply => {
             let mut data = Vec::new();
@@ -73,7 +81,8 @@ pub fn load_mesh(path: impl AsRef<Path>) -> Result<(Mesh, Topology), ReadError> 
             ply::parse_ply(&data, &file)?
         }
     };
-    check(mesh, &map, &file)
+    let (mesh, topo) = check(mesh, &map, &file)?;
+    Ok((mesh, topo, map.face.take()))
 }
 
 /// Reads and validates OBJ text; `file` is the name used in error messages.

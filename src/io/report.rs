@@ -19,6 +19,13 @@ pub struct Report {
     pub timings_ms: TimingsReport,
     /// How many paths there are of each kind (every kind listed, zeros included).
     pub paths_by_kind: KindCounts,
+    /// Edges with three or more triangles (sewn seams), analysed cut open into sheets.
+    pub seam_edges: usize,
+    /// For an OBJ: every intersecting pair as the file's faces, counted from 1 as the file
+    /// counts them (a quad or n-gon is one face however many triangles it was split into),
+    /// sorted, each pair once; absent for other formats.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intersecting_faces: Option<Vec<[u32; 2]>>,
 }
 
 /// One path of the report.
@@ -79,6 +86,33 @@ impl KindCounts {
 }
 
 impl Report {
+    /// Adds what the file says beyond the triangles: its seams, and (given the 0-based input face
+    /// of each triangle, as an OBJ's) the intersecting pairs as the file's faces from 1.
+    pub fn with_source(mut self, topo: &crate::mesh::Topology, faces: Option<&[u32]>) -> Self {
+        self.seam_edges = topo.sheets.as_ref().map_or(0, |s| s.seam_edges);
+        self.intersecting_faces = faces.map(|faces| {
+            let face = |t: u32| {
+                faces
+                    .get(t as usize)
+                    .copied()
+                    .unwrap_or(t)
+                    .saturating_add(1)
+            };
+            let mut v: Vec<[u32; 2]> = self
+                .intersecting_pairs
+                .iter()
+                .map(|&[a, b]| {
+                    let (fa, fb) = (face(a), face(b));
+                    [fa.min(fb), fa.max(fb)]
+                })
+                .collect();
+            v.sort_unstable();
+            v.dedup();
+            v
+        });
+        self
+    }
+
     /// The report of `analysis`.
     pub fn new(analysis: &Analysis) -> Self {
         Report {
@@ -103,6 +137,8 @@ impl Report {
                 .collect(),
             timings_ms: analysis.timings,
             paths_by_kind: KindCounts::of(analysis),
+            seam_edges: 0,
+            intersecting_faces: None,
         }
     }
 
