@@ -265,3 +265,21 @@ fn analyze_names_the_files_faces_and_seams() {
     assert_eq!(report["seam_edges"], 11);
     assert!(run(&polo, false).contains("11 seam edge(s) with three or more triangles"));
 }
+
+#[test]
+fn fans_meeting_at_a_vertex_are_cut_apart_and_stay_one_piece() {
+    // Two fans of two triangles each meet only at vertex 1 (a bow-tie).
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nv 2 1 0\nv 2 -1 0\n\
+               vt 0 0\nvt 1 0\nvt 0 1\nvt 0 -1\nvt 2 1\nvt 2 -1\n\
+               f 1/1 2/2 3/3\nf 1/1 4/4 2/2\nf 2/2 5/5 6/6\n";
+    let m = read_obj(obj.as_bytes(), "bowtie.obj").unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let sheets = topo.sheets.as_ref().expect("the shared vertex is cut");
+    assert_eq!(sheets.seam_edges, 0);
+    assert_eq!(sheets.input_vertex.len(), m.vertex_count() + 1);
+    assert_eq!(sheets.input_vertex[m.vertex_count()], 1);
+    assert_eq!(topo.component_count, 1);
+    let a = analyze(&m).unwrap();
+    assert!(a.is_clean());
+    assert_eq!((a.vertices, a.components), (6, 1));
+}
