@@ -63,14 +63,6 @@ fn mesh_level_problems_keep_their_mesh_error() {
         Some(MeshError::MissingUvs { triangle: 1 })
     ));
     assert!(matches!(
-        kind("non_manifold.obj"),
-        Some(MeshError::NonManifoldEdge {
-            a: 0,
-            b: 1,
-            faces: [0, 1, 2]
-        })
-    ));
-    assert!(matches!(
         kind("zero_area.obj"),
         Some(MeshError::ZeroArea { triangle: 1, .. })
     ));
@@ -205,4 +197,25 @@ proptest! {
     fn no_bytes_make_the_reader_panic(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
         let _ = read_obj(&bytes[..], "fuzz.obj");
     }
+}
+
+#[test]
+fn errors_count_faces_and_vertices_from_one_as_the_file_does() {
+    // Face 2 is a quad; its second triangle repeats vertex 3.
+    let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+                f 1/1 2/2 3/3\nf 1/1 3/3 3/3 4/4\n";
+    let e = read_obj(text.as_bytes(), "q.obj").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with("q.obj line 10: a triangle of face 2 (vertices 1, 3 and 3) has zero area"),
+        "{msg}"
+    );
+    // The 0-based mesh error is still there for programs.
+    assert!(matches!(
+        e.mesh_error(),
+        Some(MeshError::ZeroArea {
+            triangle: 1,
+            vertices: [0, 2, 2]
+        })
+    ));
 }

@@ -16,7 +16,8 @@ use std::process::ExitCode;
 pub struct ResolveArgs {
     /// The tangled mesh (OBJ or PLY with uvs).
     pub input: PathBuf,
-    /// Where to write the untangled mesh (OBJ; same topology and uvs as the input).
+    /// Where to write the untangled mesh (OBJ). An OBJ input is written back as it was (faces,
+    /// materials, groups) with the new positions and without normals; a PLY as triangles.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Most analyse/correct/relax iterations.
@@ -48,6 +49,16 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         None => ResponseSettings::default(),
     };
     let (mesh, _topo) = crate::io::load_mesh(&args.input).map_err(|e| e.to_string())?;
+    // The output is opened before the work, so an unwritable path fails at once; an existing
+    // file is truncated only when the result is written, and a file made here is removed again
+    // if the work fails.
+    let existed = args.output.exists();
+    let mut file = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(&args.output)
+        .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let opts = ResolveOptions {
         max_iters: args.max_iters.max(1),
         mode: args.mode,
@@ -76,14 +87,31 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
             b.set_message(format!("{} intersecting pairs", r.intersecting_pairs));
         }
     })
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| {
+        if !existed {
+            let _ = std::fs::remove_file(&args.output);
+        }
+        e.to_string()
+    })?;
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let file = std::fs::File::create(&args.output)
+    use std::io::Seek;
+    file.set_len(0)
+        .and_then(|()| file.rewind())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let mut w = std::io::BufWriter::new(file);
-    crate::io::write_obj(&outcome.mesh, &mut w)
+    // An OBJ input is written back as it was, with the new positions (see `io::rewrite_obj`);
+    // any other is written as a plain triangle OBJ.
+    let is_obj = crate::io::MeshFormat::from_path(&args.input) == Some(crate::io::MeshFormat::Obj);
+    let written = if is_obj {
+        std::fs::File::open(&args.input).and_then(|f| {
+            crate::io::rewrite_obj(std::io::BufReader::new(f), &outcome.mesh.positions, &mut w)
+        })
+    } else {
+        crate::io::write_obj(&outcome.mesh, &mut w)
+    };
+    written
         .and_then(|()| w.flush())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let s = &outcome.summary;
@@ -102,6 +130,10 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
             100.0 * s.rms_displacement,
             args.output.display()
         );
+        let line = match &s.stopped {
+            Some(why) => format!("{line}; stopped early: {why}"),
+            None => line,
+        };
         super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
     }
     Ok(s.clean)

@@ -3,19 +3,23 @@
 //! - [`read_mesh`] / [`load_mesh`]: an OBJ or PLY file (by extension) to a validated [`Mesh`];
 //!   every problem is a [`ReadError`] naming the file, the line (or binary element) and what is
 //!   wrong, including the mesh-level problems of [`crate::mesh::validate`] and
-//!   [`Topology::build`] (missing uvs, indices out of range, non-manifold edges, zero-area
-//!   triangles, non-finite coordinates, an empty mesh).
+//!   [`Topology::build`] (missing uvs, indices out of range, zero-area triangles, non-finite
+//!   coordinates, an empty mesh). Edges with three or more triangles are read: the analysis
+//!   cuts the mesh open along them (see [`crate::mesh::sheets`]).
 //! - [`write_obj`]: a mesh to OBJ, bit-exact on reading back.
+//! - [`rewrite_obj`]: new positions into an OBJ as it was given (its faces, materials, groups).
 //! - [`Report`] and [`text_summary`]: an [`crate::gia::Analysis`] as the JSON report of
 //!   `untangle analyze --json`, or as a readable summary.
 
 mod error;
 mod obj;
+mod obj_rewrite;
 mod ply;
 mod report;
 
 pub use error::{Location, ReadError};
 pub use obj::write_obj;
+pub use obj_rewrite::rewrite_obj;
 pub use report::{text_summary, KindCounts, PathReport, Report, TimingsReport};
 
 use crate::mesh::{validate, Mesh, Topology};
@@ -50,6 +54,14 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<Mesh, ReadError> {
 /// Like [`read_mesh`], also returning the topology built while validating (so callers such as
 /// [`crate::gia::analyze_with_topology`] need not build it again).
 pub fn load_mesh(path: impl AsRef<Path>) -> Result<(Mesh, Topology), ReadError> {
+    load_mesh_faces(path).map(|(m, t, _)| (m, t))
+}
+
+/// Like [`load_mesh`], also returning, for an OBJ, the 0-based input face of each triangle (a
+/// quad or n-gon is split into several triangles of one face); `None` for a PLY.
+pub fn load_mesh_faces(
+    path: impl AsRef<Path>,
+) -> Result<(Mesh, Topology, Option<Vec<u32>>), ReadError> {
     let path = path.as_ref();
     let file = path.display().to_string();
     let format = MeshFormat::from_path(path)
@@ -59,7 +71,7 @@ pub fn load_mesh(path: impl AsRef<Path>) -> Result<(Mesh, Topology), ReadError> 
         source,
     };
     let f = std::fs::File::open(path).map_err(io)?;
-    let (mesh, map) = match format {
+    let (mesh, mut map) = match format {
         MeshFormat::Obj => obj::parse_obj(std::io::BufReader::new(f), &file)?,
         MeshFormat::Ply => {
             let mut data = Vec::new();
@@ -69,7 +81,8 @@ pub fn load_mesh(path: impl AsRef<Path>) -> Result<(Mesh, Topology), ReadError> 
             ply::parse_ply(&data, &file)?
         }
     };
-    check(mesh, &map, &file)
+    let (mesh, topo) = check(mesh, &map, &file)?;
+    Ok((mesh, topo, map.face.take()))
 }
 
 /// Reads and validates OBJ text; `file` is the name used in error messages.
@@ -86,10 +99,18 @@ pub fn read_ply(data: &[u8], file: &str) -> Result<Mesh, ReadError> {
 
 /// Validation and topology, with errors placed at their line or element.
 fn check(mesh: Mesh, map: &SourceMap, file: &str) -> Result<(Mesh, Topology), ReadError> {
-    let located = |source| ReadError::Mesh {
-        file: file.to_string(),
-        at: map.locate(&source),
-        source,
+    let located = |source| match map.in_file_terms(&source) {
+        Some(message) => ReadError::MeshInFile {
+            file: file.to_string(),
+            at: map.locate(&source),
+            source: Box::new(source),
+            message: message.into(),
+        },
+        None => ReadError::Mesh {
+            file: file.to_string(),
+            at: map.locate(&source),
+            source,
+        },
     };
     validate(&mesh).map_err(located)?;
     let topo = Topology::build(&mesh).map_err(located)?;
