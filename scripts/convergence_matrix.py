@@ -345,7 +345,14 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--wall-limit", type=float, default=1200.0, help="seconds per run")
     p.add_argument("--out", default="", help="directory for runs.jsonl and table.md")
     p.add_argument("--resume", action="store_true", help="reuse runs already in --out/runs.jsonl")
+    p.add_argument(
+        "--table-only",
+        action="store_true",
+        help="with --resume: print the table of the runs in --out/runs.jsonl, run nothing",
+    )
     args = p.parse_args(argv)
+    if args.table_only and not args.resume:
+        p.error("--table-only reads --out/runs.jsonl: give --resume and --out")
 
     def num(s: str) -> float:
         if "/" in s:
@@ -391,7 +398,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             r = Run(sim, sc, m, dt, untangle, t)
             if args.frames > 0:
                 r.frames = args.frames
-            if r.key not in results:
+            if r.key not in results and not args.table_only:
                 runs.append(r)
     runs.sort(key=lambda r: -r.cost())
     est = sum(r.cost() for r in runs) / 1e3 / max(1, args.jobs)
