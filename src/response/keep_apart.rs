@@ -113,12 +113,8 @@ impl Keeper {
             let (lo, hi) = bounds(&[x[v as usize], self.predicted[v as usize]], 0.0);
             match cells(lo, hi, cell) {
                 Some((a, b)) => {
-                    for i in a[0]..=b[0] {
-                        for j in a[1]..=b[1] {
-                            for k in a[2]..=b[2] {
-                                self.grid.entry((i, j, k)).or_default().push(v);
-                            }
-                        }
+                    for key in cell_range(a, b) {
+                        self.grid.entry(key).or_default().push(v);
                     }
                 }
                 None => self.too_fast += 1,
@@ -140,41 +136,37 @@ impl Keeper {
                 self.too_fast += 1;
                 continue;
             };
-            for i in ca[0]..=cb[0] {
-                for j in ca[1]..=cb[1] {
-                    for k in ca[2]..=cb[2] {
-                        let Some(vs) = self.grid.get(&(i, j, k)) else {
-                            continue;
-                        };
-                        for &v in vs {
-                            if tri.contains(&v) {
-                                continue;
-                            }
-                            let p = x[v as usize];
-                            // Over the triangle now, or over it at the predicted positions.
-                            let Some(bary) = interior(a, b, c, n, p).or_else(|| {
-                                let pn = normal(pa, pb, pc);
-                                interior(pa, pb, pc, pn, self.predicted[v as usize])
-                            }) else {
-                                continue;
-                            };
-                            let d = geom::dot3(geom::sub3(p, a), n);
-                            if d == 0.0 {
-                                continue;
-                            }
-                            let s = d.signum();
-                            let q = geom::blend3(&[pa, pb, pc], bary);
-                            let dp = s * geom::dot3(geom::sub3(self.predicted[v as usize], q), n);
-                            let need = gap - dp;
-                            if need <= 0.0 {
-                                continue;
-                            }
-                            let side = n.map(|c| s * c);
-                            let e = self.best.entry(v).or_insert((0.0, u32::MAX, bary, side));
-                            if need > e.0 {
-                                *e = (need, t as u32, bary, side);
-                            }
-                        }
+            for key in cell_range(ca, cb) {
+                let Some(vs) = self.grid.get(&key) else {
+                    continue;
+                };
+                for &v in vs {
+                    if tri.contains(&v) {
+                        continue;
+                    }
+                    let p = x[v as usize];
+                    // Over the triangle now, or over it at the predicted positions.
+                    let Some(bary) = interior(a, b, c, n, p).or_else(|| {
+                        let pn = normal(pa, pb, pc);
+                        interior(pa, pb, pc, pn, self.predicted[v as usize])
+                    }) else {
+                        continue;
+                    };
+                    let d = geom::dot3(geom::sub3(p, a), n);
+                    if d == 0.0 {
+                        continue;
+                    }
+                    let s = d.signum();
+                    let q = geom::blend3(&[pa, pb, pc], bary);
+                    let dp = s * geom::dot3(geom::sub3(self.predicted[v as usize], q), n);
+                    let need = gap - dp;
+                    if need <= 0.0 {
+                        continue;
+                    }
+                    let side = n.map(|c| s * c);
+                    let e = self.best.entry(v).or_insert((0.0, u32::MAX, bary, side));
+                    if need > e.0 {
+                        *e = (need, t as u32, bary, side);
                     }
                 }
             }
@@ -230,12 +222,8 @@ impl Keeper {
             let (lo, hi) = bounds(&pts, 0.0);
             match cells(lo, hi, cell) {
                 Some((a, b)) => {
-                    for ci in a[0]..=b[0] {
-                        for cj in a[1]..=b[1] {
-                            for ck in a[2]..=b[2] {
-                                self.grid.entry((ci, cj, ck)).or_default().push(i as u32);
-                            }
-                        }
+                    for key in cell_range(a, b) {
+                        self.grid.entry(key).or_default().push(i as u32);
                     }
                 }
                 None => self.too_fast += 1,
@@ -254,48 +242,44 @@ impl Keeper {
             let Some((a, b)) = cells(lo, hi, cell) else {
                 continue;
             };
-            for ci in a[0]..=b[0] {
-                for cj in a[1]..=b[1] {
-                    for ck in a[2]..=b[2] {
-                        let Some(es) = self.grid.get(&(ci, cj, ck)) else {
-                            continue;
-                        };
-                        for &j in es {
-                            if j <= i as u32 {
-                                continue;
-                            }
-                            let f = topo.edges[j as usize];
-                            if f.contains(&e[0]) || f.contains(&e[1]) {
-                                continue;
-                            }
-                            let (p2, q2) = (x[f[0] as usize], x[f[1] as usize]);
-                            let Some((s, t)) = closest_inner(p1, q1, p2, q2) else {
-                                continue;
-                            };
-                            let c1 = lerp(p1, q1, s);
-                            let c2 = lerp(p2, q2, t);
-                            let d = geom::sub3(c1, c2);
-                            let dist = geom::norm3(d);
-                            if dist.is_nan() || dist <= 0.0 {
-                                continue;
-                            }
-                            let u = d.map(|c| c / dist);
-                            let pc1 = lerp(pp1, pq1, s);
-                            let pc2 = lerp(
-                                self.predicted[f[0] as usize],
-                                self.predicted[f[1] as usize],
-                                t,
-                            );
-                            let dp = geom::dot3(geom::sub3(pc1, pc2), u);
-                            let need = gap - dp;
-                            if need <= 0.0 {
-                                continue;
-                            }
-                            let e = best.entry(i as u32).or_insert((0.0, u32::MAX, s, t, u));
-                            if need > e.0 {
-                                *e = (need, j, s, t, u);
-                            }
-                        }
+            for key in cell_range(a, b) {
+                let Some(es) = self.grid.get(&key) else {
+                    continue;
+                };
+                for &j in es {
+                    if j <= i as u32 {
+                        continue;
+                    }
+                    let f = topo.edges[j as usize];
+                    if f.contains(&e[0]) || f.contains(&e[1]) {
+                        continue;
+                    }
+                    let (p2, q2) = (x[f[0] as usize], x[f[1] as usize]);
+                    let Some((s, t)) = closest_inner(p1, q1, p2, q2) else {
+                        continue;
+                    };
+                    let c1 = lerp(p1, q1, s);
+                    let c2 = lerp(p2, q2, t);
+                    let d = geom::sub3(c1, c2);
+                    let dist = geom::norm3(d);
+                    if dist.is_nan() || dist <= 0.0 {
+                        continue;
+                    }
+                    let u = d.map(|c| c / dist);
+                    let pc1 = lerp(pp1, pq1, s);
+                    let pc2 = lerp(
+                        self.predicted[f[0] as usize],
+                        self.predicted[f[1] as usize],
+                        t,
+                    );
+                    let dp = geom::dot3(geom::sub3(pc1, pc2), u);
+                    let need = gap - dp;
+                    if need <= 0.0 {
+                        continue;
+                    }
+                    let e = best.entry(i as u32).or_insert((0.0, u32::MAX, s, t, u));
+                    if need > e.0 {
+                        *e = (need, j, s, t, u);
                     }
                 }
             }
@@ -365,6 +349,12 @@ fn cells(lo: [f64; 3], hi: [f64; 3], cell: f64) -> Option<([i64; 3], [i64; 3])> 
         }
     }
     Some((a, b))
+}
+
+/// Every cell of the box from cell `a` to cell `b` (inclusive).
+fn cell_range(a: [i64; 3], b: [i64; 3]) -> impl Iterator<Item = (i64, i64, i64)> {
+    (a[0]..=b[0])
+        .flat_map(move |i| (a[1]..=b[1]).flat_map(move |j| (a[2]..=b[2]).map(move |k| (i, j, k))))
 }
 
 fn normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
