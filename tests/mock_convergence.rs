@@ -10,8 +10,8 @@
 //! settings, the default demo (drape 24) among them, with collision (the default) and without
 //! (`--no-collision`), and the default demo at 1 g and 0.1 g a vertex, which must untangle in
 //! about the same number of frames. Where it does not hold yet (offset 24 and 32 with
-//! collision; drape 32 and offset 24 without: `untangle::mock::run_in_process_with` runs the
-//! same frames in one process), it is not asserted here.
+//! collision; drape 32, offset 24 and 32 without: `untangle::mock::run_in_process_with` runs
+//! the same frames in one process), it is not asserted here.
 
 mod common;
 
