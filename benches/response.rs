@@ -1,14 +1,17 @@
 //! Response benchmark: correspondence (RBF fits + target location), forces and masks for one
 //! frame of the `tangled_sheet` scene at the paper's sizes and at 100k triangles (target: 2 ms
 //! median at 100k). The analysis is made once outside the timed loop; the `Responder` is warm
-//! (its uv BVH built), as in the daemon's steady state.
+//! (its uv BVH built), as in the daemon's steady state. At 100k triangles also in physical
+//! units (masses and a time step declared), with the simulator keeping its own layers apart
+//! (`self_contact = simulator`) and with the daemon keeping them apart (`daemon`: the keeper's
+//! vertex-triangle and edge-edge search over the whole cloth every frame).
 //!
 //! Run: `cargo bench --bench response`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use untangle::gia::analyze_with_topology;
 use untangle::mesh::Topology;
-use untangle::response::{Responder, ResponseSettings};
+use untangle::response::{Masses, Physics, Responder, ResponseSettings, SelfContact};
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("response");
@@ -45,6 +48,40 @@ fn bench(c: &mut Criterion) {
                 })
             },
         );
+        if n != 224 {
+            continue;
+        }
+        for (name, self_contact) in [
+            ("physical_simulator", SelfContact::Simulator),
+            ("physical_daemon", SelfContact::Daemon),
+        ] {
+            let physics = Physics {
+                masses: Masses::Uniform(1e-3),
+                dt: 1.0 / 120.0,
+                thickness: 0.0,
+                self_contact,
+            };
+            let mut r = Responder::default();
+            let resp = r
+                .run_with(&mesh, &topo, &analysis, &settings, &physics)
+                .expect("response");
+            eprintln!(
+                "{name}: {} vertices kept apart, {} settling",
+                resp.coupling.kept_apart, resp.coupling.settling_vertices
+            );
+            g.bench_with_input(
+                BenchmarkId::new(name, mesh.triangle_count()),
+                &(),
+                |b, _| {
+                    b.iter(|| {
+                        r.run_with(&mesh, &topo, &analysis, &settings, &physics)
+                            .expect("response")
+                            .coupling
+                            .kept_apart
+                    })
+                },
+            );
+        }
     }
     g.finish();
 }

@@ -145,6 +145,9 @@ impl Keeper {
                         continue;
                     }
                     let p = x[v as usize];
+                    if !overlaps(p, self.predicted[v as usize], lo, hi) {
+                        continue;
+                    }
                     // Over the triangle now, or over it at the predicted positions.
                     let Some(bary) = interior(a, b, c, n, p).or_else(|| {
                         let pn = normal(pa, pb, pc);
@@ -255,6 +258,13 @@ impl Keeper {
                         continue;
                     }
                     let (p2, q2) = (x[f[0] as usize], x[f[1] as usize]);
+                    let (pp2, pq2) = (self.predicted[f[0] as usize], self.predicted[f[1] as usize]);
+                    if !overlaps(p2, pp2, lo, hi) && !overlaps(q2, pq2, lo, hi) {
+                        let (flo, fhi) = bounds(&[p2, q2, pp2, pq2], 0.0);
+                        if (0..3).any(|k| fhi[k] < lo[k] || flo[k] > hi[k]) {
+                            continue;
+                        }
+                    }
                     let Some((s, t)) = closest_inner(p1, q1, p2, q2) else {
                         continue;
                     };
@@ -349,6 +359,11 @@ fn cells(lo: [f64; 3], hi: [f64; 3], cell: f64) -> Option<([i64; 3], [i64; 3])> 
         }
     }
     Some((a, b))
+}
+
+/// Whether the box of points `a` and `b` overlaps the box `lo..hi`.
+fn overlaps(a: [f64; 3], b: [f64; 3], lo: [f64; 3], hi: [f64; 3]) -> bool {
+    (0..3).all(|k| a[k].max(b[k]) >= lo[k] && a[k].min(b[k]) <= hi[k])
 }
 
 /// Every cell of the box from cell `a` to cell `b` (inclusive).
