@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Fails when an `unsafe` block, fn, impl, trait or extern block in the project's Rust sources has
-# no safety comment directly above it (issue 6, point 5):
+# no safety comment directly above it:
 # - a block (`unsafe { .. }`), impl, trait or extern block: a `// SAFETY:` comment in the
 #   comments directly above the statement or item that contains it (no blank line or code in
 #   between), or on a line of that statement before the `unsafe`;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A bounded run of every cargo-fuzz target in fuzz/ (issue 6, point 1): each target for
+# A bounded run of every cargo-fuzz target in fuzz/: each target for
 # FUZZ_SECONDS (default 20) seconds from its kept corpus (fuzz/corpus/TARGET/), with libFuzzer's
 # memory and time limits; fails if any target crashes, panics, breaks an invariant, runs out of
 # memory or hangs. New corpus entries go to a scratch directory (the kept corpus stays small);

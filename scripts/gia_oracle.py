@@ -4,7 +4,7 @@ MeshLib (PyPI `meshlib`) finds every mesh edge that passes through a triangle
 (`findSelfCollidingEdgeTrisPrecise`, exact integer predicates with simulation of simplicity) and
 orders them into contours (`orderSelfIntersectionContours`). From the edge/triangle crossings
 alone this module rebuilds what `untangle analyze` reports, by the rules of the paper
-(see ../shared/paper/NOTES.md, "A way to see the kinds"):
+(Wicke, Lanker and Gross, "Untangling Cloth With Boundaries": its kinds of paths):
 
 - a triangle pair's segment ends at its crossings (edge of one through the other); a pair with
   a single crossing shares a vertex, which is its other end (a loop vertex);

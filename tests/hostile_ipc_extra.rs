@@ -1,4 +1,4 @@
-//! Hostile samples over IPC from a raw iceoryx2 publisher (issue 6, point 2), the cases
+//! Hostile samples over IPC from a raw iceoryx2 publisher, the cases
 //! `serve_e2e.rs` does not send: zero-area triangles (repeated corners in a mesh sample, and
 //! collinear or coincident corners in a state frame), and headers that claim more vertices or
 //! triangles than the daemon's limit over a short payload. Each gets an error status naming the

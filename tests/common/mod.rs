@@ -23,7 +23,7 @@ pub struct BadInput {
     pub problem: &'static str,
 }
 
-/// Every bad-input case of issue 2, and more.
+/// Every bad input a mesh file can carry that the readers must refuse by name.
 pub const BAD_INPUTS: &[BadInput] = &[
     BadInput {
         file: "missing_uvs.obj",

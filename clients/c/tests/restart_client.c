@@ -1,5 +1,5 @@
 /*
- * restart_client.c: a C simulator loop that outlives its daemon (issue 6, point 3).
+ * restart_client.c: a C simulator loop that outlives its daemon.
  *
  *   restart_client SESSION TIMEOUT_S
  *
