@@ -312,18 +312,7 @@ pub(crate) struct Outputs<'a> {
 /// The unit normal of triangle `tri` (zero for a degenerate one).
 pub(crate) fn unit_normal(mesh: &Mesh, tri: u32) -> [f64; 3] {
     let [a, b, c] = mesh.triangle_points(tri as usize);
-    let (e0, e1) = (geom::sub3(b, a), geom::sub3(c, a));
-    let n = [
-        e0[1] * e1[2] - e0[2] * e1[1],
-        e0[2] * e1[0] - e0[0] * e1[2],
-        e0[0] * e1[1] - e0[1] * e1[0],
-    ];
-    let l = geom::norm3(n);
-    if l > 0.0 && l.is_finite() {
-        n.map(|x| x / l)
-    } else {
-        [0.0; 3]
-    }
+    geom::unit_normal3(a, b, c)
 }
 
 /// The weighted point of `c` in the current positions.

@@ -135,6 +135,17 @@ pub(crate) fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// The unit normal of triangle `a b c` (zero for a degenerate or non-finite one).
+pub(crate) fn unit_normal3(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let n = cross3(sub3(b, a), sub3(c, a));
+    let l = norm3(n);
+    if l > 0.0 && l.is_finite() {
+        n.map(|x| x / l)
+    } else {
+        [0.0; 3]
+    }
+}
+
 #[inline]
 pub(crate) fn norm3(a: [f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()

@@ -43,6 +43,8 @@ pub(crate) struct Keeper {
     grid: FxHashMap<(i64, i64, i64), Vec<u32>>,
     /// Per vertex: (need, triangle, barycentric weights, unit normal towards the vertex).
     best: FxHashMap<u32, (f64, u32, [f64; 3], [f64; 3])>,
+    /// Per edge: (need, other edge, its parameter, the other's, unit direction).
+    edge_best: FxHashMap<u32, (f64, u32, f64, f64, [f64; 3])>,
     /// Boxes not looked up last frame because they moved too far in a step.
     pub(crate) too_fast: u32,
 }
@@ -127,10 +129,11 @@ impl Keeper {
             }
             let [a, b, c] = tri.map(|v| x[v as usize]);
             let [pa, pb, pc] = tri.map(|v| self.predicted[v as usize]);
-            let n = normal(a, b, c);
+            let n = geom::unit_normal3(a, b, c);
             if n == [0.0; 3] {
                 continue;
             }
+            let pn = geom::unit_normal3(pa, pb, pc);
             let (lo, hi) = bounds(&[a, b, c, pa, pb, pc], gap);
             let Some((ca, cb)) = cells(lo, hi, cell) else {
                 self.too_fast += 1;
@@ -149,10 +152,9 @@ impl Keeper {
                         continue;
                     }
                     // Over the triangle now, or over it at the predicted positions.
-                    let Some(bary) = interior(a, b, c, n, p).or_else(|| {
-                        let pn = normal(pa, pb, pc);
-                        interior(pa, pb, pc, pn, self.predicted[v as usize])
-                    }) else {
+                    let Some(bary) = interior(a, b, c, n, p)
+                        .or_else(|| interior(pa, pb, pc, pn, self.predicted[v as usize]))
+                    else {
                         continue;
                     };
                     let d = geom::dot3(geom::sub3(p, a), n);
@@ -233,8 +235,8 @@ impl Keeper {
             }
         }
         self.grid.retain(|_, g| !g.is_empty());
-        // Per edge: (need, other edge, s, t, direction).
-        let mut best: FxHashMap<u32, (f64, u32, f64, f64, [f64; 3])> = FxHashMap::default();
+        let best = &mut self.edge_best;
+        best.clear();
         for (i, e) in topo.edges.iter().enumerate() {
             if !usable(e) {
                 continue;
@@ -294,7 +296,7 @@ impl Keeper {
                 }
             }
         }
-        let mut out: Vec<_> = best.into_iter().collect();
+        let mut out: Vec<_> = best.drain().collect();
         out.sort_unstable_by_key(|&(i, _)| i);
         for (i, (need, j, s, t, u)) in out {
             let (e, f) = (topo.edges[i as usize], topo.edges[j as usize]);
@@ -372,16 +374,6 @@ fn cell_range(a: [i64; 3], b: [i64; 3]) -> impl Iterator<Item = (i64, i64, i64)>
         .flat_map(move |i| (a[1]..=b[1]).flat_map(move |j| (a[2]..=b[2]).map(move |k| (i, j, k))))
 }
 
-fn normal(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    let n = geom::cross3(geom::sub3(b, a), geom::sub3(c, a));
-    let l = geom::norm3(n);
-    if l > 0.0 && l.is_finite() {
-        n.map(|x| x / l)
-    } else {
-        [0.0; 3]
-    }
-}
-
 /// The barycentric weights of `p`'s projection onto the plane of `a b c` (unit normal `n`),
 /// when the projection lies in the closed triangle.
 fn interior(a: [f64; 3], b: [f64; 3], c: [f64; 3], n: [f64; 3], p: [f64; 3]) -> Option<[f64; 3]> {
@@ -450,22 +442,30 @@ mod tests {
         }
     }
 
-    /// Runs two frames: B at `z0`, then at `z1` (the motion of a step), with `flagged_b` ...
-    fn run(z0: f64, z1: f64, self_contact: SelfContact) -> (Mesh, crate::response::Response) {
+    /// Runs one responder over the meshes `mesh_of(z)` for each `z` in turn (consecutive
+    /// frames, none with a path): the last mesh and the last response.
+    fn frames(
+        mesh_of: impl Fn(f64) -> Mesh,
+        zs: [f64; 2],
+        p: &Physics,
+    ) -> (Mesh, crate::response::Response) {
         let s = ResponseSettings::default();
-        let p = physics(self_contact);
         let mut r = Responder::default();
-        let mut resp = None;
         let mut last = None;
-        for z in [z0, z1] {
-            let mesh = two_layers(z);
+        for z in zs {
+            let mesh = mesh_of(z);
             let topo = Topology::build(&mesh).unwrap();
             let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
             assert!(a.paths.is_empty());
-            resp = Some(r.run_with(&mesh, &topo, &a, &s, &p).unwrap().clone());
-            last = Some(mesh);
+            let resp = r.run_with(&mesh, &topo, &a, &s, p).unwrap().clone();
+            last = Some((mesh, resp));
         }
-        (last.unwrap(), resp.unwrap())
+        last.unwrap()
+    }
+
+    /// Two frames of [`two_layers`]: B at `z0`, then at `z1` (the motion of a step).
+    fn run(z0: f64, z1: f64, self_contact: SelfContact) -> (Mesh, crate::response::Response) {
+        frames(two_layers, [z0, z1], &physics(self_contact))
     }
 
     fn dz(r: &crate::response::Response, vs: std::ops::Range<usize>) -> (f64, f64) {
@@ -523,22 +523,13 @@ mod tests {
 
     #[test]
     fn a_pinned_layer_stays_and_the_other_takes_the_whole_push() {
-        let s = ResponseSettings::default();
         let mut masses = vec![1e-3; 162];
         masses[..81].iter_mut().for_each(|m| *m = 0.0);
         let p = Physics {
             masses: Masses::PerVertex(masses),
             ..physics(SelfContact::Daemon)
         };
-        let mut r = Responder::default();
-        let mut out = None;
-        for z in [0.1, 0.04] {
-            let mesh = two_layers(z);
-            let topo = Topology::build(&mesh).unwrap();
-            let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
-            out = Some(r.run_with(&mesh, &topo, &a, &s, &p).unwrap().clone());
-        }
-        let r = out.unwrap();
+        let (_, r) = frames(two_layers, [0.1, 0.04], &p);
         assert!(r.displacements[..81].iter().all(|d| *d == [0.0; 3]));
         assert!(r.displacements[81..].iter().any(|d| d[2] > 0.0));
     }
@@ -559,18 +550,7 @@ mod tests {
             }
             m
         };
-        let s = ResponseSettings::default();
-        let p = physics(SelfContact::Daemon);
-        let mut r = Responder::default();
-        let mut out = None;
-        for z in [0.1, 0.04] {
-            let mesh = strips(z);
-            let topo = Topology::build(&mesh).unwrap();
-            let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
-            assert!(a.paths.is_empty());
-            out = Some(r.run_with(&mesh, &topo, &a, &s, &p).unwrap().clone());
-        }
-        let r = out.unwrap();
+        let (_, r) = frames(strips, [0.1, 0.04], &physics(SelfContact::Daemon));
         assert!(r.coupling.kept_apart >= 4, "{:?}", r.coupling);
         let (a_lo, a_hi) = dz(&r, 0..4);
         let (b_lo, b_hi) = dz(&r, 4..8);

@@ -541,10 +541,10 @@ impl Responder {
             &mut self.pulls,
             &mut self.held,
         );
+        self.held.sort_unstable();
+        self.held.dedup();
         let mut report = CouplingReport::default();
         if physics.self_contact == SelfContact::Daemon {
-            self.held.sort_unstable();
-            self.held.dedup();
             let (flags, held) = (&out.flags, &self.held);
             report.kept_apart = self.corrector.keeper.pulls(
                 mesh,
@@ -582,8 +582,6 @@ impl Responder {
                 displacements: &mut out.displacements,
             },
         );
-        self.held.sort_unstable();
-        self.held.dedup();
         for &v in &self.held {
             self.touched.touch(v);
             out.flags[v as usize] |= SETTLING;
