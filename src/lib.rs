@@ -1,31 +1,27 @@
-//! `untangle`: history-free global intersection analysis (GIA) for cloth, after Wicke, Lanker and
-//! Gross, "Untangling Cloth With Boundaries" (VMV 2006).
+//! `untangle`: the command line, the bundled mock simulator and the renderer, over the engine and
+//! the daemon.
 //!
 //! # Layout
-//! A frame's data flows one way through these modules (frame -> analysis -> response ->
-//! publish), none reaching back:
+//! The workspace is split by layer; a frame's data flows one way through it (frame -> analysis ->
+//! response -> publish), none reaching back:
 //!
-//! - [`mesh`]: the cloth mesh (positions, per-corner uvs, triangles), its validation and its
-//!   topology (edges, boundary, vertex fans, components).
-//! - [`gia`]: the analysis, one file a stage: `predicates` (exact orientation with symbolic
-//!   perturbation) -> `flat_fans` (fans that cannot self-intersect) -> `broad_phase` (parry's BVH
-//!   over clusters of triangles) -> `tri_tri` (exact triangle/triangle segments with labelled end
-//!   points) -> `chains` (path assembly by hash lookup) -> `classify` (kinds, splitting,
-//!   partners) -> `regions` (inside regions by flood fill).
-//! - [`response`]: RBF correspondence, targets, forces, boundary push, CCD masks, displacements.
-//! - [`serve`]: the daemon: iceoryx2 ports, frame validation, the per-mesh state, the frame loop.
-//! - [`mock`]: the bundled mock publisher (a small cloth simulator coupled like an external one).
-//! - [`resolve`], [`render`]: offline untangling and pictures.
-//! - [`io`]: OBJ/PLY reading and writing and the JSON report.
-//! - [`scenes`]: built-in tangled meshes of every path kind, for tests, benchmarks and the demo.
-//! - [`cli`]: one file a subcommand; `src/main.rs` only parses and dispatches.
+//! - `untangle-proto` (`proto/`): the wire: `#[repr(C)]` headers and records, flag bits, status
+//!   codes, timing slots and service names. The one definition every client and the daemon use.
+//! - `untangle-engine` (`engine/`): the analysis and the response, with no IPC: [`mesh`] (the
+//!   cloth, its validation and topology), [`io`] (OBJ/PLY and the JSON report), [`gia`] (the
+//!   global intersection analysis, one file a stage), [`response`] (correspondence, targets,
+//!   corrections, CCD masks, the layer keeper), [`resolve`] (offline untangling) and
+//!   [`scenes`] (built-in tangled meshes of every path kind, for tests, benchmarks and the demo).
+//!   A simulator can embed it in its own process.
+//! - `untangle-daemon` (`daemon/`, re-exported as [`serve`]): `untangle serve` over iceoryx2:
+//!   ports, frame validation, the per-mesh state, the frame loop, corrections into shared memory.
+//! - `untangle-client` (`clients/rust`), `clients/c`, `clients/python`: the simulator's side.
+//! - this crate: [`cli`] (one file a subcommand; `src/main.rs` only parses and dispatches),
+//!   [`mock`] (the bundled mock publisher, a small cloth simulator coupled like an external one)
+//!   and [`render`] (pictures).
 pub mod cli;
-pub mod gia;
-pub mod io;
-pub mod mesh;
 pub mod mock;
 pub mod render;
-pub mod resolve;
-pub mod response;
-pub mod scenes;
-pub mod serve;
+
+pub use untangle_daemon as serve;
+pub use untangle_engine::{gia, io, mesh, resolve, response, scenes};

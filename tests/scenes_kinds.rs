@@ -411,7 +411,7 @@ fn solve(f: impl Fn(f64) -> f64, y: f64, mut lo: f64, mut hi: f64) -> f64 {
 #[test]
 fn cone_is_one_bli_path_at_its_apex() {
     use std::f64::consts::TAU;
-    // The construction (see src/scenes/cone.rs): wound 400 degrees, slope s, radius factor R,
+    // The construction (see engine/src/scenes/cone.rs): wound 400 degrees, slope s, radius factor R,
     // spoke bend g, uv angle 0.8 phi and uv radius r / 2.
     let total = TAU * 400.0 / 360.0;
     let e = total - TAU;
@@ -496,7 +496,7 @@ fn crease_bli_is_one_bli_path_at_a_crease_vertex() {
         assert_eq!((p.kind, p.partner, p.split_from), (PathKind::BLI, 0, None));
         assert_eq!(p.boundary_ends, 1, "the far end is on B's free edge");
         // The loop vertex: the crease vertex with a flap triangle whose other corners lie on
-        // opposite sides of the base (see src/scenes/crease_bli.rs).
+        // opposite sides of the base (see engine/src/scenes/crease_bli.rs).
         let m = &s.mesh;
         let z = |v: u32| m.positions[v as usize][2];
         let mut loops = BTreeSet::new();

@@ -1,4 +1,4 @@
-//! The daemon's checks of what arrives over IPC (`src/serve/validate_frame.rs`): `decode_mesh`
+//! The daemon's checks of what arrives over IPC (`daemon/src/validate_frame.rs`): `decode_mesh`
 //! on an arbitrary mesh header and payload, then `check_state`, `check_finite` and the analysis'
 //! `Analyzer::load_frame` (what the daemon runs on a frame) on an arbitrary state header and
 //! positions for the mesh held. No panic; nothing allocated beyond

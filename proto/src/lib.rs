@@ -1,6 +1,6 @@
 //! Wire types of the `untangle` sidecar protocol over iceoryx2 `=0.10.0`.
 //!
-//! Every type here is `#[repr(C)]`, [`ZeroCopySend`] and carries an explicit `#[type_name]`, so a
+//! Every type here is `#[repr(C)]`, `ZeroCopySend` and carries an explicit `#[type_name]`, so a
 //! client in another language can declare the same layout under the same name. `PROTOCOL.md`
 //! beside this crate is the byte-level specification; this crate is its Rust transcription and
 //! the single source the daemon and the Rust client share.
@@ -16,11 +16,17 @@
 //! | `untangle/S/control` | event | - | - | client -> daemon ([`event::STATS_REQUEST`]) |
 //!
 //! The daemon creates every service; clients open them, both through the builders of
-//! [`services`] (one QoS for both sides).
+//! `services` (one QoS for both sides).
+//!
+//! The default feature `ipc` brings iceoryx2 (the `ZeroCopySend` derives, `qos` and `services`);
+//! without it the crate is the bare layouts and constants, with no dependency, for the engine.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
+#[cfg(feature = "ipc")]
 pub mod qos;
+#[cfg(feature = "ipc")]
 pub mod services;
 
 /// `b"UNTG"` read as a little-endian `u32`: the first four bytes of every header.
@@ -115,6 +121,38 @@ pub mod flags {
     }
 }
 
+/// Slots of [`CorrectionsHeader::timings_ms`], in milliseconds.
+pub mod timing {
+    /// The positions widened, checked for NaN and infinities and, when they moved, for
+    /// zero-area triangles.
+    pub const LOAD: usize = 0;
+    /// The broad phase of the analysis.
+    pub const BROAD_PHASE: usize = 1;
+    /// Exact triangle/triangle tests.
+    pub const NARROW_PHASE: usize = 2;
+    /// Segments chained into paths and classified.
+    pub const PATHS: usize = 3;
+    /// Inside regions.
+    pub const REGIONS: usize = 4;
+    /// The response (corrections and flags).
+    pub const RESPONSE: usize = 5;
+    /// The analysis from load to regions.
+    pub const ANALYSIS_TOTAL: usize = 6;
+    /// From before the frame is received until the answer is written, just before it is sent.
+    pub const DAEMON_TOTAL: usize = 7;
+    /// The slots' names, by index (as the Python client reports them).
+    pub const NAMES: [&str; 8] = [
+        "load",
+        "broad_phase",
+        "narrow_phase",
+        "paths",
+        "regions",
+        "response",
+        "analysis_total",
+        "daemon_total",
+    ];
+}
+
 /// Status of a corrections sample ([`CorrectionsHeader::status`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[repr(u32)]
@@ -201,8 +239,12 @@ impl Status {
 /// The payload is `[u32]`: `3 * triangle_count` vertex indices, then (per-corner uvs only)
 /// `3 * triangle_count` uv indices, then `2 * uv_count` uv coordinates as IEEE-754 `f32` bit
 /// patterns, then (per-vertex masses only) `vertex_count` masses as `f32` bit patterns.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("untangle::MeshHeader")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("untangle::MeshHeader")
+)]
 #[repr(C)]
 pub struct MeshHeader {
     pub magic: u32,
@@ -283,8 +325,12 @@ impl MeshHeader {
 
 /// Header of a state sample on `untangle/S/state` (48 bytes). The payload is `[f32]` of length
 /// `3 * vertex_count`: x, y, z of each vertex.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("untangle::StateHeader")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("untangle::StateHeader")
+)]
 #[repr(C)]
 pub struct StateHeader {
     pub magic: u32,
@@ -333,8 +379,12 @@ impl StateHeader {
 /// The correction of one vertex (40 bytes), element of the corrections payload. With
 /// [`units::PHYSICAL`] the three vectors are one correction: `force = mass * velocity / dt`,
 /// `displacement = velocity * dt`; a simulator applies the one its integrator takes, once.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("untangle::VertexCorrection")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("untangle::VertexCorrection")
+)]
 #[repr(C)]
 pub struct VertexCorrection {
     /// Force to add to the vertex for this one step.
@@ -348,8 +398,12 @@ pub struct VertexCorrection {
 }
 
 /// Header of a corrections sample on `untangle/S/corrections` (352 bytes).
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("untangle::CorrectionsHeader")]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("untangle::CorrectionsHeader")
+)]
 #[repr(C)]
 pub struct CorrectionsHeader {
     pub magic: u32,
@@ -466,8 +520,8 @@ impl CorrectionsHeader {
 
 /// The daemon's counters, on `untangle/S/stats` (96 bytes), published on
 /// [`event::STATS_REQUEST`] and when the daemon shuts down.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("untangle::Stats")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("untangle::Stats"))]
 #[repr(C)]
 pub struct Stats {
     pub magic: u32,

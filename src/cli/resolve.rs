@@ -12,6 +12,24 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Arguments of `untangle resolve`.
+/// `--mode`: how corrections are applied (the engine's [`Mode`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModeArg {
+    /// Move vertices along the penalty forces.
+    Forces,
+    /// Direct separation: move inside vertices a bit more than half-way to their targets.
+    Displace,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Mode {
+        match m {
+            ModeArg::Forces => Mode::Forces,
+            ModeArg::Displace => Mode::Displace,
+        }
+    }
+}
+
 #[derive(Debug, Clone, clap::Args)]
 pub struct ResolveArgs {
     /// The tangled mesh (OBJ or PLY with uvs).
@@ -24,8 +42,8 @@ pub struct ResolveArgs {
     #[arg(long, default_value_t = 100)]
     pub max_iters: usize,
     /// How corrections are applied: penalty forces (eq. 4) or direct displacement.
-    #[arg(long, value_enum, default_value_t = Mode::Forces)]
-    pub mode: Mode,
+    #[arg(long, value_enum, default_value_t = ModeArg::Forces)]
+    pub mode: ModeArg,
     /// Print one JSON object per iteration and a final summary line instead of a progress bar.
     #[arg(long)]
     pub json: bool,
@@ -61,7 +79,7 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let opts = ResolveOptions {
         max_iters: args.max_iters.max(1),
-        mode: args.mode,
+        mode: args.mode.into(),
         settings,
     };
     let bar = (!args.json && std::io::stderr().is_terminal()).then(|| {

@@ -4,14 +4,14 @@
 //! state, and hands each frame's positions, as they lie in shared memory, to a processor that
 //! loads and checks them and returns per-vertex forces, displacements and flags with the report
 //! numbers. [`GiaProcessor`] is the real one (the incremental
-//! [`Analyzer`](crate::gia::Analyzer), then the response); tests and the overhead benchmark use
+//! [`Analyzer`](untangle_engine::gia::Analyzer), then the response); tests and the overhead benchmark use
 //! [`NullProcessor`].
 
-use super::validate_frame::{check_finite, FrameError};
-use crate::gia::{Analysis, Analyzer, GiaError};
-use crate::mesh::{validate, Mesh, MeshError, Topology};
-use crate::response::{CouplingReport, Physics, Responder, ResponseSettings};
+use crate::validate_frame::{check_finite, FrameError};
 use std::time::Instant;
+use untangle_engine::gia::{Analysis, Analyzer, GiaError};
+use untangle_engine::mesh::{validate, Mesh, MeshError, Topology};
+use untangle_engine::response::{CouplingReport, Physics, Responder, ResponseSettings};
 
 /// What the engine computed for one frame. Buffers are reused between frames.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -269,7 +269,7 @@ impl FrameProcessor for GiaProcessor {
         let physical = self.physics.is_physical();
         let has_paths = !analysis.paths.is_empty();
         // (A simulator without self-collision has its layers kept apart every frame.)
-        let keeping = self.physics.self_contact == crate::response::SelfContact::Daemon;
+        let keeping = self.physics.self_contact == untangle_engine::response::SelfContact::Daemon;
         if has_paths || (physical && (keeping || self.had_paths || self.responder.is_settling())) {
             let response = self
                 .responder

@@ -1,15 +1,15 @@
 //! The daemon's loop: wait in a WaitSet on the mesh, state and control events and a housekeeping
 //! interval; answer meshes and the newest frame; publish counters on request; clean up dead nodes.
 
-use super::counters::Counters;
-use super::ports::{ipc_err, DaemonPorts};
-use super::process::{FrameOutput, FrameProcessor};
-use super::session::MeshState;
-use super::settings::ServeSettings;
-use super::shutdown::Shutdown;
-use super::validate_frame::{check_state, FrameError};
-use super::write_corrections::CorrectionsWriter;
-use super::ServeError;
+use crate::counters::Counters;
+use crate::ports::{ipc_err, DaemonPorts};
+use crate::process::{FrameOutput, FrameProcessor};
+use crate::session::MeshState;
+use crate::settings::ServeSettings;
+use crate::shutdown::Shutdown;
+use crate::validate_frame::{check_state, FrameError};
+use crate::write_corrections::CorrectionsWriter;
+use crate::ServeError;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use std::time::{Duration, Instant};

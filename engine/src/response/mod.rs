@@ -51,8 +51,10 @@ pub(crate) mod settings;
 pub(crate) mod targets;
 pub(crate) mod track;
 
-#[cfg(test)]
-pub(crate) mod test_meshes;
+/// Small hand-built meshes and analyses, for tests here and in the crates above (feature
+/// `test-support`).
+#[cfg(any(test, feature = "test-support"))]
+pub mod test_meshes;
 
 pub use boundary_push::{boundary_force, BoundaryField};
 pub use correct::CouplingReport;

@@ -10,7 +10,7 @@
 //! create its corrections publisher and stops with [`ServeError::Create`]: only a dead daemon is
 //! taken over.
 
-use super::ServeError;
+use crate::ServeError;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;

@@ -46,7 +46,7 @@ pub struct ServeSettings {
     /// Gains of the response (the `[response]` table; see `ResponseSettings`). Forces are in the
     /// simulator's units; set your simulator's in `[response]` (the bundled mock scales what it
     /// receives by its own `force_gain`).
-    pub response: crate::response::ResponseSettings,
+    pub response: untangle_engine::response::ResponseSettings,
 }
 
 impl Default for ServeSettings {

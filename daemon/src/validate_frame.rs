@@ -1,9 +1,9 @@
 //! Validation of what arrives over IPC: headers, counts against limits (before any allocation),
 //! payload lengths, indices and finiteness. Every failure maps to a wire [`Status`] and a reason.
 
-use super::settings::Limits;
-use crate::mesh::{Mesh, MeshError};
-use crate::response::{check_dt, Masses, Physics, PhysicsError, SelfContact};
+use crate::settings::Limits;
+use untangle_engine::mesh::{Mesh, MeshError};
+use untangle_engine::response::{check_dt, Masses, Physics, PhysicsError, SelfContact};
 use untangle_proto::{
     mass_mode, self_contact, uv_mode, MeshHeader, StateHeader, Status, MAGIC, PROTOCOL_VERSION,
 };
@@ -438,7 +438,7 @@ mod tests {
             let w = if use_small { small } else { words };
             let mut m = Mesh::default();
             if decode_mesh(&h, &w, &Limits { max_vertices: 10, max_triangles: 10, max_uvs: 12 }, &mut m, &mut Physics::default()).is_ok() {
-                let _ = crate::mesh::Topology::build(&m);
+                let _ = untangle_engine::mesh::Topology::build(&m);
             }
         }
     }

@@ -7,7 +7,7 @@
 //! costs O(corrections), not O(vertices). A sample it has not seen (or a dense frame) is written
 //! in full.
 
-use super::process::FrameOutput;
+use crate::process::FrameOutput;
 use iceoryx2::prelude::*;
 use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use rustc_hash::FxHashMap;

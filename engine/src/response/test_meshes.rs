@@ -5,7 +5,7 @@ use crate::gia::{Analysis, Feature, Path, PathKind, PathPoint};
 use crate::mesh::{Mesh, Topology};
 
 /// Appends an `n x n`-vertex grid sheet with uv in `[0, 1]^2`, world `(2u, 2v, z(u, v))`.
-pub(crate) fn push_sheet(mesh: &mut Mesh, n: usize, z: impl Fn(f64, f64) -> f64) {
+pub fn push_sheet(mesh: &mut Mesh, n: usize, z: impl Fn(f64, f64) -> f64) {
     let v0 = mesh.positions.len() as u32;
     let t0 = mesh.uvs.len() as u32;
     for j in 0..n {
@@ -30,7 +30,7 @@ pub(crate) fn push_sheet(mesh: &mut Mesh, n: usize, z: impl Fn(f64, f64) -> f64)
 /// Two `n x n` sheets: A (component 0) at `z = 0` except a bump of height `bump` on the
 /// vertices within uv distance 0.25 of the centre (raised to `z = bump`); B (component 1) flat
 /// at `z = 1`.
-pub(crate) fn two_sheets(n: usize, bump: f64) -> Mesh {
+pub fn two_sheets(n: usize, bump: f64) -> Mesh {
     let mut m = Mesh::default();
     push_sheet(&mut m, n, |u, v| {
         if ((u - 0.5).powi(2) + (v - 0.5).powi(2)).sqrt() < 0.25 {
@@ -44,7 +44,7 @@ pub(crate) fn two_sheets(n: usize, bump: f64) -> Mesh {
 }
 
 /// A circle of `k` points of radius `r` around the uv centre, as a path on component `comp`.
-pub(crate) fn circle_path(
+pub fn circle_path(
     mesh: &Mesh,
     topo: &Topology,
     id: usize,
@@ -97,7 +97,7 @@ pub(crate) fn circle_path(
 }
 
 /// The bumped two-sheet mesh and a hand-made analysis of its CLOSED pair (radius 0.3 circles).
-pub(crate) fn closed_pair(n: usize) -> (Mesh, Topology, Analysis) {
+pub fn closed_pair(n: usize) -> (Mesh, Topology, Analysis) {
     let mesh = two_sheets(n, 2.0);
     let topo = Topology::build(&mesh).unwrap();
     let a = circle_path(&mesh, &topo, 0, 1, 0, 0.3, 24);

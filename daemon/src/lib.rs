@@ -1,4 +1,4 @@
-//! `untangle serve`: the sidecar daemon over iceoryx2.
+//! `untangle-daemon`: the sidecar daemon behind `untangle serve`, over iceoryx2.
 //!
 //! A simulator (any language; see `proto/PROTOCOL.md`) sends its mesh once per generation and its
 //! positions every frame; the daemon checks each frame's header and hands its positions, where

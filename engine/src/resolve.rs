@@ -29,7 +29,7 @@ use crate::response::{Location, Responder, ResponseError, ResponseSettings, BOUN
 use serde::Serialize;
 
 /// How corrections are applied.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
     /// Move vertices along the eq. 4 penalty forces.

@@ -2,11 +2,11 @@
 //! loaded by the processor),
 //! its topology (built once per generation) and the processor's incremental state.
 
-use super::process::FrameProcessor;
-use super::settings::Limits;
-use super::validate_frame::{decode_mesh, FrameError};
-use crate::mesh::{Mesh, Topology};
-use crate::response::Physics;
+use crate::process::FrameProcessor;
+use crate::settings::Limits;
+use crate::validate_frame::{decode_mesh, FrameError};
+use untangle_engine::mesh::{Mesh, Topology};
+use untangle_engine::response::Physics;
 use untangle_proto::MeshHeader;
 
 /// The mesh generation the daemon holds.
