@@ -9,6 +9,11 @@
 //! services admit one publisher each, so a second daemon while the first is alive fails to
 //! create its corrections publisher and stops with [`ServeError::Create`]: only a dead daemon is
 //! taken over.
+//!
+//! A session another program prepared is refused: every service must have exactly the
+//! protocol's limits (iceoryx2 would open one that allows more publishers), and no live port may
+//! hold a place that is the daemon's (a subscriber of the mesh or the frames, a publisher of the
+//! answers or counters, a listener of the simulator's wake-ups, a notifier of the answers).
 
 use crate::ServeError;
 use iceoryx2::port::listener::Listener;
@@ -16,9 +21,18 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use untangle_proto::services::PubSubLimits;
 use untangle_proto::{
     services, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, VertexCorrection,
 };
+
+/// A session whose services another program created or holds: the daemon refuses it.
+fn foreign(service: &str, why: String) -> ServeError {
+    ServeError::Create {
+        service: service.to_string(),
+        detail: format!("{why}: another program holds this session"),
+    }
+}
 
 pub(crate) fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ServeError {
     move |e| ServeError::Ipc(format!("{what}: {e:?}"))
@@ -70,12 +84,37 @@ impl DaemonPorts {
             }
         };
         let event = |name: &str| -> Result<_, ServeError> {
-            services::event(node.service_builder(&sname(name)?))
+            let svc = services::event(node.service_builder(&sname(name)?))
                 .open_or_create()
                 .map_err(|e| ServeError::Create {
                     service: format!("{name} (event)"),
                     detail: format!("{e:?}"),
-                })
+                })?;
+            if let Some(m) = services::event_mismatch(svc.static_config()) {
+                return Err(foreign(
+                    &format!("{name} (event)"),
+                    format!("it exists with other limits ({m})"),
+                ));
+            }
+            Ok(svc)
+        };
+        // The daemon is the only listener of the simulator's wake-ups and the only notifier of
+        // its answers.
+        let own_event = |name: &str, listens: bool| -> Result<_, ServeError> {
+            let svc = event(name)?;
+            let d = svc.dynamic_config();
+            let (n, what) = if listens {
+                (d.number_of_listeners(), "listener")
+            } else {
+                (d.number_of_notifiers(), "notifier")
+            };
+            if n > 0 {
+                return Err(foreign(
+                    &format!("{name} (event)"),
+                    format!("{n} live {what}(s) use it"),
+                ));
+            }
+            Ok(svc)
         };
         let mesh_svc = services::mesh(node.service_builder(&sname(&names.mesh)?))
             .open_or_create()
@@ -89,6 +128,65 @@ impl DaemonPorts {
         let stats_svc = services::stats(node.service_builder(&sname(&names.stats)?))
             .open_or_create()
             .map_err(exists(&names.stats))?;
+        let limits = [
+            (
+                &names.mesh,
+                PubSubLimits::MESH.mismatch(mesh_svc.static_config()),
+            ),
+            (
+                &names.state,
+                PubSubLimits::STATE.mismatch(state_svc.static_config()),
+            ),
+            (
+                &names.corrections,
+                PubSubLimits::CORRECTIONS.mismatch(corr_svc.static_config()),
+            ),
+            (
+                &names.stats,
+                PubSubLimits::STATS.mismatch(stats_svc.static_config()),
+            ),
+        ];
+        for (name, mismatch) in limits {
+            if let Some(m) = mismatch {
+                return Err(foreign(name, format!("it exists with other limits ({m})")));
+            }
+        }
+        // Only the daemon reads the simulator's mesh and frames and writes answers; dead
+        // daemons' ports were removed before this, so any such port left is alive and foreign.
+        for (name, readers) in [
+            (
+                &names.mesh,
+                mesh_svc.dynamic_config().number_of_subscribers(),
+            ),
+            (
+                &names.state,
+                state_svc.dynamic_config().number_of_subscribers(),
+            ),
+        ] {
+            if readers > 0 {
+                return Err(foreign(
+                    name,
+                    format!("{readers} live subscriber(s) read it"),
+                ));
+            }
+        }
+        for (name, writers) in [
+            (
+                &names.corrections,
+                corr_svc.dynamic_config().number_of_publishers(),
+            ),
+            (
+                &names.stats,
+                stats_svc.dynamic_config().number_of_publishers(),
+            ),
+        ] {
+            if writers > 0 {
+                return Err(foreign(
+                    name,
+                    format!("{writers} live publisher(s) write it"),
+                ));
+            }
+        }
 
         // The single-publisher ports first: they fail when another daemon is alive.
         let corr_pub = corr_svc
@@ -111,23 +209,23 @@ impl DaemonPorts {
             .subscriber_builder()
             .create()
             .map_err(ipc_err("state subscriber"))?;
-        let mesh_listen = event(&names.mesh)?
+        let mesh_listen = own_event(&names.mesh, true)?
             .listener_builder()
             .create()
             .map_err(ipc_err("mesh listener"))?;
-        let state_listen = event(&names.state)?
+        let state_listen = own_event(&names.state, true)?
             .listener_builder()
             .create()
             .map_err(ipc_err("state listener"))?;
-        let control_listen = event(&names.control)?
+        let control_listen = own_event(&names.control, true)?
             .listener_builder()
             .create()
             .map_err(ipc_err("control listener"))?;
-        let corr_notify = event(&names.corrections)?
+        let corr_notify = own_event(&names.corrections, false)?
             .notifier_builder()
             .create()
             .map_err(ipc_err("corrections notifier"))?;
-        let stats_notify = event(&names.stats)?
+        let stats_notify = own_event(&names.stats, false)?
             .notifier_builder()
             .create()
             .map_err(ipc_err("stats notifier"))?;

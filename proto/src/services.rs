@@ -7,7 +7,120 @@
 
 use crate::{qos, CorrectionsHeader, MeshHeader, StateHeader, Stats, VertexCorrection};
 use iceoryx2::service::builder::{event, publish_subscribe, Builder};
+use iceoryx2::service::static_config;
 use iceoryx2::service::Service;
+
+/// Name of the daemon's node. A client accepts an answer only from a publisher on a node of this
+/// name attached to the corrections service, the one publisher that service admits.
+pub const DAEMON_NODE_NAME: &str = "untangle-daemon";
+
+/// The limits of a publish-subscribe service of the protocol, as [`crate::qos`] sets them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PubSubLimits {
+    pub max_publishers: usize,
+    pub max_subscribers: usize,
+    pub history_size: usize,
+    pub subscriber_max_buffer_size: usize,
+    pub subscriber_max_borrowed_samples: usize,
+    pub safe_overflow: bool,
+}
+
+macro_rules! limits_of {
+    ($m:ident) => {
+        PubSubLimits {
+            max_publishers: qos::$m::MAX_PUBLISHERS,
+            max_subscribers: qos::$m::MAX_SUBSCRIBERS,
+            history_size: qos::$m::HISTORY_SIZE,
+            subscriber_max_buffer_size: qos::$m::SUBSCRIBER_MAX_BUFFER_SIZE,
+            subscriber_max_borrowed_samples: qos::$m::SUBSCRIBER_MAX_BORROWED_SAMPLES,
+            safe_overflow: qos::$m::ENABLE_SAFE_OVERFLOW,
+        }
+    };
+}
+
+impl PubSubLimits {
+    /// `untangle/S/mesh`.
+    pub const MESH: PubSubLimits = limits_of!(mesh);
+    /// `untangle/S/state`.
+    pub const STATE: PubSubLimits = limits_of!(state);
+    /// `untangle/S/corrections`.
+    pub const CORRECTIONS: PubSubLimits = limits_of!(corrections);
+    /// `untangle/S/stats`.
+    pub const STATS: PubSubLimits = limits_of!(stats);
+
+    /// The limits an existing service was created with.
+    pub fn of(cfg: &static_config::publish_subscribe::StaticConfig) -> PubSubLimits {
+        PubSubLimits {
+            max_publishers: cfg.max_publishers(),
+            max_subscribers: cfg.max_subscribers(),
+            history_size: cfg.history_size(),
+            subscriber_max_buffer_size: cfg.subscriber_max_buffer_size(),
+            subscriber_max_borrowed_samples: cfg.subscriber_max_borrowed_samples(),
+            safe_overflow: cfg.has_safe_overflow(),
+        }
+    }
+
+    /// `None` when `cfg` has exactly these limits, else what differs ("max_publishers 2, the
+    /// protocol's 1"). iceoryx2 opens a service whose limits are at least those asked for, so a
+    /// service another program created with more publishers allowed would open; this tells.
+    pub fn mismatch(&self, cfg: &static_config::publish_subscribe::StaticConfig) -> Option<String> {
+        let got = PubSubLimits::of(cfg);
+        let pairs = [
+            ("max_publishers", got.max_publishers, self.max_publishers),
+            ("max_subscribers", got.max_subscribers, self.max_subscribers),
+            ("history_size", got.history_size, self.history_size),
+            (
+                "subscriber_max_buffer_size",
+                got.subscriber_max_buffer_size,
+                self.subscriber_max_buffer_size,
+            ),
+            (
+                "subscriber_max_borrowed_samples",
+                got.subscriber_max_borrowed_samples,
+                self.subscriber_max_borrowed_samples,
+            ),
+            (
+                "safe_overflow",
+                usize::from(got.safe_overflow),
+                usize::from(self.safe_overflow),
+            ),
+        ];
+        let diff: Vec<String> = pairs
+            .iter()
+            .filter(|(_, g, w)| g != w)
+            .map(|(n, g, w)| format!("{n} {g}, the protocol's {w}"))
+            .collect();
+        (!diff.is_empty()).then(|| diff.join("; "))
+    }
+}
+
+/// `None` when an event service has exactly the protocol's limits ([`qos::event`]), else what
+/// differs.
+pub fn event_mismatch(cfg: &static_config::event::StaticConfig) -> Option<String> {
+    let pairs = [
+        (
+            "max_notifiers",
+            cfg.max_notifiers(),
+            qos::event::MAX_NOTIFIERS,
+        ),
+        (
+            "max_listeners",
+            cfg.max_listeners(),
+            qos::event::MAX_LISTENERS,
+        ),
+        (
+            "event_id_max_value",
+            cfg.event_id_max_value(),
+            qos::event::EVENT_ID_MAX_VALUE,
+        ),
+    ];
+    let diff: Vec<String> = pairs
+        .iter()
+        .filter(|(_, g, w)| g != w)
+        .map(|(n, g, w)| format!("{n} {g}, the protocol's {w}"))
+        .collect();
+    (!diff.is_empty()).then(|| diff.join("; "))
+}
 
 /// `untangle/S/mesh`: triangles and uvs, once a generation.
 pub fn mesh<S: Service>(b: Builder<S>) -> publish_subscribe::Builder<[u32], MeshHeader, S> {
