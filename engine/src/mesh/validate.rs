@@ -8,7 +8,7 @@ use robust::{orient2d, Coord};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
     /// The mesh has no triangles (or no vertices).
-    #[error("empty mesh: no triangles to analyse (add faces with `f` lines)")]
+    #[error("empty mesh: no triangles to analyse")]
     Empty,
     /// A face refers to a vertex that does not exist.
     #[error("triangle {triangle} refers to vertex {index}, but the mesh has {count} vertices")]
@@ -25,7 +25,7 @@ pub enum MeshError {
         count: usize,
     },
     /// The mesh has no parameterization.
-    #[error("missing uvs: triangle {triangle} has no texture coordinates (write faces as `f v/vt`; the analysis needs the cloth's 2D parameterization)")]
+    #[error("missing uvs: triangle {triangle} has no texture coordinates (the analysis needs the cloth's 2D parameterization)")]
     MissingUvs { triangle: usize },
     /// A position or uv is NaN or infinite.
     #[error("non-finite coordinate in {what} {index}: {value}")]
