@@ -640,3 +640,36 @@ impl Client {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `SelfContact` is this crate's name for the values of `untangle_proto::self_contact`: each
+    /// maps to its constant and back, and no other value is taken.
+    #[test]
+    fn self_contact_is_the_protocols() {
+        let pairs = [
+            (SelfContact::Simulator, self_contact::SIMULATOR),
+            (SelfContact::Daemon, self_contact::DAEMON),
+        ];
+        for (declared, wire) in pairs {
+            assert_eq!(declared.code(), wire, "{declared:?}");
+            assert_eq!(SelfContact::from_code(wire), Some(declared), "{wire}");
+        }
+        let known = pairs.map(|(_, w)| w);
+        for code in 0..=known.iter().max().unwrap() + 8 {
+            assert_eq!(
+                SelfContact::from_code(code).is_some(),
+                known.contains(&code),
+                "code {code}"
+            );
+        }
+        assert_eq!(SelfContact::from_code(u32::MAX), None);
+        // The default is the protocol's default (`MeshHeader::new`).
+        assert_eq!(
+            SelfContact::default().code(),
+            MeshHeader::new(1, 3, 1, 3, uv_mode::PER_VERTEX).self_contact
+        );
+    }
+}
