@@ -91,51 +91,126 @@ def test_qos_matches_the_protocol_crate() -> None:
     assert int(q["event"]["MAX_LISTENERS"]) == wire.QoS.EVENT_MAX_LISTENERS
 
 
-@pytest.mark.skipif(not (PROTO / "lib.rs").exists(), reason="needs the repository's proto/src")
+needs_crate = pytest.mark.skipif(not (PROTO / "lib.rs").exists(), reason="needs the repository's proto/src")
+
+
+def rust_value(v: str) -> int:
+    """A Rust integer constant expression of lib.rs: a number (``_`` separators, hex) or a
+    shift such as ``1 << 3``."""
+    a, _, b = v.partition("<<")
+    a = int(a.strip().replace("_", ""), 0)
+    return a << int(b.strip()) if b else a
+
+
+def rust_module(module: str) -> Dict[str, int]:
+    """The integer ``pub const NAME: TYPE = VALUE;`` of ``pub mod module { ... }`` in lib.rs."""
+    text = (PROTO / "lib.rs").read_text()
+    m = re.search(r"^pub mod %s \{(.*?)^\}" % module, text, flags=re.S | re.M)
+    assert m is not None, f"no `pub mod {module}` in proto/src/lib.rs"
+    found = re.findall(r"pub const (\w+): (?:u32|u64|usize) = ([^;]+);", m.group(1))
+    return {k: rust_value(v) for k, v in found}
+
+
+def rust_str_array(text: str, name: str) -> List[str]:
+    """The strings of ``pub const name: [&str; N] = [...]``."""
+    m = re.search(r"pub const %s: \[&str; (\d+)\] = \[(.*?)\];" % name, text, flags=re.S)
+    assert m is not None, name
+    items = re.findall(r'"([^"]*)"', m.group(2))
+    assert len(items) == int(m.group(1)), name
+    return items
+
+
+def rust_statuses() -> List[Tuple[str, int, str]]:
+    """(variant, code, name) of every ``Status``, in declaration order."""
+    text = (PROTO / "lib.rs").read_text()
+    body = re.search(r"pub enum Status \{(.*?)^\}", text, flags=re.S | re.M).group(1)
+    codes = re.findall(r"^\s*(\w+) = (\d+),", body, flags=re.M)
+    names = dict(re.findall(r'Status::(\w+) => "(\w+)"', text))
+    all_order = re.search(r"pub const ALL: \[Status; (\d+)\] = \[(.*?)\];", text, flags=re.S)
+    assert [v for v, _ in codes] == re.findall(r"Status::(\w+)", all_order.group(2))
+    assert len(codes) == int(all_order.group(1))
+    return [(v, int(c), names[v]) for v, c in codes]
+
+
+@needs_crate
 def test_type_names_and_constants_match_the_protocol_crate() -> None:
     text = (PROTO / "lib.rs").read_text()
-    names = set(re.findall(r'#\[type_name\("([^"]+)"\)\]', text))
+    # `#[type_name("...")]`, or inside `#[cfg_attr(feature = "ipc", ..., type_name("..."))]`.
+    names = set(re.findall(r'\btype_name\("([^"]+)"\)', text))
     assert names == {
         t.type_name()
         for t in (wire.MeshHeader, wire.StateHeader, wire.VertexCorrection, wire.CorrectionsHeader, wire.Stats)
     }
-    events = dict(re.findall(r"pub const (\w+): usize = (\d+);", text))
-    assert int(events["MESH_SENT"]) == wire.MESH_SENT
-    assert int(events["STATE_SENT"]) == wire.STATE_SENT
-    assert int(events["CORRECTIONS_SENT"]) == wire.CORRECTIONS_SENT
-    assert int(events["STATS_REQUEST"]) == wire.STATS_REQUEST
-    assert int(events["STATS_SENT"]) == wire.STATS_SENT
-    assert int(events["MAX"]) == wire.EVENT_ID_MAX
-    statuses = re.findall(r"Status::\w+ => \"(\w+)\"", text)
-    assert statuses == [wire.STATUS_NAMES[i] for i in range(len(statuses))]
+    assert rust_module("event") == {
+        "MESH_SENT": wire.MESH_SENT,
+        "STATE_SENT": wire.STATE_SENT,
+        "CORRECTIONS_SENT": wire.CORRECTIONS_SENT,
+        "STATS_REQUEST": wire.STATS_REQUEST,
+        "STATS_SENT": wire.STATS_SENT,
+        "MAX": wire.EVENT_ID_MAX,
+    }
     assert int(re.search(r"pub const PROTOCOL_VERSION: u32 = (\d+);", text).group(1)) == wire.PROTOCOL_VERSION
+    assert int(re.search(r"pub const REASON_LEN: usize = (\d+);", text).group(1)) == wire.REASON_LEN
+    assert re.search(r'pub const MAGIC: u32 = u32::from_le_bytes\(\*b"UNTG"\);', text)
+    assert wire.MAGIC == int.from_bytes(b"UNTG", "little")
+    assert re.search(r"pub const MESH_ACK_FRAME: u64 = u64::MAX;", text)
+    assert wire.MESH_ACK_FRAME == 2**64 - 1
+    assert rust_str_array(text, "PATH_KINDS") == wire.PATH_KINDS
 
-    def consts(module: str) -> Dict[str, int]:
-        body = re.search(r"pub mod %s \{(.*?)\n\}" % module, text, flags=re.S).group(1)
-        found = re.findall(r"pub const (\w+): u32 = ([^;]+);", body)
-        def value(v: str) -> int:  # a number, or a shift such as "1 << 3"
-            a, _, b = v.partition("<<")
-            return int(a) << int(b) if b else int(a)
 
-        return {k: value(v) for k, v in found}
-
-    assert consts("flags") == {
+@needs_crate
+def test_flag_bits_match_the_protocol_crate() -> None:
+    assert rust_module("flags") == {
         "INSIDE": wire.FLAG_INSIDE,
         "NEAR_PATH": wire.FLAG_NEAR_PATH,
         "BOUNDARY_PUSH": wire.FLAG_BOUNDARY_PUSH,
         "SETTLING": wire.FLAG_SETTLING,
     }
-    assert consts("mass_mode") == {
+    # Every FLAG_* of the Python module is one of the crate's.
+    ours = {k[len("FLAG_") :]: v for k, v in vars(wire).items() if k.startswith("FLAG_")}
+    assert ours == rust_module("flags")
+
+
+@needs_crate
+def test_status_codes_and_names_match_the_protocol_crate() -> None:
+    statuses = rust_statuses()
+    assert [c for _, c, _ in statuses] == list(range(len(statuses)))
+    assert {c: n for _, c, n in statuses} == wire.STATUS_NAMES
+    for _, c, n in statuses:
+        assert wire.status_name(c) == n
+    assert wire.status_name(len(statuses)) == str(len(statuses))  # a code from a newer daemon
+
+
+@needs_crate
+def test_timing_slots_match_the_protocol_crate() -> None:
+    text = (PROTO / "lib.rs").read_text()
+    slots = rust_module("timing")
+    names = rust_str_array(text, "NAMES")
+    assert names == wire.TIMINGS
+    assert sorted(slots.values()) == list(range(len(wire.TIMINGS)))
+    for const, index in slots.items():
+        assert wire.TIMINGS[index] == const.lower(), const
+    # The report names its timings by these slots.
+    assert len(wire.TIMINGS) * 4 == wire.CorrectionsHeader.timings_ms.size
+
+
+@needs_crate
+def test_units_self_contact_mass_and_uv_modes_match_the_protocol_crate() -> None:
+    assert rust_module("units") == {"RESPONSE": wire.UNITS_RESPONSE, "PHYSICAL": wire.UNITS_PHYSICAL}
+    assert {v: k.lower() for k, v in rust_module("units").items()} == wire.UNITS_NAMES
+    for code, name in wire.UNITS_NAMES.items():
+        assert wire.units_name(code) == name
+    assert rust_module("self_contact") == {
+        "SIMULATOR": wire.SELF_CONTACT_SIMULATOR,
+        "DAEMON": wire.SELF_CONTACT_DAEMON,
+    }
+    assert {k.lower(): v for k, v in rust_module("self_contact").items()} == wire.SELF_CONTACT_NAMES
+    assert rust_module("mass_mode") == {
         "NONE": wire.MASS_NONE,
         "UNIFORM": wire.MASS_UNIFORM,
         "PER_VERTEX": wire.MASS_PER_VERTEX,
     }
-    assert consts("units") == {"RESPONSE": wire.UNITS_RESPONSE, "PHYSICAL": wire.UNITS_PHYSICAL}
-    assert consts("self_contact") == {
-        "SIMULATOR": wire.SELF_CONTACT_SIMULATOR,
-        "DAEMON": wire.SELF_CONTACT_DAEMON,
-    }
-    assert consts("uv_mode") == {"PER_VERTEX": wire.UV_PER_VERTEX, "PER_CORNER": wire.UV_PER_CORNER}
+    assert rust_module("uv_mode") == {"PER_VERTEX": wire.UV_PER_VERTEX, "PER_CORNER": wire.UV_PER_CORNER}
 
 
 def test_layouts() -> None:

@@ -11,11 +11,14 @@ Start the daemon (``untangle serve --session demo``), then::
         r.status                           # "ok", or the name of the error
         r.report                           # units, path counts, intersecting_pairs, timings_ms
 
+``uc.read_obj(path)`` reads an OBJ file into the arrays ``set_mesh`` and ``step`` take.
+
 The wire protocol is ``proto/PROTOCOL.md`` of the untangle repository; :mod:`untangle_client.wire`
 holds its types.
 """
 
 from . import wire
+from .obj import ObjError, ObjMesh, parse_obj, read_obj
 from .client import (
     Client,
     MeshRejectedError,
@@ -29,9 +32,13 @@ __all__ = [
     "Client",
     "MeshRejectedError",
     "NoDaemonError",
+    "ObjError",
+    "ObjMesh",
     "ProtocolError",
     "StepResult",
     "UntangleError",
+    "parse_obj",
+    "read_obj",
     "wire",
 ]
 __version__ = "0.1.0"
