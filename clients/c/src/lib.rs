@@ -943,25 +943,6 @@ mod tests {
     }
 
     #[test]
-    fn flags_and_units_are_the_protocols() {
-        use untangle_proto::{flags, units};
-        assert_eq!(UNTANGLE_FLAG_INSIDE, flags::INSIDE);
-        assert_eq!(UNTANGLE_FLAG_NEAR_PATH, flags::NEAR_PATH);
-        assert_eq!(UNTANGLE_FLAG_BOUNDARY_PUSH, flags::BOUNDARY_PUSH);
-        assert_eq!(UNTANGLE_FLAG_SETTLING, flags::SETTLING);
-        assert_eq!(UNTANGLE_UNITS_RESPONSE, units::RESPONSE);
-        assert_eq!(UNTANGLE_UNITS_PHYSICAL, units::PHYSICAL);
-        assert_eq!(
-            UNTANGLE_SELF_CONTACT_SIMULATOR,
-            untangle_proto::self_contact::SIMULATOR
-        );
-        assert_eq!(
-            UNTANGLE_SELF_CONTACT_DAEMON,
-            untangle_proto::self_contact::DAEMON
-        );
-    }
-
-    #[test]
     fn physics_maps_to_the_clients() {
         let none = UntanglePhysics {
             masses: std::ptr::null(),

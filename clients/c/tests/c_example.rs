@@ -1,4 +1,4 @@
-//! Builds `examples/drape.c` with the system C compiler against the static library, and
+//! Builds `examples/drape.c` and `examples/from_obj.c` with the system C compiler against the static library, and
 //! `tests/header_check.cpp` with the C++ compiler against the shared library, then runs them
 //! against a real `untangle serve` process.
 //!
@@ -47,6 +47,111 @@ fn the_c_example_drapes_tangled_sheets_against_a_real_daemon() {
         .expect("pairs on the first frame line");
     assert!(first_pairs > 0, "{stdout}");
     let _ = std::fs::remove_file(&exe);
+}
+
+/// Two 3 x 3 vertex sheets as OBJ text with quads and `v/vt/vn` corners: A flat at z = 0, B
+/// upright through A's middle (they intersect).
+fn crossing_sheets_obj() -> String {
+    let mut obj = String::from("# two crossing sheets\nvn 0 0 1\n");
+    for s in 0..2 {
+        for j in 0..3 {
+            for i in 0..3 {
+                let (u, w) = (i as f32 / 2.0, j as f32 / 2.0);
+                let p = if s == 0 {
+                    [u, w, 0.0]
+                } else {
+                    [0.2 + 0.6 * u, 0.513, -0.43 + 0.96 * w]
+                };
+                obj += &format!(
+                    "v {} {} {}\nvt {} {}\n",
+                    p[0],
+                    p[1],
+                    p[2],
+                    u + 2.0 * s as f32,
+                    w
+                );
+            }
+        }
+    }
+    for s in 0..2 {
+        for j in 0..2 {
+            for i in 0..2 {
+                let a = 1 + 9 * s + 3 * j + i;
+                let q = [a, a + 1, a + 4, a + 3];
+                obj += "f";
+                for c in q {
+                    obj += &format!(" {c}/{c}/1");
+                }
+                obj += "\n";
+            }
+        }
+    }
+    obj
+}
+
+#[test]
+fn the_obj_example_reads_a_file_and_runs_against_a_real_daemon() {
+    let exe = build_c_program("examples/from_obj.c", "from-obj");
+    let dir = std::env::temp_dir();
+    let obj = dir.join(format!("untangle-from-obj-{}.obj", std::process::id()));
+    std::fs::write(&obj, crossing_sheets_obj()).unwrap();
+
+    // A face without uvs: the line is named, exit 1, before any connection.
+    let bad = dir.join(format!("untangle-from-obj-bad-{}.obj", std::process::id()));
+    std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let out = Command::new(&exe).arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!("{}:4: cannot read", bad.display())),
+        "{err}"
+    );
+
+    // No daemon: a clear error, exit 1.
+    let out = Command::new(&exe)
+        .args([obj.as_os_str(), session("none").as_ref(), "5".as_ref()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no daemon serves session"), "{err}");
+
+    let s = session("from-obj");
+    let _daemon = Daemon::start(&s);
+    let out = Command::new(&exe)
+        .args([obj.as_os_str(), s.as_ref(), "41".as_ref()])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "from_obj failed: {}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // 18 vertices and 8 quads, each split into 2 triangles.
+    assert!(
+        stdout.contains(": 18 vertices, 16 triangles, 18 uvs"),
+        "{stdout}"
+    );
+    let frames: Vec<&str> = stdout.lines().filter(|l| l.starts_with("frame ")).collect();
+    assert_eq!(frames.len(), 3, "frames 0, 20 and 40: {stdout}");
+    assert!(
+        frames
+            .iter()
+            .all(|l| l.contains("status ok") && l.contains("units physical")),
+        "{stdout}"
+    );
+    let first_pairs: u32 = frames[0]
+        .split_whitespace()
+        .skip_while(|w| *w != "pairs")
+        .nth(1)
+        .and_then(|w| w.parse().ok())
+        .expect("pairs on the first frame line");
+    assert!(first_pairs > 0, "the sheets cross: {stdout}");
+    assert!(stdout.contains("summary first_pairs"), "{stdout}");
+    for f in [&exe, &obj, &bad] {
+        let _ = std::fs::remove_file(f);
+    }
 }
 
 #[test]
