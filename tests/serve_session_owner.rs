@@ -113,3 +113,148 @@ fn a_session_a_client_holds_is_served() {
     let mut d = common::ipc::Daemon::start(&s, None);
     assert!(d.stop().expect("the daemon stops").success());
 }
+
+/// A program that sets a session up itself, with the protocol's exact limits, and acknowledges
+/// every mesh it reads, on a node named `node_name`. Returns how many answers it sent.
+fn forger(
+    session: &str,
+    node_name: &str,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> std::thread::JoinHandle<usize> {
+    use untangle_proto::{event, CorrectionsHeader, Status, MESH_ACK_FRAME};
+    let names = ServiceNames::new(session).unwrap();
+    let node_name = NodeName::new(node_name).unwrap();
+    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
+    let handle = std::thread::spawn(move || {
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .unwrap();
+        let mesh = services::mesh(node.service_builder(&name(&names.mesh)))
+            .create()
+            .unwrap();
+        let _state = services::state(node.service_builder(&name(&names.state)))
+            .create()
+            .unwrap();
+        let corr = services::corrections(node.service_builder(&name(&names.corrections)))
+            .create()
+            .unwrap();
+        let _stats = services::stats(node.service_builder(&name(&names.stats)))
+            .create()
+            .unwrap();
+        let ev = |s: &str| {
+            services::event(node.service_builder(&name(s)))
+                .create()
+                .unwrap()
+        };
+        let mesh_ev = ev(&names.mesh);
+        let _state_ev = ev(&names.state);
+        let _control_ev = ev(&names.control);
+        let corr_ev = ev(&names.corrections);
+        let _stats_ev = ev(&names.stats);
+        let mesh_sub = mesh.subscriber_builder().create().unwrap();
+        let mesh_listen = mesh_ev.listener_builder().create().unwrap();
+        let corr_pub = corr
+            .publisher_builder()
+            .initial_max_slice_len(1)
+            .create()
+            .unwrap();
+        let corr_notify = corr_ev.notifier_builder().create().unwrap();
+        ready_tx.send(()).unwrap();
+        let mut sent = 0;
+        while !stop.load(std::sync::atomic::Ordering::SeqCst) {
+            let _ = mesh_listen.timed_wait(|_| {}, Duration::from_millis(10));
+            while let Some(m) = mesh_sub.receive().unwrap() {
+                let mut s = corr_pub.loan_slice_uninit(0).unwrap();
+                *s.user_header_mut() = CorrectionsHeader {
+                    generation: m.user_header().generation,
+                    frame: MESH_ACK_FRAME,
+                    status: Status::Ok.code(),
+                    ..CorrectionsHeader::default()
+                };
+                s.write_from_slice(&[]).send().unwrap();
+                corr_notify
+                    .notify_with_custom_event_id(EventId::new(event::CORRECTIONS_SENT))
+                    .unwrap();
+                sent += 1;
+            }
+        }
+        sent
+    });
+    ready_rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("the forger set up");
+    handle
+}
+
+/// With no daemon, a program that set the session up itself and answers is not taken for the
+/// daemon: the Rust client (and the C library over it) drops its answers, so `set_mesh` times
+/// out. The same forger on a node with the daemon's name is believed: the node's name is what
+/// the client checks.
+#[test]
+fn a_forged_answer_is_ignored_by_the_rust_client() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use untangle_client::{Client, ClientError, ClientOptions};
+    let (tris, uvs, _) = common::ipc::grid();
+    let options = ClientOptions {
+        timeout: Duration::from_millis(500),
+        expected_vertices: 16,
+    };
+    for (node_name, believed) in [
+        ("forger", false),
+        (untangle_proto::services::DAEMON_NODE_NAME, true),
+    ] {
+        let s = session("forged");
+        let stop = Arc::new(AtomicBool::new(false));
+        let f = forger(&s, node_name, stop.clone());
+        let mut client = Client::connect(&s, options.clone()).expect("the services exist");
+        let result = client.set_mesh(&tris, &uvs);
+        stop.store(true, Ordering::SeqCst);
+        let sent = f.join().unwrap();
+        assert!(sent >= 1, "the forger answered nothing");
+        if believed {
+            assert!(result.is_ok(), "{node_name}: {result:?}");
+        } else {
+            assert!(
+                matches!(result, Err(ClientError::Timeout { .. })),
+                "{node_name}: {result:?}"
+            );
+        }
+    }
+}
+
+/// Services set up with more room than the protocol's are refused at connect.
+#[test]
+fn the_rust_client_refuses_a_session_with_other_limits() {
+    use untangle_client::{Client, ClientError, ClientOptions};
+    let s = session("client-limits");
+    let names = ServiceNames::new(&s).unwrap();
+    let node = node();
+    let _mesh = services::mesh(node.service_builder(&name(&names.mesh)))
+        .create()
+        .unwrap();
+    let _state = services::state(node.service_builder(&name(&names.state)))
+        .create()
+        .unwrap();
+    let _corr = services::corrections(node.service_builder(&name(&names.corrections)))
+        .max_publishers(2)
+        .create()
+        .unwrap();
+    let _stats = services::stats(node.service_builder(&name(&names.stats)))
+        .create()
+        .unwrap();
+    let err = Client::connect(&s, ClientOptions::default())
+        .err()
+        .expect("refused");
+    assert!(
+        matches!(&err, ClientError::ForeignSession { service, .. } if *service == names.corrections),
+        "{err}"
+    );
+    assert!(
+        err.to_string()
+            .contains("max_publishers 2, the protocol's 1"),
+        "{err}"
+    );
+}

@@ -55,7 +55,10 @@ pub fn serve(
     shutdown: &Shutdown,
 ) -> Result<Counters, ServeError> {
     let names = ServiceNames::new(session)?;
+    let node_name =
+        NodeName::new(untangle_proto::services::DAEMON_NODE_NAME).map_err(ipc_err("node name"))?;
     let node = NodeBuilder::new()
+        .name(&node_name)
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<ipc::Service>()
         .map_err(ipc_err("create node"))?;

@@ -30,14 +30,25 @@
 //! ```
 //! [`Client::step_with`] lets the simulator write its positions straight into the loaned shared
 //! memory instead of copying them from a slice.
+//!
+//! # Whose answers
+//! The client takes answers only from the session's daemon: at connect every service must have
+//! exactly the protocol's limits (the corrections service admits one publisher), and an answer
+//! counts only when its publisher is on a node named
+//! [`untangle_proto::services::DAEMON_NODE_NAME`]. Anything else is dropped unread.
 
+use iceoryx2::identifiers::UniquePublisherId;
+use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2::service::port_factory::PortFactory;
 use std::time::{Duration, Instant};
+use untangle_proto::services::{PubSubLimits, DAEMON_NODE_NAME};
 use untangle_proto::{
     event, mass_mode, self_contact, services, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames,
     StateHeader, Stats, Status, VertexCorrection, MESH_ACK_FRAME,
@@ -55,6 +66,13 @@ pub enum ClientError {
     /// No daemon has created the session's services.
     #[error("no daemon serves session `{session}` (start `untangle serve --session {session}`): {detail}")]
     NoDaemon { session: String, detail: String },
+    /// The session's services were set up by another program than an untangle daemon.
+    #[error("session `{session}` is not an untangle daemon's: service {service} {detail} (stop the program that holds it, or pick another session)")]
+    ForeignSession {
+        session: String,
+        service: String,
+        detail: String,
+    },
     /// No answer arrived in time.
     #[error("no answer from the daemon of session `{session}` within {timeout:?} for {what} (is the daemon running? restart it and send the mesh again)")]
     Timeout {
@@ -221,6 +239,9 @@ pub struct Client {
     stats_sub: Subscriber<ipc::Service, Stats, ()>,
     stats_listen: Listener<ipc::Service>,
     control_notify: Notifier<ipc::Service>,
+    corr_svc: PubSubFactory<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    /// The corrections publisher last found to be the daemon's.
+    daemon: Option<UniquePublisherId>,
     mesh: Option<MeshInfo>,
     next_generation: u64,
     /// `StateHeader::dt` of the frames published from now on.
@@ -262,6 +283,32 @@ impl Client {
         let stats_svc = services::stats(node.service_builder(&sname(&names.stats)?))
             .open()
             .map_err(|e| no_daemon(format!("stats: {e:?}")))?;
+        for (name, limits) in [
+            (
+                &names.mesh,
+                PubSubLimits::MESH.mismatch(mesh_svc.static_config()),
+            ),
+            (
+                &names.state,
+                PubSubLimits::STATE.mismatch(state_svc.static_config()),
+            ),
+            (
+                &names.corrections,
+                PubSubLimits::CORRECTIONS.mismatch(corr_svc.static_config()),
+            ),
+            (
+                &names.stats,
+                PubSubLimits::STATS.mismatch(stats_svc.static_config()),
+            ),
+        ] {
+            if let Some(detail) = limits {
+                return Err(ClientError::ForeignSession {
+                    session: session.to_string(),
+                    service: name.clone(),
+                    detail: format!("has other limits than the protocol's ({detail})"),
+                });
+            }
+        }
 
         let hint = options.expected_vertices.max(1);
         let mesh_pub = mesh_svc
@@ -324,6 +371,8 @@ impl Client {
             stats_sub,
             stats_listen,
             control_notify,
+            corr_svc,
+            daemon: None,
             mesh: None,
             next_generation,
             frame_dt: 0.0,
@@ -587,6 +636,9 @@ impl Client {
                 .receive()
                 .map_err(ipc("receive corrections"))?
             {
+                if !self.from_daemon(sample.header().publisher_id()) {
+                    continue;
+                }
                 let h = sample.user_header();
                 let matches = h.generation == generation
                     && (h.frame == frame
@@ -612,6 +664,44 @@ impl Client {
                 .timed_wait(|_| {}, deadline - now)
                 .map_err(ipc("wait for corrections"))?;
         }
+    }
+
+    /// Whether `publisher` is the daemon's: a publisher of the corrections service on a live node
+    /// named [`DAEMON_NODE_NAME`] (looked up once per publisher; a restarted daemon is found
+    /// again).
+    fn from_daemon(&mut self, publisher: UniquePublisherId) -> bool {
+        if self.daemon == Some(publisher) {
+            return true;
+        }
+        let mut node = None;
+        self.corr_svc.dynamic_config().list_publishers(|d| {
+            if d.publisher_id == publisher {
+                node = Some(d.node_id);
+                CallbackProgression::Stop
+            } else {
+                CallbackProgression::Continue
+            }
+        });
+        let Some(node) = node else {
+            return false;
+        };
+        let mut named = false;
+        let _ = self.corr_svc.nodes(|state| {
+            if let NodeState::Alive(view) = state {
+                if *view.id() == node {
+                    named = view
+                        .details()
+                        .as_ref()
+                        .is_some_and(|d| d.name().as_str() == DAEMON_NODE_NAME);
+                    return CallbackProgression::Stop;
+                }
+            }
+            CallbackProgression::Continue
+        });
+        if named {
+            self.daemon = Some(publisher);
+        }
+        named
     }
 
     /// Asks the daemon for its counters and waits for them.
