@@ -636,7 +636,7 @@ impl Client {
                 .receive()
                 .map_err(ipc("receive corrections"))?
             {
-                if !self.from_daemon(sample.header().publisher_id()) {
+                if !self.is_daemons(sample.header().publisher_id()) {
                     continue;
                 }
                 let h = sample.user_header();
@@ -669,7 +669,7 @@ impl Client {
     /// Whether `publisher` is the daemon's: a publisher of the corrections service on a live node
     /// named [`DAEMON_NODE_NAME`] (looked up once per publisher; a restarted daemon is found
     /// again).
-    fn from_daemon(&mut self, publisher: UniquePublisherId) -> bool {
+    fn is_daemons(&mut self, publisher: UniquePublisherId) -> bool {
         if self.daemon == Some(publisher) {
             return true;
         }
