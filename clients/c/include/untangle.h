@@ -36,6 +36,10 @@
 // No answer is held (no successful step yet).
 #define UNTANGLE_ERR_NO_ANSWER 8
 
+// The session's services were set up by another program than an untangle daemon (the
+// message names the service and what differs): stop that program or pick another session.
+#define UNTANGLE_ERR_FOREIGN_SESSION 9
+
 // A bug in the library: it panicked (the message says where). The client should be freed.
 #define UNTANGLE_ERR_PANIC 99
 

@@ -49,6 +49,9 @@ pub const UNTANGLE_ERR_FRAME_REJECTED: i32 = 6;
 pub const UNTANGLE_ERR_IPC: i32 = 7;
 /// No answer is held (no successful step yet).
 pub const UNTANGLE_ERR_NO_ANSWER: i32 = 8;
+/// The session's services were set up by another program than an untangle daemon (the
+/// message names the service and what differs): stop that program or pick another session.
+pub const UNTANGLE_ERR_FOREIGN_SESSION: i32 = 9;
 /// A bug in the library: it panicked (the message says where). The client should be freed.
 pub const UNTANGLE_ERR_PANIC: i32 = 99;
 
@@ -235,6 +238,7 @@ impl From<ClientError> for FfiError {
         let code = match &e {
             ClientError::BadSession(_) | ClientError::BadInput(_) => UNTANGLE_ERR_BAD_ARGUMENT,
             ClientError::NoDaemon { .. } => UNTANGLE_ERR_NO_DAEMON,
+            ClientError::ForeignSession { .. } => UNTANGLE_ERR_FOREIGN_SESSION,
             ClientError::Timeout { .. } => UNTANGLE_ERR_TIMEOUT,
             ClientError::MeshRejected { .. } => UNTANGLE_ERR_MESH_REJECTED,
             ClientError::NoMesh => UNTANGLE_ERR_NO_MESH,
