@@ -21,264 +21,309 @@ struct Corner {
 
 /// Parses OBJ text into a mesh and the lines its elements came from. The mesh is not validated
 /// beyond what parsing needs (index ranges); see [`super::read_obj`].
-pub(crate) fn parse_obj<R: BufRead>(
-    mut reader: R,
-    file: &str,
-) -> Result<(Mesh, SourceMap), ReadError> {
-    let syntax = |line: usize, message: String| ReadError::Syntax {
-        file: file.to_string(),
-        at: Location::Lines(vec![line]),
-        message,
-    };
-    let mut mesh = Mesh::default();
-    let mut map = SourceMap {
-        lines: true,
-        ..SourceMap::default()
-    };
-    let mut face_of: Vec<u32> = Vec::new();
-    let mut faces = 0u32;
-    // Faces whose uv indices are still to be range-checked: (triangle corners, line).
-    let mut tri_vt: Vec<[u64; 3]> = Vec::new();
-    let mut tri_v: Vec<[u64; 3]> = Vec::new();
-    let mut missing_uv: Option<(usize, usize)> = None; // (triangle, line)
-
-    let mut buf: Vec<u8> = Vec::new();
-    let mut text = String::new();
-    let mut line_no = 0usize;
-    let mut corners: Vec<Corner> = Vec::new();
-    loop {
-        // Assemble one logical line (joining `\` continuations).
-        text.clear();
-        let start_line = line_no + 1;
-        let mut eof = false;
-        loop {
-            buf.clear();
-            let n = reader
-                .read_until(b'\n', &mut buf)
-                .map_err(|e| ReadError::Io {
-                    file: file.to_string(),
-                    source: e,
-                })?;
-            if n == 0 {
-                eof = true;
-                break;
-            }
-            line_no += 1;
-            while matches!(buf.last(), Some(b'\n' | b'\r')) {
-                buf.pop();
-            }
-            let s = String::from_utf8_lossy(&buf);
-            if let Some(head) = s.strip_suffix('\\') {
-                text.push_str(head);
-                text.push(' ');
-                continue;
-            }
-            text.push_str(&s);
-            break;
-        }
-        if eof && text.is_empty() {
-            break;
-        }
-        let content = match text.find('#') {
-            Some(i) => &text[..i],
-            None => &text[..],
-        };
-        let mut tok = content.split_ascii_whitespace();
+pub(crate) fn parse_obj<R: BufRead>(reader: R, file: &str) -> Result<(Mesh, SourceMap), ReadError> {
+    let mut lines = LogicalLines::new(reader);
+    let mut b = Builder::new(file);
+    while let Some(line) = lines.next_line(file)? {
+        let mut tok = lines.content().split_ascii_whitespace();
         let Some(keyword) = tok.next() else {
-            if eof {
-                break;
-            }
             continue;
         };
         match keyword {
-            "v" => {
-                let mut p = [0.0; 3];
-                for (k, slot) in p.iter_mut().enumerate() {
-                    let t = tok.next().ok_or_else(|| {
-                        syntax(
-                            start_line,
-                            format!("`v` needs 3 coordinates (x y z), found {k}"),
-                        )
-                    })?;
-                    *slot = parse_number(t).ok_or_else(|| {
-                        syntax(
-                            start_line,
-                            format!("vertex coordinate `{t}` is not a number"),
-                        )
-                    })?;
-                }
-                // An optional w, or vertex colours, may follow; they must still be numbers.
-                for t in tok {
-                    parse_number(t).ok_or_else(|| {
-                        syntax(start_line, format!("vertex value `{t}` is not a number"))
-                    })?;
-                }
-                if mesh.positions.len() >= u32::MAX as usize {
-                    return Err(ReadError::Mesh {
-                        file: file.to_string(),
-                        at: Location::Lines(vec![start_line]),
-                        source: MeshError::TooLarge {
-                            what: "vertices",
-                            count: mesh.positions.len() + 1,
-                            limit: u32::MAX as usize - 1,
-                        },
-                    });
-                }
-                mesh.positions.push(p);
-                map.vertex.push(start_line as u32);
-            }
-            "vt" => {
-                let mut uv = [0.0; 2];
-                let mut n = 0;
-                for t in tok {
-                    let x = parse_number(t).ok_or_else(|| {
-                        syntax(
-                            start_line,
-                            format!("texture coordinate `{t}` is not a number"),
-                        )
-                    })?;
-                    if n < 2 {
-                        uv[n] = x;
-                    }
-                    n += 1;
-                }
-                if n == 0 {
-                    return Err(syntax(
-                        start_line,
-                        "`vt` needs texture coordinates (u v)".to_string(),
-                    ));
-                }
-                if mesh.uvs.len() >= u32::MAX as usize {
-                    return Err(ReadError::Mesh {
-                        file: file.to_string(),
-                        at: Location::Lines(vec![start_line]),
-                        source: MeshError::TooLarge {
-                            what: "uvs",
-                            count: mesh.uvs.len() + 1,
-                            limit: u32::MAX as usize - 1,
-                        },
-                    });
-                }
-                mesh.uvs.push(uv);
-                map.uv.push(start_line as u32);
-            }
-            "f" => {
-                corners.clear();
-                for t in tok {
-                    corners.push(parse_corner(
-                        t,
-                        mesh.positions.len(),
-                        mesh.uvs.len(),
-                        start_line,
-                        &syntax,
-                    )?);
-                }
-                if corners.len() < 3 {
-                    return Err(syntax(
-                        start_line,
-                        format!(
-                            "face has {} corner{}; a face needs at least 3",
-                            corners.len(),
-                            if corners.len() == 1 { "" } else { "s" }
-                        ),
-                    ));
-                }
-                for k in 1..corners.len() - 1 {
-                    let c = [&corners[0], &corners[k], &corners[k + 1]];
-                    let t = tri_v.len();
-                    tri_v.push([c[0].v, c[1].v, c[2].v]);
-                    match (c[0].vt, c[1].vt, c[2].vt) {
-                        (Some(a), Some(b), Some(c)) => tri_vt.push([a, b, c]),
-                        _ => {
-                            missing_uv.get_or_insert((t, start_line));
-                            tri_vt.push([0; 3]);
-                        }
-                    }
-                    if tri_v.len() > u32::MAX as usize {
-                        return Err(ReadError::Mesh {
-                            file: file.to_string(),
-                            at: Location::Lines(vec![start_line]),
-                            source: MeshError::TooLarge {
-                                what: "triangles",
-                                count: tri_v.len(),
-                                limit: u32::MAX as usize,
-                            },
-                        });
-                    }
-                    map.triangle.push(start_line as u32);
-                    face_of.push(faces);
-                }
-                faces = faces.saturating_add(1);
-            }
+            "v" => b.vertex(tok, line)?,
+            "vt" => b.uv(tok, line)?,
+            "f" => b.face(tok, line)?,
             "vn" | "vp" => {
                 for t in tok {
                     parse_number(t).ok_or_else(|| {
-                        syntax(
-                            start_line,
-                            format!("`{keyword}` value `{t}` is not a number"),
-                        )
+                        b.syntax(line, format!("`{keyword}` value `{t}` is not a number"))
                     })?;
                 }
             }
             // Grouping, materials, smoothing, lines, points, free-form geometry: not cloth.
             _ => {}
         }
-        if eof {
-            break;
+    }
+    b.finish()
+}
+
+/// The logical lines of OBJ text: physical lines joined where one ends in `\`.
+struct LogicalLines<R> {
+    reader: R,
+    buf: Vec<u8>,
+    text: String,
+    /// Physical lines read so far.
+    line_no: usize,
+    eof: bool,
+}
+
+impl<R: BufRead> LogicalLines<R> {
+    fn new(reader: R) -> Self {
+        LogicalLines {
+            reader,
+            buf: Vec::new(),
+            text: String::new(),
+            line_no: 0,
+            eof: false,
         }
     }
 
-    map.face = Some(face_of);
-    // Range checks against the final counts (positive indices may refer ahead).
-    let nv = mesh.positions.len();
-    let nuv = mesh.uvs.len();
-    mesh.triangles.reserve_exact(tri_v.len());
-    for (t, tri) in tri_v.iter().enumerate() {
-        let mut out = [0u32; 3];
-        for (k, &v) in tri.iter().enumerate() {
-            if v >= nv as u64 {
-                return Err(syntax(
-                    map.triangle[t] as usize,
-                    format!(
-                        "face refers to vertex {} but only {nv} vertices are defined",
-                        v + 1
-                    ),
-                ));
-            }
-            out[k] = v as u32;
+    /// Reads the next logical line; returns its first physical line's number (1-based), or
+    /// `None` at the end of the text.
+    fn next_line(&mut self, file: &str) -> Result<Option<usize>, ReadError> {
+        if self.eof {
+            return Ok(None);
         }
-        mesh.triangles.push(out);
+        self.text.clear();
+        let start_line = self.line_no + 1;
+        loop {
+            self.buf.clear();
+            let n = self
+                .reader
+                .read_until(b'\n', &mut self.buf)
+                .map_err(|e| ReadError::Io {
+                    file: file.to_string(),
+                    source: e,
+                })?;
+            if n == 0 {
+                self.eof = true;
+                break;
+            }
+            self.line_no += 1;
+            while matches!(self.buf.last(), Some(b'\n' | b'\r')) {
+                self.buf.pop();
+            }
+            let s = String::from_utf8_lossy(&self.buf);
+            if let Some(head) = s.strip_suffix('\\') {
+                self.text.push_str(head);
+                self.text.push(' ');
+                continue;
+            }
+            self.text.push_str(&s);
+            break;
+        }
+        if self.eof && self.text.is_empty() {
+            return Ok(None);
+        }
+        Ok(Some(start_line))
     }
-    if let Some((triangle, line)) = missing_uv {
-        let source = MeshError::MissingUvs { triangle };
-        return Err(ReadError::MeshInFile {
-            file: file.to_string(),
+
+    /// The current logical line without its comment.
+    fn content(&self) -> &str {
+        match self.text.find('#') {
+            Some(i) => &self.text[..i],
+            None => &self.text[..],
+        }
+    }
+}
+
+/// The mesh as the statements build it, with face indices still to be range-checked.
+struct Builder<'f> {
+    file: &'f str,
+    mesh: Mesh,
+    map: SourceMap,
+    face_of: Vec<u32>,
+    faces: u32,
+    /// Each triangle's vertex and uv indices (0-based, not yet range-checked).
+    tri_v: Vec<[u64; 3]>,
+    tri_vt: Vec<[u64; 3]>,
+    /// The first triangle without uvs, and its line.
+    missing_uv: Option<(usize, usize)>,
+    corners: Vec<Corner>,
+}
+
+impl<'f> Builder<'f> {
+    fn new(file: &'f str) -> Self {
+        Builder {
+            file,
+            mesh: Mesh::default(),
+            map: SourceMap {
+                lines: true,
+                ..SourceMap::default()
+            },
+            face_of: Vec::new(),
+            faces: 0,
+            tri_v: Vec::new(),
+            tri_vt: Vec::new(),
+            missing_uv: None,
+            corners: Vec::new(),
+        }
+    }
+
+    fn syntax(&self, line: usize, message: String) -> ReadError {
+        syntax_error(self.file, line, message)
+    }
+
+    /// More `what` than `u32` indices reach, at `line`.
+    fn too_large(&self, line: usize, what: &'static str, count: usize, limit: usize) -> ReadError {
+        ReadError::Mesh {
+            file: self.file.to_string(),
             at: Location::Lines(vec![line]),
-            message: map
-                .in_file_terms(&source)
-                .unwrap_or_else(|| source.to_string())
-                .into(),
-            source: Box::new(source),
-        });
-    }
-    mesh.tri_uvs.reserve_exact(tri_vt.len());
-    for (t, tri) in tri_vt.iter().enumerate() {
-        let mut out = [0u32; 3];
-        for (k, &u) in tri.iter().enumerate() {
-            if u >= nuv as u64 {
-                return Err(syntax(
-                    map.triangle[t] as usize,
-                    format!(
-                        "face refers to texture coordinate {} but only {nuv} are defined (`vt` lines)",
-                        u + 1
-                    ),
-                ));
-            }
-            out[k] = u as u32;
+            source: MeshError::TooLarge { what, count, limit },
         }
-        mesh.tri_uvs.push(out);
     }
-    Ok((mesh, map))
+
+    /// `v x y z [w | r g b]`.
+    fn vertex<'t>(
+        &mut self,
+        mut tok: impl Iterator<Item = &'t str>,
+        line: usize,
+    ) -> Result<(), ReadError> {
+        let mut p = [0.0; 3];
+        for (k, slot) in p.iter_mut().enumerate() {
+            let t = tok.next().ok_or_else(|| {
+                self.syntax(line, format!("`v` needs 3 coordinates (x y z), found {k}"))
+            })?;
+            *slot = parse_number(t).ok_or_else(|| {
+                self.syntax(line, format!("vertex coordinate `{t}` is not a number"))
+            })?;
+        }
+        // An optional w, or vertex colours, may follow; they must still be numbers.
+        for t in tok {
+            parse_number(t)
+                .ok_or_else(|| self.syntax(line, format!("vertex value `{t}` is not a number")))?;
+        }
+        let n = self.mesh.positions.len();
+        if n >= u32::MAX as usize {
+            return Err(self.too_large(line, "vertices", n + 1, u32::MAX as usize - 1));
+        }
+        self.mesh.positions.push(p);
+        self.map.vertex.push(line as u32);
+        Ok(())
+    }
+
+    /// `vt u [v [w]]`.
+    fn uv<'t>(&mut self, tok: impl Iterator<Item = &'t str>, line: usize) -> Result<(), ReadError> {
+        let mut uv = [0.0; 2];
+        let mut n = 0;
+        for t in tok {
+            let x = parse_number(t).ok_or_else(|| {
+                self.syntax(line, format!("texture coordinate `{t}` is not a number"))
+            })?;
+            if n < 2 {
+                uv[n] = x;
+            }
+            n += 1;
+        }
+        if n == 0 {
+            return Err(self.syntax(line, "`vt` needs texture coordinates (u v)".to_string()));
+        }
+        let count = self.mesh.uvs.len();
+        if count >= u32::MAX as usize {
+            return Err(self.too_large(line, "uvs", count + 1, u32::MAX as usize - 1));
+        }
+        self.mesh.uvs.push(uv);
+        self.map.uv.push(line as u32);
+        Ok(())
+    }
+
+    /// `f c1 c2 c3 ...`, split into a fan from its first corner.
+    fn face<'t>(
+        &mut self,
+        tok: impl Iterator<Item = &'t str>,
+        line: usize,
+    ) -> Result<(), ReadError> {
+        let syntax = |l: usize, m: String| syntax_error(self.file, l, m);
+        let (nv, nuv) = (self.mesh.positions.len(), self.mesh.uvs.len());
+        let mut corners = std::mem::take(&mut self.corners);
+        corners.clear();
+        for t in tok {
+            corners.push(parse_corner(t, nv, nuv, line, &syntax)?);
+        }
+        if corners.len() < 3 {
+            return Err(self.syntax(
+                line,
+                format!(
+                    "face has {} corner{}; a face needs at least 3",
+                    corners.len(),
+                    if corners.len() == 1 { "" } else { "s" }
+                ),
+            ));
+        }
+        for k in 1..corners.len() - 1 {
+            let c = [&corners[0], &corners[k], &corners[k + 1]];
+            let t = self.tri_v.len();
+            self.tri_v.push([c[0].v, c[1].v, c[2].v]);
+            match (c[0].vt, c[1].vt, c[2].vt) {
+                (Some(a), Some(b), Some(c)) => self.tri_vt.push([a, b, c]),
+                _ => {
+                    self.missing_uv.get_or_insert((t, line));
+                    self.tri_vt.push([0; 3]);
+                }
+            }
+            if self.tri_v.len() > u32::MAX as usize {
+                let n = self.tri_v.len();
+                return Err(self.too_large(line, "triangles", n, u32::MAX as usize));
+            }
+            self.map.triangle.push(line as u32);
+            self.face_of.push(self.faces);
+        }
+        self.faces = self.faces.saturating_add(1);
+        self.corners = corners;
+        Ok(())
+    }
+
+    /// Range-checks the faces' indices against the final counts (positive indices may refer
+    /// ahead) and gives the mesh.
+    fn finish(mut self) -> Result<(Mesh, SourceMap), ReadError> {
+        self.map.face = Some(std::mem::take(&mut self.face_of));
+        let nv = self.mesh.positions.len();
+        let nuv = self.mesh.uvs.len();
+        let triangles = self.checked(&self.tri_v, nv, |v| {
+            format!(
+                "face refers to vertex {} but only {nv} vertices are defined",
+                v + 1
+            )
+        })?;
+        self.mesh.triangles = triangles;
+        if let Some((triangle, line)) = self.missing_uv {
+            let source = MeshError::MissingUvs { triangle };
+            return Err(ReadError::MeshInFile {
+                file: self.file.to_string(),
+                at: Location::Lines(vec![line]),
+                message: self
+                    .map
+                    .in_file_terms(&source)
+                    .unwrap_or_else(|| source.to_string())
+                    .into(),
+                source: Box::new(source),
+            });
+        }
+        let tri_uvs = self.checked(&self.tri_vt, nuv, |u| {
+            format!(
+                "face refers to texture coordinate {} but only {nuv} are defined (`vt` lines)",
+                u + 1
+            )
+        })?;
+        self.mesh.tri_uvs = tri_uvs;
+        Ok((self.mesh, self.map))
+    }
+
+    /// `tris` as `u32` indices, each below `count`; the first that is not is an error at its
+    /// face's line, `message` saying what it refers to.
+    fn checked(
+        &self,
+        tris: &[[u64; 3]],
+        count: usize,
+        message: impl Fn(u64) -> String,
+    ) -> Result<Vec<[u32; 3]>, ReadError> {
+        let mut out = Vec::with_capacity(tris.len());
+        for (t, tri) in tris.iter().enumerate() {
+            if let Some(&i) = tri.iter().find(|&&i| i >= count as u64) {
+                return Err(self.syntax(self.map.triangle[t] as usize, message(i)));
+            }
+            out.push(tri.map(|i| i as u32));
+        }
+        Ok(out)
+    }
+}
+
+fn syntax_error(file: &str, line: usize, message: String) -> ReadError {
+    ReadError::Syntax {
+        file: file.to_string(),
+        at: Location::Lines(vec![line]),
+        message,
+    }
 }
 
 /// A decimal number as OBJ writes them. Rust's parser also takes `nan`, `inf` and `infinity`;

@@ -25,27 +25,7 @@ pub fn rewrite_obj<R: BufRead, W: Write>(
     let mut buf = Vec::new();
     let mut line = Vec::new();
     loop {
-        // One logical line, `\` continuations joined.
-        line.clear();
-        let mut eof = false;
-        loop {
-            buf.clear();
-            if input.read_until(b'\n', &mut buf)? == 0 {
-                eof = true;
-                break;
-            }
-            while matches!(buf.last(), Some(b'\n' | b'\r')) {
-                buf.pop();
-            }
-            if buf.last() == Some(&b'\\') {
-                buf.pop();
-                line.extend_from_slice(&buf);
-                line.push(b' ');
-                continue;
-            }
-            line.extend_from_slice(&buf);
-            break;
-        }
+        let eof = next_logical_line(&mut input, &mut buf, &mut line)?;
         if eof && line.is_empty() {
             break;
         }
@@ -93,6 +73,33 @@ pub fn rewrite_obj<R: BufRead, W: Write>(
         return Err(mismatch(positions.len(), next));
     }
     out.flush()
+}
+
+/// Reads one logical line into `line` (`\` continuations joined, the line break dropped);
+/// returns whether the input ended.
+fn next_logical_line<R: BufRead>(
+    input: &mut R,
+    buf: &mut Vec<u8>,
+    line: &mut Vec<u8>,
+) -> std::io::Result<bool> {
+    line.clear();
+    loop {
+        buf.clear();
+        if input.read_until(b'\n', buf)? == 0 {
+            return Ok(true);
+        }
+        while matches!(buf.last(), Some(b'\n' | b'\r')) {
+            buf.pop();
+        }
+        if buf.last() == Some(&b'\\') {
+            buf.pop();
+            line.extend_from_slice(buf);
+            line.push(b' ');
+            continue;
+        }
+        line.extend_from_slice(buf);
+        return Ok(false);
+    }
 }
 
 /// Ends a rewritten line, keeping its comment.

@@ -97,39 +97,84 @@ struct Element {
     line: usize,
 }
 
+/// Builds the errors of one file.
+#[derive(Clone, Copy)]
+struct Errors<'a> {
+    file: &'a str,
+}
+
+impl Errors<'_> {
+    fn at(self, at: Location, message: String) -> ReadError {
+        ReadError::Syntax {
+            file: self.file.to_string(),
+            at,
+            message,
+        }
+    }
+
+    fn line(self, line: usize, message: String) -> ReadError {
+        self.at(Location::Lines(vec![line]), message)
+    }
+}
+
+/// What the header declares, and where the body starts.
+struct Header {
+    format: Format,
+    elements: Vec<Element>,
+    /// Byte offset of the first byte after `end_header`'s line.
+    body_start: usize,
+    /// Lines of the header, `end_header`'s included.
+    lines: usize,
+}
+
+/// The elements read from the body, before the faces become triangles.
+#[derive(Default)]
+struct BodyData {
+    /// Positions, and the per-vertex uvs if the vertex element has them.
+    mesh: Mesh,
+    map: SourceMap,
+    have_vertices: bool,
+    vertex_uv_ok: bool,
+    corner_uvs: bool,
+    /// Each face's vertex indices and, with a `texcoord` list, its corner uvs.
+    faces: Vec<(Vec<u64>, Option<Vec<f64>>)>,
+    /// Each face's line (ASCII) or index (binary).
+    face_locs: Vec<u32>,
+}
+
 /// Parses a PLY file (its whole bytes) into a mesh and where its elements came from. The mesh is
 /// not validated beyond index ranges; see [`super::read_ply`].
 pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), ReadError> {
-    let err = |at: Location, message: String| ReadError::Syntax {
-        file: file.to_string(),
-        at,
-        message,
-    };
-    let line_err = |line: usize, message: String| err(Location::Lines(vec![line]), message);
+    let errors = Errors { file };
+    let header = parse_header(data, errors)?;
+    check_counts(&header, data.len(), errors)?;
+    let body = read_body(data, &header, errors)?;
+    assemble(body, &header, errors)
+}
 
-    // ---- header ----
+/// The header line starting at `pos` (without its line break), moving `pos` past it.
+fn next_header_line(data: &[u8], pos: &mut usize) -> Option<String> {
+    if *pos >= data.len() {
+        return None;
+    }
+    let end = data[*pos..]
+        .iter()
+        .position(|&b| b == b'\n')
+        .map_or(data.len(), |i| *pos + i);
+    let mut l = &data[*pos..end];
+    if l.last() == Some(&b'\r') {
+        l = &l[..l.len() - 1];
+    }
+    *pos = (end + 1).min(data.len());
+    Some(String::from_utf8_lossy(l).into_owned())
+}
+
+fn parse_header(data: &[u8], e: Errors<'_>) -> Result<Header, ReadError> {
     let mut pos = 0usize;
-    let mut line_no = 0usize;
-    let mut next_line = |pos: &mut usize| -> Option<String> {
-        if *pos >= data.len() {
-            return None;
-        }
-        let end = data[*pos..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(data.len(), |i| *pos + i);
-        let mut l = &data[*pos..end];
-        if l.last() == Some(&b'\r') {
-            l = &l[..l.len() - 1];
-        }
-        *pos = (end + 1).min(data.len());
-        line_no += 1;
-        Some(String::from_utf8_lossy(l).into_owned())
-    };
-    match next_line(&mut pos) {
+    match next_header_line(data, &mut pos) {
         Some(l) if l.trim_end() == "ply" => {}
         _ => {
-            return Err(line_err(
+            return Err(e.line(
                 1,
                 "not a PLY file: the first line must be `ply`".to_string(),
             ))
@@ -137,104 +182,126 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
     }
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
-    let mut header_lines = 1usize;
+    let mut lines = 1usize;
     loop {
-        let Some(l) = next_line(&mut pos) else {
-            return Err(err(
+        let Some(l) = next_header_line(data, &mut pos) else {
+            return Err(e.at(
                 Location::File,
                 "PLY header has no `end_header` line".to_string(),
             ));
         };
-        header_lines += 1;
-        let ln = header_lines;
-        let mut tok = l.split_ascii_whitespace();
-        match tok.next() {
-            None | Some("comment") | Some("obj_info") => {}
-            Some("format") => {
-                format = Some(match tok.next() {
-                    Some("ascii") => Format::Ascii,
-                    Some("binary_little_endian") => Format::BinaryLe,
-                    Some("binary_big_endian") => Format::BinaryBe,
-                    other => {
-                        return Err(line_err(
-                            ln,
-                            format!("unknown PLY format `{}` (expected ascii, binary_little_endian or binary_big_endian)", other.unwrap_or("")),
-                        ))
-                    }
-                });
-            }
-            Some("element") => {
-                let name = tok.next().unwrap_or("").to_string();
-                let count = tok
-                    .next()
-                    .and_then(|c| c.parse::<u64>().ok())
-                    .ok_or_else(|| {
-                        line_err(
-                            ln,
-                            "`element` needs a name and a non-negative integer count".to_string(),
-                        )
-                    })?;
-                elements.push(Element {
-                    name,
-                    count,
-                    props: Vec::new(),
-                    line: ln,
-                });
-            }
-            Some("property") => {
-                let Some(el) = elements.last_mut() else {
-                    return Err(line_err(ln, "`property` before any `element`".to_string()));
-                };
-                let ty = tok.next().unwrap_or("");
-                let bad_type = |t: &str| line_err(ln, format!("unknown PLY property type `{t}`"));
-                let prop = if ty == "list" {
-                    let c = tok.next().unwrap_or("");
-                    let count = Scalar::parse(c).ok_or_else(|| bad_type(c))?;
-                    if !count.is_integer() {
-                        return Err(line_err(
-                            ln,
-                            format!("list count type `{c}` must be an integer type"),
-                        ));
-                    }
-                    let i = tok.next().unwrap_or("");
-                    let item = Scalar::parse(i).ok_or_else(|| bad_type(i))?;
-                    Property::List {
-                        name: tok.next().unwrap_or("").to_string(),
-                        count,
-                        item,
-                    }
-                } else {
-                    Property::Scalar {
-                        ty: Scalar::parse(ty).ok_or_else(|| bad_type(ty))?,
-                        name: tok.next().unwrap_or("").to_string(),
-                    }
-                };
-                el.props.push(prop);
-            }
-            Some("end_header") => break,
-            Some(other) => {
-                return Err(line_err(
-                    ln,
-                    format!("unknown PLY header keyword `{other}`"),
-                ));
-            }
+        lines += 1;
+        if parse_header_line(&l, lines, &mut format, &mut elements, e)? {
+            break;
         }
     }
     let Some(format) = format else {
-        return Err(err(
+        return Err(e.at(
             Location::File,
             "PLY header has no `format` line".to_string(),
         ));
     };
+    Ok(Header {
+        format,
+        elements,
+        body_start: pos,
+        lines,
+    })
+}
 
-    // ---- the declared elements must fit in the bytes that follow ----
-    let remaining = (data.len() - pos) as u64;
+/// Parses header line `ln` into `format` or `elements`; `true` at `end_header`.
+fn parse_header_line(
+    l: &str,
+    ln: usize,
+    format: &mut Option<Format>,
+    elements: &mut Vec<Element>,
+    e: Errors<'_>,
+) -> Result<bool, ReadError> {
+    let mut tok = l.split_ascii_whitespace();
+    match tok.next() {
+        None | Some("comment") | Some("obj_info") => {}
+        Some("format") => {
+            *format = Some(match tok.next() {
+                Some("ascii") => Format::Ascii,
+                Some("binary_little_endian") => Format::BinaryLe,
+                Some("binary_big_endian") => Format::BinaryBe,
+                other => {
+                    return Err(e.line(
+                        ln,
+                        format!("unknown PLY format `{}` (expected ascii, binary_little_endian or binary_big_endian)", other.unwrap_or("")),
+                    ))
+                }
+            });
+        }
+        Some("element") => {
+            let name = tok.next().unwrap_or("").to_string();
+            let count = tok
+                .next()
+                .and_then(|c| c.parse::<u64>().ok())
+                .ok_or_else(|| {
+                    e.line(
+                        ln,
+                        "`element` needs a name and a non-negative integer count".to_string(),
+                    )
+                })?;
+            elements.push(Element {
+                name,
+                count,
+                props: Vec::new(),
+                line: ln,
+            });
+        }
+        Some("property") => {
+            let Some(el) = elements.last_mut() else {
+                return Err(e.line(ln, "`property` before any `element`".to_string()));
+            };
+            el.props.push(parse_property(&mut tok, ln, e)?);
+        }
+        Some("end_header") => return Ok(true),
+        Some(other) => {
+            return Err(e.line(ln, format!("unknown PLY header keyword `{other}`")));
+        }
+    }
+    Ok(false)
+}
+
+/// The rest of a `property` line: `TYPE NAME` or `list COUNT ITEM NAME`.
+fn parse_property<'t>(
+    tok: &mut impl Iterator<Item = &'t str>,
+    ln: usize,
+    e: Errors<'_>,
+) -> Result<Property, ReadError> {
+    let ty = tok.next().unwrap_or("");
+    let bad_type = |t: &str| e.line(ln, format!("unknown PLY property type `{t}`"));
+    if ty != "list" {
+        return Ok(Property::Scalar {
+            ty: Scalar::parse(ty).ok_or_else(|| bad_type(ty))?,
+            name: tok.next().unwrap_or("").to_string(),
+        });
+    }
+    let c = tok.next().unwrap_or("");
+    let count = Scalar::parse(c).ok_or_else(|| bad_type(c))?;
+    if !count.is_integer() {
+        return Err(e.line(ln, format!("list count type `{c}` must be an integer type")));
+    }
+    let i = tok.next().unwrap_or("");
+    let item = Scalar::parse(i).ok_or_else(|| bad_type(i))?;
+    Ok(Property::List {
+        name: tok.next().unwrap_or("").to_string(),
+        count,
+        item,
+    })
+}
+
+/// The declared elements must fit in the bytes that follow the header.
+fn check_counts(h: &Header, len: usize, e: Errors<'_>) -> Result<(), ReadError> {
+    let remaining = (len - h.body_start) as u64;
     let mut need: u64 = 0;
-    for el in &elements {
-        let min: u64 = el.props.iter().map(|p| p.min_size(format) as u64).sum();
+    for el in &h.elements {
+        let min: u64 = el.props.iter().map(|p| p.min_size(h.format) as u64).sum();
         need = need.saturating_add(el.count.saturating_mul(min.max(1)));
         if need > remaining.saturating_add(1) {
-            return Err(line_err(
+            return Err(e.line(
                 el.line,
                 format!(
                     "header declares {} `{}` elements, but the file holds only {remaining} bytes of data after the header",
@@ -243,156 +310,188 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
             ));
         }
     }
+    Ok(())
+}
 
-    // ---- the body ----
+/// Where element `i` of `el` is: its line (ASCII) or its index.
+fn element_at(body: &Body, el: &Element, i: u64) -> Location {
+    if body.format == Format::Ascii {
+        Location::Lines(vec![body.line])
+    } else {
+        Location::Elements {
+            element: el.name.clone(),
+            indices: vec![i as usize],
+        }
+    }
+}
+
+/// Reads every element of the body: the first `vertex` element's positions and uvs, the first
+/// non-empty `face` element's faces; the others are read past.
+fn read_body(data: &[u8], h: &Header, e: Errors<'_>) -> Result<BodyData, ReadError> {
     let mut body = Body {
         data,
-        pos,
-        format,
-        line: header_lines + 1,
+        pos: h.body_start,
+        format: h.format,
+        line: h.lines + 1,
     };
-    let mut mesh = Mesh::default();
-    let mut map = SourceMap {
-        lines: format == Format::Ascii,
-        ..SourceMap::default()
+    let remaining = (data.len() - h.body_start) as u64;
+    let mut out = BodyData {
+        map: SourceMap {
+            lines: h.format == Format::Ascii,
+            ..SourceMap::default()
+        },
+        ..BodyData::default()
     };
-    let mut vertex_uv_ok = false;
-    let mut have_vertices = false;
-    let mut corner_uvs = false;
-    let mut faces: Vec<(Vec<u64>, Option<Vec<f64>>)> = Vec::new();
-    let mut face_locs: Vec<u32> = Vec::new();
-    let mut values: Vec<f64> = Vec::new();
-    let mut list: Vec<f64> = Vec::new();
-
-    for el in &elements {
-        let here = |body: &Body, i: u64| -> Location {
-            if format == Format::Ascii {
-                Location::Lines(vec![body.line])
-            } else {
-                Location::Elements {
-                    element: el.name.clone(),
-                    indices: vec![i as usize],
-                }
-            }
-        };
+    let (mut values, mut list) = (Vec::new(), Vec::new());
+    for el in &h.elements {
         match el.name.as_str() {
-            "vertex" if !have_vertices => {
-                have_vertices = true;
-                let find = |n: &str| el.props.iter().position(|p| p.name() == n);
-                let xyz = [find("x"), find("y"), find("z")];
-                let [Some(ix), Some(iy), Some(iz)] = xyz else {
-                    return Err(line_err(
-                        el.line,
-                        "vertex element needs properties x, y and z".to_string(),
-                    ));
-                };
-                let uv = [
-                    ("u", "v"),
-                    ("s", "t"),
-                    ("texture_u", "texture_v"),
-                    ("texture_s", "texture_t"),
-                ]
-                .iter()
-                .find_map(|(a, b)| Some((find(a)?, find(b)?)));
-                vertex_uv_ok = uv.is_some();
-                let cap = el.count.min(remaining) as usize;
-                mesh.positions.reserve(cap);
-                if uv.is_some() {
-                    mesh.uvs.reserve(cap);
-                }
-                map.vertex.reserve(cap);
-                for i in 0..el.count {
-                    let line = body.line;
-                    body.read_element(el, &mut values, &mut list)
-                        .map_err(|m| err(here(&body, i), m))?;
-                    mesh.positions.push([values[ix], values[iy], values[iz]]);
-                    if let Some((iu, iv)) = uv {
-                        mesh.uvs.push([values[iu], values[iv]]);
-                    }
-                    map.vertex.push(if format == Format::Ascii {
-                        line as u32
-                    } else {
-                        i as u32
-                    });
-                }
-                if format == Format::Ascii {
-                    map.uv = map.vertex.clone();
-                }
-            }
-            "face" if faces.is_empty() => {
-                let find = |n: &str| el.props.iter().position(|p| p.name() == n);
-                let Some(vi) = find("vertex_indices").or_else(|| find("vertex_index")) else {
-                    return Err(line_err(
-                        el.line,
-                        "face element needs a list property vertex_indices (or vertex_index)"
-                            .to_string(),
-                    ));
-                };
-                if !matches!(el.props[vi], Property::List { .. }) {
-                    return Err(line_err(
-                        el.line,
-                        "face property vertex_indices must be a list".to_string(),
-                    ));
-                }
-                let tc = find("texcoord").filter(|&k| matches!(el.props[k], Property::List { .. }));
-                corner_uvs = tc.is_some();
-                let cap = el.count.min(remaining) as usize;
-                faces.reserve(cap);
-                for i in 0..el.count {
-                    let line = body.line;
-                    let mut idx: Vec<u64> = Vec::new();
-                    let mut tcs: Vec<f64> = Vec::new();
-                    body.read_face(el, vi, tc, &mut values, &mut idx, &mut tcs)
-                        .map_err(|m| err(here(&body, i), m))?;
-                    let loc = if format == Format::Ascii {
-                        line
-                    } else {
-                        i as usize
-                    };
-                    let at = || {
-                        if format == Format::Ascii {
-                            Location::Lines(vec![line])
-                        } else {
-                            here(&body, i)
-                        }
-                    };
-                    if idx.len() < 3 {
-                        return Err(err(
-                            at(),
-                            format!("face has {} corners; a face needs at least 3", idx.len()),
-                        ));
-                    }
-                    if tc.is_some() && tcs.len() != 2 * idx.len() {
-                        return Err(err(
-                            at(),
-                            format!(
-                                "face has {} corners but {} texcoord values (need two per corner)",
-                                idx.len(),
-                                tcs.len()
-                            ),
-                        ));
-                    }
-                    faces.push((idx, tc.map(|_| tcs)));
-                    face_locs.push(loc as u32);
-                }
-            }
+            "vertex" if !out.have_vertices => read_vertices(&mut body, el, remaining, &mut out, e)?,
+            "face" if out.faces.is_empty() => read_faces(&mut body, el, remaining, &mut out, e)?,
             _ => {
                 for i in 0..el.count {
                     body.read_element(el, &mut values, &mut list)
-                        .map_err(|m| err(here(&body, i), m))?;
+                        .map_err(|m| e.at(element_at(&body, el, i), m))?;
                 }
             }
         }
     }
+    Ok(out)
+}
 
-    // ---- faces to triangles ----
+/// Reads the vertex element `el`: positions, per-vertex uvs if it has them, and their sources.
+fn read_vertices(
+    body: &mut Body,
+    el: &Element,
+    remaining: u64,
+    out: &mut BodyData,
+    e: Errors<'_>,
+) -> Result<(), ReadError> {
+    out.have_vertices = true;
+    let find = |n: &str| el.props.iter().position(|p| p.name() == n);
+    let xyz = [find("x"), find("y"), find("z")];
+    let [Some(ix), Some(iy), Some(iz)] = xyz else {
+        return Err(e.line(
+            el.line,
+            "vertex element needs properties x, y and z".to_string(),
+        ));
+    };
+    let uv = [
+        ("u", "v"),
+        ("s", "t"),
+        ("texture_u", "texture_v"),
+        ("texture_s", "texture_t"),
+    ]
+    .iter()
+    .find_map(|(a, b)| Some((find(a)?, find(b)?)));
+    out.vertex_uv_ok = uv.is_some();
+    let (mesh, map) = (&mut out.mesh, &mut out.map);
+    let cap = el.count.min(remaining) as usize;
+    mesh.positions.reserve(cap);
+    if uv.is_some() {
+        mesh.uvs.reserve(cap);
+    }
+    map.vertex.reserve(cap);
+    let ascii = body.format == Format::Ascii;
+    let (mut values, mut list) = (Vec::new(), Vec::new());
+    for i in 0..el.count {
+        let line = body.line;
+        body.read_element(el, &mut values, &mut list)
+            .map_err(|m| e.at(element_at(body, el, i), m))?;
+        mesh.positions.push([values[ix], values[iy], values[iz]]);
+        if let Some((iu, iv)) = uv {
+            mesh.uvs.push([values[iu], values[iv]]);
+        }
+        map.vertex.push(if ascii { line as u32 } else { i as u32 });
+    }
+    if ascii {
+        map.uv = map.vertex.clone();
+    }
+    Ok(())
+}
+
+/// Reads the face element `el`: each face's vertex indices and, with a `texcoord` list, its
+/// corner uvs.
+fn read_faces(
+    body: &mut Body,
+    el: &Element,
+    remaining: u64,
+    out: &mut BodyData,
+    e: Errors<'_>,
+) -> Result<(), ReadError> {
+    let find = |n: &str| el.props.iter().position(|p| p.name() == n);
+    let Some(vi) = find("vertex_indices").or_else(|| find("vertex_index")) else {
+        return Err(e.line(
+            el.line,
+            "face element needs a list property vertex_indices (or vertex_index)".to_string(),
+        ));
+    };
+    if !matches!(el.props[vi], Property::List { .. }) {
+        return Err(e.line(
+            el.line,
+            "face property vertex_indices must be a list".to_string(),
+        ));
+    }
+    let tc = find("texcoord").filter(|&k| matches!(el.props[k], Property::List { .. }));
+    out.corner_uvs = tc.is_some();
+    out.faces.reserve(el.count.min(remaining) as usize);
+    let ascii = body.format == Format::Ascii;
+    let mut values = Vec::new();
+    for i in 0..el.count {
+        let line = body.line;
+        let mut idx: Vec<u64> = Vec::new();
+        let mut tcs: Vec<f64> = Vec::new();
+        body.read_face(el, vi, tc, &mut values, &mut idx, &mut tcs)
+            .map_err(|m| e.at(element_at(body, el, i), m))?;
+        let at = || {
+            if ascii {
+                Location::Lines(vec![line])
+            } else {
+                element_at(body, el, i)
+            }
+        };
+        if idx.len() < 3 {
+            return Err(e.at(
+                at(),
+                format!("face has {} corners; a face needs at least 3", idx.len()),
+            ));
+        }
+        if tc.is_some() && tcs.len() != 2 * idx.len() {
+            return Err(e.at(
+                at(),
+                format!(
+                    "face has {} corners but {} texcoord values (need two per corner)",
+                    idx.len(),
+                    tcs.len()
+                ),
+            ));
+        }
+        out.faces.push((idx, tc.map(|_| tcs)));
+        out.face_locs
+            .push(if ascii { line as u32 } else { i as u32 });
+    }
+    Ok(())
+}
+
+/// The faces as triangles (fans from each face's first corner), each with its corners' uvs:
+/// the face's own `texcoord` values, or else the per-vertex uvs.
+fn assemble(b: BodyData, h: &Header, e: Errors<'_>) -> Result<(Mesh, SourceMap), ReadError> {
+    let BodyData {
+        mut mesh,
+        mut map,
+        vertex_uv_ok,
+        corner_uvs,
+        faces,
+        face_locs,
+        ..
+    } = b;
     let nv = mesh.positions.len();
     if !corner_uvs && !vertex_uv_ok && !faces.is_empty() {
-        let at = elements
+        let at = h
+            .elements
             .iter()
             .find(|e| e.name == "vertex")
             .map_or(Location::File, |e| Location::Lines(vec![e.line]));
-        return Err(err(
+        return Err(e.at(
             at,
             "missing uvs: the vertex element has no u,v (or s,t or texture_u,texture_v) properties and faces have no texcoord list; the analysis needs the cloth's 2D parameterization".to_string(),
         ));
@@ -400,23 +499,12 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
     let vertex_uvs = std::mem::take(&mut mesh.uvs);
     let mut uv_lines = Vec::new();
     for (f, ((idx, tcs), &loc)) in faces.iter().zip(&face_locs).enumerate() {
-        let at = || {
-            if format == Format::Ascii {
-                Location::Lines(vec![loc as usize])
-            } else {
-                Location::Elements {
-                    element: "face".to_string(),
-                    indices: vec![f],
-                }
-            }
-        };
-        for &v in idx {
-            if v >= nv as u64 {
-                return Err(err(
-                    at(),
-                    format!("face refers to vertex {v} but only {nv} vertices are defined (PLY indices start at 0)"),
-                ));
-            }
+        let at = || face_at(h.format, loc, f);
+        if let Some(&v) = idx.iter().find(|&&v| v >= nv as u64) {
+            return Err(e.at(
+                at(),
+                format!("face refers to vertex {v} but only {nv} vertices are defined (PLY indices start at 0)"),
+            ));
         }
         let base = mesh.uvs.len() as u64;
         if let Some(tcs) = tcs {
@@ -436,7 +524,7 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
             map.triangle.push(loc);
             if mesh.triangles.len() > u32::MAX as usize || mesh.uvs.len() > u32::MAX as usize {
                 return Err(ReadError::Mesh {
-                    file: file.to_string(),
+                    file: e.file.to_string(),
                     at: at(),
                     source: MeshError::TooLarge {
                         what: "triangles",
@@ -452,11 +540,23 @@ pub(crate) fn parse_ply(data: &[u8], file: &str) -> Result<(Mesh, SourceMap), Re
         map.uv_element = "face";
     } else {
         mesh.uvs = vertex_uvs;
-        if format != Format::Ascii {
+        if h.format != Format::Ascii {
             map.uv = map.vertex.clone();
         }
     }
     Ok((mesh, map))
+}
+
+/// Where face `f` (at `loc`, its line in ASCII) is.
+fn face_at(format: Format, loc: u32, f: usize) -> Location {
+    if format == Format::Ascii {
+        Location::Lines(vec![loc as usize])
+    } else {
+        Location::Elements {
+            element: "face".to_string(),
+            indices: vec![f],
+        }
+    }
 }
 
 /// A cursor over the element data.

@@ -193,45 +193,7 @@ pub fn text_summary(analysis: &Analysis, name: &str) -> String {
         if !by_kind.is_empty() {
             let _ = writeln!(s, "paths by kind: {}", by_kind.join(", "));
         }
-        for kind in PathKind::ALL {
-            for p in a.paths.iter().filter(|p| p.kind == kind).take(LISTED_PATHS) {
-                let _ = write!(
-                    s,
-                    "  path {:>3}  {:<6} partner {:>3}  {}",
-                    p.id,
-                    kind.name(),
-                    p.partner,
-                    plural(p.segments.len(), "segment", "segments"),
-                );
-                if let Some(f) = p.split_from {
-                    let _ = write!(s, ", split from {}", f.name());
-                }
-                if !p.loop_vertices.is_empty() {
-                    let _ = write!(s, ", loop vertices {:?}", p.loop_vertices);
-                }
-                if p.boundary_ends > 0 {
-                    let _ = write!(
-                        s,
-                        ", {} on the boundary",
-                        plural(p.boundary_ends as usize, "end", "ends")
-                    );
-                }
-                let _ = writeln!(
-                    s,
-                    ", inside {}",
-                    plural(p.inside_vertices.len(), "vertex", "vertices")
-                );
-            }
-            let n = a.paths.iter().filter(|p| p.kind == kind).count();
-            if n > LISTED_PATHS {
-                let _ = writeln!(
-                    s,
-                    "  ... and {} more {} paths (see --json)",
-                    n - LISTED_PATHS,
-                    kind.name()
-                );
-            }
-        }
+        list_paths(&mut s, a);
     }
     let t = &a.timings;
     let _ = writeln!(
@@ -240,4 +202,49 @@ pub fn text_summary(analysis: &Analysis, name: &str) -> String {
         t.broad, t.narrow, t.paths, t.regions, t.total
     );
     s
+}
+
+/// The path lines of [`text_summary`]: up to [`LISTED_PATHS`] of each kind.
+fn list_paths(s: &mut String, a: &Analysis) {
+    let plural =
+        |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+    for kind in PathKind::ALL {
+        for p in a.paths.iter().filter(|p| p.kind == kind).take(LISTED_PATHS) {
+            let _ = write!(
+                s,
+                "  path {:>3}  {:<6} partner {:>3}  {}",
+                p.id,
+                kind.name(),
+                p.partner,
+                plural(p.segments.len(), "segment", "segments"),
+            );
+            if let Some(f) = p.split_from {
+                let _ = write!(s, ", split from {}", f.name());
+            }
+            if !p.loop_vertices.is_empty() {
+                let _ = write!(s, ", loop vertices {:?}", p.loop_vertices);
+            }
+            if p.boundary_ends > 0 {
+                let _ = write!(
+                    s,
+                    ", {} on the boundary",
+                    plural(p.boundary_ends as usize, "end", "ends")
+                );
+            }
+            let _ = writeln!(
+                s,
+                ", inside {}",
+                plural(p.inside_vertices.len(), "vertex", "vertices")
+            );
+        }
+        let n = a.paths.iter().filter(|p| p.kind == kind).count();
+        if n > LISTED_PATHS {
+            let _ = writeln!(
+                s,
+                "  ... and {} more {} paths (see --json)",
+                n - LISTED_PATHS,
+                kind.name()
+            );
+        }
+    }
 }
