@@ -284,8 +284,28 @@ impl BroadPhase {
     ) {
         out.clear();
         let n = mesh.triangle_count();
-        let nv = mesh.vertex_count();
         let moved = moved.filter(|m| m.len() == n && self.made_for == n);
+        let reboxed_clusters = self.mark_reboxed(mesh);
+        let nc = n.div_ceil(CLUSTER);
+        let rescan =
+            moved.is_none() || reboxed_clusters as f64 > self.margins.rescan_fraction * nc as f64;
+        self.rebox_clusters(n);
+        self.refit_tree(reboxed_clusters);
+        if self.bvh.is_none() {
+            return;
+        }
+        // Pairs without a shared vertex: all of them on a rescan, else those of the triangles
+        // with a new box (the others keep theirs from the last call).
+        if rescan || reboxed_clusters > 0 {
+            self.update_disjoint(mesh, rescan, moved.is_none());
+        }
+        self.collect(mesh, topo, flat, moved, out);
+    }
+
+    /// Marks the triangles at a vertex that left its box (`reboxed`) and the clusters holding
+    /// one (`cluster_moved`); returns how many clusters that is.
+    fn mark_reboxed(&mut self, mesh: &Mesh) -> usize {
+        let n = mesh.triangle_count();
         let escaped = &self.escaped;
         self.reboxed.clear();
         self.reboxed.par_extend(
@@ -295,8 +315,7 @@ impl BroadPhase {
                 .map(|t| t.iter().any(|&v| escaped[v as usize])),
         );
         let nc = n.div_ceil(CLUSTER);
-        let order = &self.order;
-        let reboxed = &self.reboxed;
+        let (order, reboxed) = (&self.order, &self.reboxed);
         let range = |c: usize| c * CLUSTER..((c + 1) * CLUSTER).min(n);
         self.cluster_moved.clear();
         self.cluster_moved.par_extend(
@@ -305,18 +324,19 @@ impl BroadPhase {
                 .with_min_len(1024)
                 .map(|c| range(c).any(|i| reboxed[order[i] as usize])),
         );
-        let cluster_moved = &self.cluster_moved;
-        let reboxed_clusters = cluster_moved.iter().filter(|&&m| m).count();
-        let rescan =
-            moved.is_none() || reboxed_clusters as f64 > self.margins.rescan_fraction * nc as f64;
+        self.cluster_moved.iter().filter(|&&m| m).count()
+    }
 
-        // Boxes of the clusters with a new box: each triangle's is the union of its vertices'.
+    /// New boxes for the clusters with a reboxed triangle (of `n`): each triangle's is the union
+    /// of its vertices' boxes, the cluster's the union of its triangles'.
+    fn rebox_clusters(&mut self, n: usize) {
+        let nc = n.div_ceil(CLUSTER);
         self.boxes.resize(n, [0.0; 6]);
         self.soa.resize(nc, ClusterBoxes::new(&[]));
         self.cluster_aabbs
             .resize(nc, Aabb::new(Vector::ZERO, Vector::ZERO));
         let (vlo, vhi) = (&self.vlo, &self.vhi);
-        let tris = &self.tris;
+        let (tris, cluster_moved) = (&self.tris, &self.cluster_moved);
         self.boxes
             .par_chunks_mut(CLUSTER)
             .zip(self.soa.par_iter_mut())
@@ -347,11 +367,16 @@ impl BroadPhase {
                 }
                 *aabb = Aabb::new(Vector::new(u[0], u[1], u[2]), Vector::new(u[3], u[4], u[5]));
             });
+    }
+
+    /// Refits the tree to the clusters' new boxes, or builds it if it does not fit them.
+    fn refit_tree(&mut self, reboxed_clusters: usize) {
+        let nc = self.cluster_aabbs.len();
         match &mut self.bvh {
             Some(bvh) if bvh.leaf_count() as usize == nc => {
                 if reboxed_clusters > 0 {
                     for (c, aabb) in self.cluster_aabbs.iter().enumerate() {
-                        if cluster_moved[c] {
+                        if self.cluster_moved[c] {
                             bvh.insert_or_update_partially(*aabb, c as u32, 0.0);
                         }
                     }
@@ -365,78 +390,93 @@ impl BroadPhase {
                 ));
             }
         }
-        let Some(bvh) = &self.bvh else { return };
+    }
 
-        // Pairs without a shared vertex: all of them on a rescan, else those of the triangles
-        // with a new box (the others keep theirs from the last call).
-        if rescan || reboxed_clusters > 0 {
-            let pairs: Vec<(u32, u32)> = if rescan {
-                let mut all = bvh.traverse_bvtt_single_tree_parallel::<false>();
-                all.extend((0..nc as u32).map(|c| (c, c)));
-                all
-            } else {
-                // Query the tree with each reboxed cluster's box. A pair of two reboxed clusters
-                // is found from both; the lower id keeps it.
-                let cboxes = &self.cluster_aabbs;
-                (0..nc as u32)
-                    .into_par_iter()
-                    .filter(|&c| cluster_moved[c as usize])
-                    .flat_map_iter(|c| {
-                        bvh.intersect_aabb(&cboxes[c as usize])
-                            .filter(move |&d| d != c && (!cluster_moved[d as usize] || c < d))
-                            .map(move |d| (c, d))
-                            .chain(std::iter::once((c, c)))
-                    })
-                    .collect()
-            };
-            // A full run lists every pair; an incremental one only those with a new box (the
-            // others keep theirs, awake or asleep).
-            let full = moved.is_none();
-            self.fresh.clear();
-            scan_cluster_pairs(
-                &pairs,
-                n,
-                order,
-                tris,
-                &self.boxes,
-                &self.soa,
-                &self.cluster_aabbs,
-                |i, j| full || reboxed[order[i] as usize] || reboxed[order[j] as usize],
-                &mut self.fresh,
-            );
-            // Pairs whose boxes are separated along some direction stay apart while their
-            // vertices stay in their boxes: they sleep until one of them gets a new box. (Not
-            // at vertices without a margin: they leave their box at the next frame.)
-            let (vlo, vhi, fast) = (&self.vlo, &self.vhi, &self.fast);
-            let slow = |t: u32| {
-                mesh.triangles[t as usize]
-                    .iter()
-                    .all(|&v| !fast[v as usize])
-            };
-            let (asleep, awake): (Vec<[u32; 2]>, Vec<[u32; 2]>) =
-                self.fresh.par_drain(..).partition(|&[a, b]| {
-                    if !slow(a) || !slow(b) {
-                        return false;
-                    }
-                    let corners = |t: u32| {
-                        mesh.triangles[t as usize].map(|v| (vlo[v as usize], vhi[v as usize]))
-                    };
-                    boxes_separated(&corners(a), &corners(b))
-                });
-            if full {
-                self.disjoint = awake;
-                self.sleeping = asleep;
-            } else {
-                let keep = |&[a, b]: &[u32; 2]| !reboxed[a as usize] && !reboxed[b as usize];
-                self.disjoint.retain(keep);
-                self.sleeping.retain(keep);
-                self.disjoint.extend(awake);
-                self.sleeping.extend(asleep);
-            }
+    /// The pairs of clusters whose boxes overlap (each with itself included): all of them on a
+    /// rescan, else those with a reboxed cluster, found by querying the tree with its box.
+    fn cluster_pairs(&self, bvh: &Bvh, rescan: bool) -> Vec<(u32, u32)> {
+        let nc = self.cluster_aabbs.len();
+        if rescan {
+            let mut all = bvh.traverse_bvtt_single_tree_parallel::<false>();
+            all.extend((0..nc as u32).map(|c| (c, c)));
+            return all;
         }
+        // A pair of two reboxed clusters is found from both; the lower id keeps it.
+        let (cboxes, cluster_moved) = (&self.cluster_aabbs, &self.cluster_moved);
+        (0..nc as u32)
+            .into_par_iter()
+            .filter(|&c| cluster_moved[c as usize])
+            .flat_map_iter(|c| {
+                bvh.intersect_aabb(&cboxes[c as usize])
+                    .filter(move |&d| d != c && (!cluster_moved[d as usize] || c < d))
+                    .map(move |d| (c, d))
+                    .chain(std::iter::once((c, c)))
+            })
+            .collect()
+    }
 
-        // What may cross now: the awake disjoint pairs, and the pairs sharing one vertex at a
-        // vertex whose fan is not flat; with `moved`, only those with a moved triangle.
+    /// Lists the pairs without a shared vertex whose boxes overlap anew (all of them on a
+    /// `full` run, else those with a reboxed triangle, the others keeping theirs, awake or
+    /// asleep), into `disjoint` (awake) and `sleeping`.
+    fn update_disjoint(&mut self, mesh: &Mesh, rescan: bool, full: bool) {
+        let Some(bvh) = &self.bvh else { return };
+        let pairs = self.cluster_pairs(bvh, rescan);
+        let (order, reboxed) = (&self.order, &self.reboxed);
+        let view = ClusterView {
+            n: mesh.triangle_count(),
+            order,
+            tris: &self.tris,
+            boxes: &self.boxes,
+            soa: &self.soa,
+            cboxes: &self.cluster_aabbs,
+        };
+        self.fresh.clear();
+        scan_cluster_pairs(
+            &pairs,
+            &view,
+            |i, j| full || reboxed[order[i] as usize] || reboxed[order[j] as usize],
+            &mut self.fresh,
+        );
+        // Pairs whose boxes are separated along some direction stay apart while their vertices
+        // stay in their boxes: they sleep until one of them gets a new box. (Not at vertices
+        // without a margin: they leave their box at the next frame.)
+        let (vlo, vhi, fast) = (&self.vlo, &self.vhi, &self.fast);
+        let slow = |t: u32| {
+            mesh.triangles[t as usize]
+                .iter()
+                .all(|&v| !fast[v as usize])
+        };
+        let (asleep, awake): (Vec<[u32; 2]>, Vec<[u32; 2]>) =
+            self.fresh.par_drain(..).partition(|&[a, b]| {
+                if !slow(a) || !slow(b) {
+                    return false;
+                }
+                let corners =
+                    |t: u32| mesh.triangles[t as usize].map(|v| (vlo[v as usize], vhi[v as usize]));
+                boxes_separated(&corners(a), &corners(b))
+            });
+        if full {
+            self.disjoint = awake;
+            self.sleeping = asleep;
+        } else {
+            let keep = |&[a, b]: &[u32; 2]| !reboxed[a as usize] && !reboxed[b as usize];
+            self.disjoint.retain(keep);
+            self.sleeping.retain(keep);
+            self.disjoint.extend(awake);
+            self.sleeping.extend(asleep);
+        }
+    }
+
+    /// What may cross now, into `out`: the awake disjoint pairs, and the pairs sharing one
+    /// vertex at a vertex whose fan is not flat; with `moved`, only those with a moved triangle.
+    fn collect(
+        &self,
+        mesh: &Mesh,
+        topo: &Topology,
+        flat: &[bool],
+        moved: Option<&[bool]>,
+        out: &mut Vec<[u32; 2]>,
+    ) {
         let is_moved = |t: u32| moved.is_none_or(|m| m[t as usize]);
         out.par_extend(
             self.disjoint
@@ -446,7 +486,7 @@ impl BroadPhase {
                 .copied(),
         );
         out.par_extend(
-            (0..nv as u32)
+            (0..mesh.vertex_count() as u32)
                 .into_par_iter()
                 .with_min_len(1024)
                 .filter(|&v| {
@@ -584,20 +624,33 @@ fn fan_pairs<'a>(
     })
 }
 
+/// The clusters as [`scan_cluster_pairs`] reads them (arrays in cluster order).
+struct ClusterView<'a> {
+    /// Triangle count.
+    n: usize,
+    order: &'a [u32],
+    tris: &'a [[u32; 3]],
+    boxes: &'a [[f32; 6]],
+    soa: &'a [ClusterBoxes],
+    cboxes: &'a [Aabb],
+}
+
 /// Scans the triangle pairs of overlapping cluster pairs with the eight-wide box test and lists
 /// those that share no vertex and pass `want` (given positions in cluster order).
-#[allow(clippy::too_many_arguments)]
 fn scan_cluster_pairs(
     pairs: &[(u32, u32)],
-    n: usize,
-    order: &[u32],
-    tris: &[[u32; 3]],
-    boxes: &[[f32; 6]],
-    soa: &[ClusterBoxes],
-    cboxes: &[Aabb],
+    view: &ClusterView<'_>,
     want: impl Fn(usize, usize) -> bool + Sync,
     out: &mut Vec<[u32; 2]>,
 ) {
+    let ClusterView {
+        n,
+        order,
+        tris,
+        boxes,
+        soa,
+        cboxes,
+    } = *view;
     let as6 = |a: &Aabb| [a.mins.x, a.mins.y, a.mins.z, a.maxs.x, a.maxs.y, a.maxs.z];
     let chunks: Vec<Vec<[u32; 2]>> = pairs
         .par_chunks(256)
