@@ -180,6 +180,48 @@ fn resolve_exit_codes() {
 }
 
 #[test]
+fn resolve_settings_take_resolve_keys_on_top_and_response_keys_in_a_table() {
+    let (input, output) = (tmp("bump4.obj"), tmp("bump4-out.obj"));
+    write_bump(&input);
+    let run = |text: &str| {
+        let cfg = tmp("settings4.toml");
+        std::fs::write(&cfg, text).unwrap();
+        bin()
+            .args([
+                "resolve",
+                input.to_str().unwrap(),
+                "-o",
+                output.to_str().unwrap(),
+                "--json",
+                "--settings",
+                cfg.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = run("polish_rounds = 2\nrelax_iterations = 25\n[response]\nstiffness = 80.0\n");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Each misplaced or unknown key is refused by name, at either level: exit 2.
+    for (text, named) in [
+        ("stiffness = 80.0\n", "[response]"),
+        ("[response]\npolish_rounds = 2\n", "polish_rounds"),
+        ("[response]\nstifness = 80.0\n", "stifness"),
+        ("polish_round = 2\n", "polish_round"),
+        ("max_step = -1.0\n", "max_step"),
+    ] {
+        let out = run(text);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{text:?}: {err}");
+        assert!(err.contains(named), "{text:?}: {err}");
+    }
+}
+
+#[test]
 fn render_writes_a_png_of_the_requested_views() {
     let input = tmp("bump3.obj");
     write_bump(&input);

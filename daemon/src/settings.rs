@@ -75,7 +75,8 @@ pub enum SettingsError {
 }
 
 impl ServeSettings {
-    /// Reads settings from a TOML file; keys left out keep their defaults.
+    /// Reads settings from a TOML file; keys left out keep their defaults. An unknown key, at the
+    /// top level or in any table (`[limits]`, `[response]`), is an error that names it.
     pub fn from_toml_file(path: &Path) -> Result<Self, SettingsError> {
         let text = std::fs::read_to_string(path).map_err(|source| SettingsError::Read {
             path: path.display().to_string(),
@@ -87,7 +88,8 @@ impl ServeSettings {
         })
     }
 
-    /// Parses settings from TOML text.
+    /// Parses settings from TOML text (unknown keys are errors, as for
+    /// [`Self::from_toml_file`]).
     pub fn from_toml_str(text: &str) -> Result<Self, String> {
         toml::from_str(text).map_err(|e| e.to_string())
     }
@@ -107,5 +109,24 @@ mod tests {
         assert_eq!(s.limits.max_vertices, 10);
         assert_eq!(s.limits.max_triangles, Limits::default().max_triangles);
         assert!(ServeSettings::from_toml_str("max_vertexes = 3").is_err());
+    }
+
+    #[test]
+    fn unknown_keys_are_named_at_every_level() {
+        let s =
+            ServeSettings::from_toml_str("[response]\nstiffness = 50.0\ngain = 0.25\n").unwrap();
+        assert_eq!((s.response.stiffness, s.response.gain), (50.0, 0.25));
+        for (text, key) in [
+            ("log_interval = 3\n", "log_interval"),
+            ("[limits]\nmax_vertexes = 3\n", "max_vertexes"),
+            ("[response]\nstifness = 50.0\n", "stifness"),
+            // The offline resolve's own keys are no response settings.
+            ("[response]\nrelax_iterations = 20\n", "relax_iterations"),
+            ("[response]\npolish_rounds = 3\n", "polish_rounds"),
+            ("[responce]\nstiffness = 50.0\n", "responce"),
+        ] {
+            let e = ServeSettings::from_toml_str(text).unwrap_err();
+            assert!(e.contains(key), "{text:?}: {e}");
+        }
     }
 }

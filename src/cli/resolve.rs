@@ -5,8 +5,7 @@
 //! (the best mesh found is still written), 2 on bad input (unreadable or invalid mesh, bad
 //! settings, unwritable output).
 
-use crate::resolve::{resolve, Mode, ResolveOptions};
-use crate::response::ResponseSettings;
+use crate::resolve::{resolve, Mode, ResolveOptions, ResolveSettings};
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -47,8 +46,12 @@ pub struct ResolveArgs {
     /// Print one JSON object per iteration and a final summary line instead of a progress bar.
     #[arg(long)]
     pub json: bool,
-    /// Response settings (TOML, fields of `ResponseSettings`; missing fields keep defaults).
-    #[arg(long)]
+    /// Settings (TOML; every key optional, unknown keys are errors): the resolve's own keys
+    /// (`ResolveSettings`: relax_iterations, far_mobility, moved_mobility, stall_iterations,
+    /// polish_rounds, relax_rings, depth_rings, min_step, max_step, force_step, contact_step,
+    /// snap_back) at the top level, the response's gains (`ResponseSettings`: stiffness,
+    /// max_force, overshoot, ...) in a `[response]` table.
+    #[arg(long, value_name = "FILE.toml")]
     pub settings: Option<PathBuf>,
 }
 
@@ -63,15 +66,15 @@ pub fn run(args: &ResolveArgs) -> ExitCode {
 
 fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
     let settings = match &args.settings {
-        Some(p) => ResponseSettings::load(p).map_err(|e| e.to_string())?,
-        None => ResponseSettings::default(),
+        Some(p) => ResolveSettings::load(p).map_err(|e| e.to_string())?,
+        None => ResolveSettings::default(),
     };
     let (mesh, _topo) = crate::io::load_mesh(&args.input).map_err(|e| e.to_string())?;
     // The output is opened before the work, so an unwritable path fails at once; an existing
     // file is truncated only when the result is written, and a file made here is removed again
     // if the work fails.
     let existed = args.output.exists();
-    let mut file = std::fs::OpenOptions::new()
+    let file = std::fs::OpenOptions::new()
         .write(true)
         .create(true)
         .truncate(false)
@@ -82,18 +85,7 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         mode: args.mode.into(),
         settings,
     };
-    let bar = (!args.json && std::io::stderr().is_terminal()).then(|| {
-        let b = indicatif::ProgressBar::new(opts.max_iters as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:30}] {pos}/{len} iterations  {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        b.set_prefix("resolving");
-        b
-    });
+    let bar = progress_bar(args, opts.max_iters);
     let outcome = resolve(&mesh, &opts, |r| {
         if args.json {
             if let Ok(line) = serde_json::to_string(r) {
@@ -114,25 +106,54 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
+    write_mesh(args, file, &outcome.mesh)?;
+    print_summary(args, &outcome.summary)?;
+    Ok(outcome.summary.clean)
+}
+
+/// A progress bar on a terminal without `--json`.
+fn progress_bar(args: &ResolveArgs, max_iters: usize) -> Option<indicatif::ProgressBar> {
+    (!args.json && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(max_iters as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{prefix} [{bar:30}] {pos}/{len} iterations  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b.set_prefix("resolving");
+        b
+    })
+}
+
+/// Writes the result into the opened output `file`: an OBJ input is written back as it was,
+/// with the new positions (see `io::rewrite_obj`); any other as a plain triangle OBJ.
+fn write_mesh(
+    args: &ResolveArgs,
+    mut file: std::fs::File,
+    mesh: &crate::mesh::Mesh,
+) -> Result<(), String> {
     use std::io::Seek;
     file.set_len(0)
         .and_then(|()| file.rewind())
         .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
     let mut w = std::io::BufWriter::new(file);
-    // An OBJ input is written back as it was, with the new positions (see `io::rewrite_obj`);
-    // any other is written as a plain triangle OBJ.
     let is_obj = crate::io::MeshFormat::from_path(&args.input) == Some(crate::io::MeshFormat::Obj);
     let written = if is_obj {
         std::fs::File::open(&args.input).and_then(|f| {
-            crate::io::rewrite_obj(std::io::BufReader::new(f), &outcome.mesh.positions, &mut w)
+            crate::io::rewrite_obj(std::io::BufReader::new(f), &mesh.positions, &mut w)
         })
     } else {
-        crate::io::write_obj(&outcome.mesh, &mut w)
+        crate::io::write_obj(mesh, &mut w)
     };
     written
         .and_then(|()| w.flush())
-        .map_err(|e| format!("cannot write {}: {e}", args.output.display()))?;
-    let s = &outcome.summary;
+        .map_err(|e| format!("cannot write {}: {e}", args.output.display()))
+}
+
+/// The summary line: JSON with `--json`, else text.
+fn print_summary(args: &ResolveArgs, s: &crate::resolve::ResolveSummary) -> Result<(), String> {
     if args.json {
         let line = serde_json::json!({ "summary": s });
         super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
@@ -154,5 +175,5 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         };
         super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
     }
-    Ok(s.clean)
+    Ok(())
 }

@@ -14,12 +14,13 @@
 use serde::{Deserialize, Serialize};
 
 /// Everything the response can be tuned with. Every field has a default (see [`Default`]), so a
-/// TOML file may set only the fields it changes:
+/// TOML file may set only the fields it changes (an unknown field is an error naming it; the
+/// offline resolve's own parameters are in `crate::resolve::ResolveSettings`, not here):
 ///
 /// ```
-/// let s = untangle::response::ResponseSettings::from_toml_str("stiffness = 50.0").unwrap();
+/// let s = untangle_engine::response::ResponseSettings::from_toml_str("stiffness = 50.0").unwrap();
 /// assert_eq!(s.stiffness, 50.0);
-/// assert_eq!(s.max_force, untangle::response::ResponseSettings::default().max_force);
+/// assert_eq!(s.max_force, untangle_engine::response::ResponseSettings::default().max_force);
 /// ```
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -77,16 +78,6 @@ pub struct ResponseSettings {
     pub seed: u64,
     /// Attempts to draw a sample point inside the path in one triangle of a vertex-free region.
     pub sample_tries: u32,
-    /// `untangle resolve`: edge-length relaxation passes per iteration.
-    pub relax_iterations: u32,
-    /// `untangle resolve`: how freely vertices without flags (far from any intersection) move
-    /// during relaxation, relative to flagged ones (0 = pinned, 1 = as free).
-    pub far_mobility: f64,
-    /// `untangle resolve`: how freely the vertices the correction just moved take part in the
-    /// relaxation (0 = they stay where the correction put them; 1 = as free as the band). The
-    /// input's edge lengths describe the tangled shape, so relaxing the corrected vertices fully
-    /// would pull them back.
-    pub moved_mobility: f64,
     /// Physical units: no correction moves a vertex more than this many of its local edge
     /// lengths (the mean length of its edges) in one step, whatever the masses and the time step
     /// (a move of more than an edge length a step can carry a vertex through the other layer).
@@ -114,44 +105,6 @@ pub struct ResponseSettings {
     /// apart to when the simulator declared no thickness; with `SelfContact::Daemon`, the gap
     /// (in mean edge lengths) every layer is kept at.
     pub settle_gap: f64,
-    /// `untangle resolve`: after this many iterations without fewer intersecting pairs, the
-    /// corrected vertices are pinned during relaxation (`moved_mobility` 0).
-    pub stall_iterations: usize,
-    /// `untangle resolve`: once intersection-free, this many more relaxation rounds, each kept
-    /// only if the mesh stays intersection-free (halving the step after a rejected one).
-    pub polish_rounds: u32,
-    /// `untangle resolve`: the relaxation moves vertices within this many edge rings of a
-    /// corrected or flagged vertex freely; beyond, `far_mobility` applies.
-    pub relax_rings: u32,
-    /// `untangle resolve`: the mobile band is at least this many rings per mean edge length of
-    /// the deepest penetration (target distance), so deep intersections on fine meshes spread
-    /// their correction far enough; the relaxation then makes at least two passes per ring.
-    pub depth_rings: f64,
-    /// `untangle resolve`: a vertex the correction moves at all moves at least this many mean
-    /// edge lengths (of the input), so that shallow intersections, whose targets are very
-    /// close, are pushed through instead of creeping toward the other side forever.
-    pub min_step: f64,
-    /// `untangle resolve`: no force-driven move (force mode, and the boundary push in both
-    /// modes) exceeds this many mean edge lengths in one iteration, so the relaxation can keep
-    /// up (`max_force / stiffness` caps it in world units; this caps it relative to the mesh's
-    /// resolution). Direct-separation displacements are not capped.
-    pub max_step: f64,
-    /// `untangle resolve`, force mode: a vertex moves `force_step * F / stiffness` world units per
-    /// iteration (so an unsaturated force moves it that fraction of the way to its target).
-    pub force_step: f64,
-    /// `untangle resolve`: once intersection-free, vertices the resolve touched that sit exactly
-    /// on another vertex (a contact the exact analysis, with its symbolic perturbation, counts
-    /// as touching, not crossing) are moved this many mean edge lengths along their surface
-    /// normal, to the side the analysis accepts, so that no exact contact is left for a
-    /// tolerance-based checker (MeshLab) to count as an intersection.
-    pub contact_step: f64,
-    /// `untangle resolve`: once intersection-free, every vertex coordinate that moved less than
-    /// this many mean edge lengths goes back exactly to its input value (kept only if the exact
-    /// analysis still finds the mesh clean). The relaxation spreads vanishing moves (down to
-    /// 1e-140) far into flat cloth; they change nothing a user sees, but make exactly coplanar
-    /// neighbours almost coplanar, which a tolerance-based checker (MeshLab) reports as
-    /// self-intersections.
-    pub snap_back: f64,
 }
 
 impl Default for ResponseSettings {
@@ -173,9 +126,6 @@ impl Default for ResponseSettings {
             displacement_fraction: 0.6,
             seed: 0x5eed_c10f,
             sample_tries: 32,
-            relax_iterations: 20,
-            far_mobility: 0.05,
-            moved_mobility: 0.03,
             step_bound: 0.25,
             max_speed: 50.0,
             gain: 0.5,
@@ -185,15 +135,6 @@ impl Default for ResponseSettings {
             gain_max: 1.0,
             settle_frames: 30,
             settle_gap: 0.1,
-            stall_iterations: 8,
-            polish_rounds: 12,
-            relax_rings: 8,
-            depth_rings: 2.0,
-            min_step: 0.1,
-            max_step: 0.5,
-            force_step: 0.6,
-            contact_step: 0.05,
-            snap_back: 1e-6,
         }
     }
 }
@@ -256,14 +197,6 @@ impl ResponseSettings {
         nonneg("jitter", self.jitter)?;
         nonneg("collinear_ratio", self.collinear_ratio)?;
         nonneg("displacement_fraction", self.displacement_fraction)?;
-        nonneg("far_mobility", self.far_mobility)?;
-        nonneg("moved_mobility", self.moved_mobility)?;
-        nonneg("min_step", self.min_step)?;
-        nonneg("depth_rings", self.depth_rings)?;
-        nonneg("max_step", self.max_step)?;
-        nonneg("force_step", self.force_step)?;
-        nonneg("contact_step", self.contact_step)?;
-        nonneg("snap_back", self.snap_back)?;
         nonneg("settle_gap", self.settle_gap)?;
         for (field, x) in [
             ("step_bound", self.step_bound),

@@ -1,0 +1,627 @@
+//! Offline untangling of a modelled garment (`untangle resolve`): analyse, apply the response,
+//! relax edge lengths toward the input's, repeat until the analysis finds no intersecting pair.
+//!
+//! Each iteration:
+//! 1. [`crate::gia::Analyzer`] finds the paths and inside regions.
+//! 2. The [`crate::response::Responder`] computes forces, displacements and flags.
+//! 3. The correction is applied: in [`Mode::Displace`] every inside vertex moves by its
+//!    displacement (a bit more than half-way to its target); in [`Mode::Forces`] every vertex
+//!    moves by `force_step * F / stiffness` (so an unsaturated force moves a vertex that
+//!    fraction of the way to its target). BI/BI boundary-push forces are applied the same way
+//!    in both modes.
+//! 4. `relax_iterations` Gauss-Seidel passes over the edges pull each edge toward its length
+//!    in the input mesh. Flagged vertices (and vertices moved this iteration) are fully mobile;
+//!    the rest move `far_mobility` as much, so cloth far from any intersection barely moves.
+//!
+//! The mesh with the fewest intersecting pairs seen is kept and returned (the last one wins
+//! ties, since it has been relaxed more).
+//!
+//! Once the analysis finds the mesh clean, the polish relaxes it further (each round kept only
+//! if it stays clean), then moves apart the vertices the resolve touched that sit exactly on
+//! another vertex (the exact analysis breaks such ties symbolically, so a touching contact is no
+//! intersection; a tolerance-based checker counts them), and last returns the vertices the
+//! relaxation moved only by vanishing amounts to their exact input positions.
+//!
+//! [`resolve`] runs it all; a [`Resolver`] runs it one iteration at a time. The parameters are
+//! [`ResolveSettings`] (with the response's gains in its `response` field).
+
+mod cleanup;
+mod relax;
+mod settings;
+
+pub use settings::{ResolveSettings, ResolveSettingsError};
+
+use crate::gia::{Analysis, Analyzer, GiaError};
+use crate::mesh::{validate, Mesh, MeshError, Topology};
+use crate::response::{Location, Responder, ResponseError};
+use relax::{apply_correction, dist, spread_mobility, MoveLimits, MoveMarks, RingScratch};
+use serde::Serialize;
+
+/// How corrections are applied.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Move vertices along the eq. 4 penalty forces.
+    #[default]
+    Forces,
+    /// Direct separation: move inside vertices a bit more than half-way to their targets.
+    Displace,
+}
+
+/// What to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolveOptions {
+    /// Most analyse/correct/relax iterations.
+    pub max_iters: usize,
+    pub mode: Mode,
+    /// The resolve's parameters and the response's gains.
+    pub settings: ResolveSettings,
+}
+
+impl Default for ResolveOptions {
+    fn default() -> Self {
+        ResolveOptions {
+            max_iters: 100,
+            mode: Mode::Forces,
+            settings: ResolveSettings::default(),
+        }
+    }
+}
+
+/// Path counts by kind, named as the paper names them (the report's).
+pub use crate::io::KindCounts;
+
+/// One iteration, as `--json` prints it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IterationReport {
+    /// 0-based; iteration `i` reports the analysis of the mesh after `i` corrections.
+    pub iteration: usize,
+    pub intersecting_pairs: usize,
+    pub paths: KindCounts,
+    /// Inside vertices that got a target.
+    pub targets: usize,
+    /// Paths the response had to skip (with reasons in `issues`).
+    pub skipped_paths: usize,
+    pub issues: Vec<String>,
+    /// Largest vertex move of this iteration's correction (world units).
+    pub max_move: f64,
+    /// Milliseconds spent analysing and responding.
+    pub analysis_ms: f64,
+    pub response_ms: f64,
+}
+
+/// The result of [`resolve`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolveOutcome {
+    /// The best mesh seen (fewest intersecting pairs); same topology and uvs as the input.
+    pub mesh: Mesh,
+    pub summary: ResolveSummary,
+}
+
+/// The final summary line of `--json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ResolveSummary {
+    /// Whether the returned mesh is free of intersections.
+    pub clean: bool,
+    /// Iterations run (analyses made).
+    pub iterations: usize,
+    /// The iteration whose mesh is returned.
+    pub best_iteration: usize,
+    pub initial_pairs: usize,
+    pub final_pairs: usize,
+    /// RMS of the relative edge-length change against the input.
+    pub rms_edge_change: f64,
+    /// RMS vertex displacement against the input, as a fraction of the bounding-box diagonal.
+    pub rms_displacement: f64,
+    /// Largest vertex displacement against the input, same units.
+    pub max_displacement: f64,
+    pub mode: Mode,
+    /// Why the iterations stopped before `max_iters` without a clean mesh, if they did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
+}
+
+/// Iterations in a row whose intersecting pairs grew, above the best count seen, after which
+/// `resolve` stops (the best mesh is kept): a correction that keeps making things worse does not
+/// turn around by itself.
+pub const GROWTH_STOP: usize = 5;
+
+/// Iterations in a row in which the correction moved no vertex and the pairs did not go down,
+/// after which `resolve` stops and says why the response gave nothing to move.
+pub const IDLE_STOP: usize = 3;
+
+/// Why `resolve` could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ResolveError {
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Analysis(#[from] GiaError),
+    #[error(transparent)]
+    Response(#[from] ResponseError),
+    /// The settings are out of range (the message names the field).
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// Untangles `mesh`; `on_iteration` sees each iteration's report (progress bars, JSON lines).
+pub fn resolve(
+    mesh: &Mesh,
+    opts: &ResolveOptions,
+    mut on_iteration: impl FnMut(&IterationReport),
+) -> Result<ResolveOutcome, ResolveError> {
+    let mut resolver = Resolver::new(mesh, opts)?;
+    while resolver.step(&mut on_iteration)? {}
+    Ok(resolver.finish())
+}
+
+/// The resolve, one iteration at a time: [`Resolver::new`] checks the input and analyses it,
+/// each [`Resolver::step`] reports one iteration (and, unless it was the last, corrects and
+/// relaxes the mesh), [`Resolver::finish`] gives the best mesh seen and the summary.
+/// [`resolve`] is the loop over the steps.
+pub struct Resolver<'a> {
+    input: &'a Mesh,
+    opts: &'a ResolveOptions,
+    topo: Topology,
+    /// The input's edge lengths, which the relaxation pulls toward.
+    rest: Vec<f64>,
+    mean_edge: f64,
+    /// The current mesh, and a second one for trial moves.
+    cur: Mesh,
+    trial: Mesh,
+    /// The positions with the fewest intersecting pairs seen.
+    best: Vec<[f64; 3]>,
+    /// This iteration's positions after the correction, before the relaxation.
+    corrected: Vec<[f64; 3]>,
+    analyzer: Analyzer,
+    responder: Responder,
+    /// The analysis of `cur`, and the milliseconds it took.
+    analysis: Analysis,
+    analysis_ms: f64,
+    mobility: Vec<f64>,
+    ring: RingScratch,
+    ever_moved: Vec<bool>,
+    /// Moved or flagged in some iteration: where the resolve may have left an exact contact.
+    involved: Vec<bool>,
+    /// Each inside vertex's latest target location on the other side (for the polish).
+    last_target: Vec<Option<Location>>,
+    relax_passes: u32,
+    progress: Progress,
+    /// The next iteration's number; `done` once the last has been reported.
+    next: usize,
+    done: bool,
+}
+
+/// The counts the stopping rules and the summary are made from.
+struct Progress {
+    iterations: usize,
+    initial_pairs: usize,
+    best_pairs: usize,
+    best_iteration: usize,
+    /// Iterations since the pairs last went below the best count.
+    since_best: usize,
+    /// Iterations in a row whose pairs grew above the best count.
+    growing: usize,
+    /// Iterations in a row whose correction moved nothing.
+    idle: usize,
+    previous_pairs: usize,
+    stopped: Option<String>,
+}
+
+impl<'a> Resolver<'a> {
+    /// Checks the mesh and the settings and analyses the mesh.
+    pub fn new(mesh: &'a Mesh, opts: &'a ResolveOptions) -> Result<Self, ResolveError> {
+        validate(mesh)?;
+        opts.settings
+            .check()
+            .map_err(|e| ResolveError::Settings(e.to_string()))?;
+        let topo = Topology::build(mesh)?;
+        let rest: Vec<f64> = topo
+            .edges
+            .iter()
+            .map(|&[a, b]| dist(mesh.positions[a as usize], mesh.positions[b as usize]))
+            .collect();
+        let mean_edge = rest.iter().sum::<f64>() / rest.len().max(1) as f64;
+        let mut analyzer = Analyzer::default();
+        let t0 = std::time::Instant::now();
+        let analysis = analyzer.run(mesh, &topo)?;
+        let analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
+        let nv = mesh.vertex_count();
+        Ok(Resolver {
+            input: mesh,
+            opts,
+            topo,
+            rest,
+            mean_edge,
+            cur: mesh.clone(),
+            trial: mesh.clone(),
+            best: mesh.positions.clone(),
+            corrected: Vec::new(),
+            analyzer,
+            responder: Responder::default(),
+            analysis,
+            analysis_ms,
+            mobility: vec![0.0; nv],
+            ring: RingScratch::default(),
+            ever_moved: vec![false; nv],
+            involved: vec![false; nv],
+            last_target: vec![None; nv],
+            relax_passes: opts.settings.relax_iterations,
+            progress: Progress {
+                iterations: 0,
+                initial_pairs: 0,
+                best_pairs: usize::MAX,
+                best_iteration: 0,
+                since_best: 0,
+                growing: 0,
+                idle: 0,
+                previous_pairs: usize::MAX,
+                stopped: None,
+            },
+            next: 0,
+            done: false,
+        })
+    }
+
+    /// Runs one iteration: reports the current analysis to `on_iteration`; then, when the mesh
+    /// is clean (polishing it first), the iterations ran out or a stopping rule fired, returns
+    /// `false`; else corrects and relaxes the mesh, analyses it again and returns `true`.
+    pub fn step(
+        &mut self,
+        mut on_iteration: impl FnMut(&IterationReport),
+    ) -> Result<bool, ResolveError> {
+        if self.done {
+            return Ok(false);
+        }
+        let it = self.next;
+        self.next += 1;
+        let pairs = self.analysis.intersecting_pairs.len();
+        self.record(it, pairs);
+        let mut report = IterationReport {
+            iteration: it,
+            intersecting_pairs: pairs,
+            paths: KindCounts::of(&self.analysis),
+            targets: 0,
+            skipped_paths: 0,
+            issues: vec![],
+            max_move: 0.0,
+            analysis_ms: self.analysis_ms,
+            response_ms: 0.0,
+        };
+        let last = it + 1 >= self.opts.max_iters.max(1);
+        if pairs == 0 || last || self.progress.stopped.is_some() {
+            on_iteration(&report);
+            if pairs == 0 && it > 0 {
+                self.polish()?;
+                self.best.clone_from(&self.cur.positions);
+            }
+            self.done = true;
+            return Ok(false);
+        }
+        self.correct(&mut report)?;
+        if self.idle_stop(&report) {
+            on_iteration(&report);
+            self.done = true;
+            return Ok(false);
+        }
+        self.widen_band(report.max_move);
+        on_iteration(&report);
+        self.relax_and_reanalyse(pairs)?;
+        Ok(true)
+    }
+
+    /// The best mesh seen (the polished one, if the mesh came clean) and the summary.
+    pub fn finish(mut self) -> ResolveOutcome {
+        let mut out = std::mem::take(&mut self.cur);
+        out.positions = std::mem::take(&mut self.best);
+        let summary = self.summarize(&out);
+        ResolveOutcome { mesh: out, summary }
+    }
+
+    /// Counts iteration `it`, whose analysis found `pairs` intersecting pairs, toward the
+    /// stopping rules, and keeps its mesh if it is the best yet.
+    fn record(&mut self, it: usize, pairs: usize) {
+        let p = &mut self.progress;
+        p.iterations = it + 1;
+        if it == 0 {
+            p.initial_pairs = pairs;
+        }
+        if pairs < p.best_pairs {
+            p.since_best = 0;
+        } else {
+            p.since_best += 1;
+        }
+        p.growing = if pairs > p.previous_pairs && pairs > p.best_pairs {
+            p.growing + 1
+        } else {
+            0
+        };
+        if pairs < p.previous_pairs {
+            p.idle = 0;
+        }
+        p.previous_pairs = pairs;
+        if pairs <= p.best_pairs {
+            p.best_pairs = pairs;
+            self.best.clone_from(&self.cur.positions);
+            p.best_iteration = it;
+        }
+        if p.growing >= GROWTH_STOP {
+            p.stopped = Some(format!(
+                "the intersecting pairs grew for {} iterations in a row (to {pairs}); kept the best mesh, {} pairs at iteration {}",
+                p.growing, p.best_pairs, p.best_iteration
+            ));
+        }
+    }
+
+    /// Runs the response on the current analysis and moves the vertices by it.
+    fn correct(&mut self, report: &mut IterationReport) -> Result<(), ResolveError> {
+        let s = &self.opts.settings;
+        let resp = self
+            .responder
+            .run(&self.cur, &self.topo, &self.analysis, &s.response)?;
+        report.targets = resp.targets;
+        report.skipped_paths = resp.issues.len();
+        report.issues = resp.issues.iter().map(|i| i.error.to_string()).collect();
+        report.response_ms = resp.timings.total;
+        let limits = MoveLimits {
+            min_move: s.min_step * self.mean_edge,
+            max_step: s.max_step * self.mean_edge,
+            // Stalled for `stall_iterations`: pin the corrected vertices during relaxation, so
+            // the relaxation cannot undo what the corrections do.
+            moved_mobility: if self.progress.since_best >= s.stall_iterations {
+                0.0
+            } else {
+                s.moved_mobility
+            },
+        };
+        let marks = MoveMarks {
+            mobility: &mut self.mobility,
+            ever_moved: &mut self.ever_moved,
+            involved: &mut self.involved,
+        };
+        report.max_move = apply_correction(
+            &mut self.cur.positions,
+            resp,
+            self.opts.mode,
+            s,
+            limits,
+            marks,
+        );
+        for t in self.responder.targets() {
+            self.last_target[t.vertex as usize] = Some(t.at);
+        }
+        Ok(())
+    }
+
+    /// Whether the correction has moved nothing for [`IDLE_STOP`] iterations (then it says why).
+    fn idle_stop(&mut self, report: &IterationReport) -> bool {
+        let p = &mut self.progress;
+        if report.max_move > 0.0 {
+            p.idle = 0;
+            return false;
+        }
+        p.idle += 1;
+        if p.idle < IDLE_STOP {
+            return false;
+        }
+        let why = match report.issues.first() {
+            Some(issue) => format!(
+                "{} of {} paths could not be corrected, first: {issue}",
+                report.skipped_paths,
+                self.analysis.paths.len()
+            ),
+            None => format!("the response found {} targets", report.targets),
+        };
+        p.stopped = Some(format!(
+            "the correction moved no vertex for {} iterations ({why}); kept the best mesh, {} pairs at iteration {}",
+            p.idle, p.best_pairs, p.best_iteration
+        ));
+        true
+    }
+
+    /// Makes the band around the correction mobile for the relaxation. It grows with the
+    /// penetration depth (in edge lengths), so a deep intersection on a fine mesh spreads its
+    /// correction over as many rings as it needs.
+    fn widen_band(&mut self, max_move: f64) {
+        let s = &self.opts.settings;
+        let depth = self
+            .responder
+            .targets()
+            .iter()
+            .map(|t| dist(t.world, self.cur.positions[t.vertex as usize]))
+            .fold(max_move, f64::max);
+        let rings = s
+            .relax_rings
+            .max((s.depth_rings * depth / self.mean_edge).ceil().min(1e4) as u32);
+        self.relax_passes = s.relax_iterations.max(2 * rings);
+        spread_mobility(
+            &self.topo,
+            &mut self.mobility,
+            s.far_mobility,
+            rings,
+            &mut self.ring,
+        );
+    }
+
+    /// Relaxes the corrected mesh and analyses it again. If the relaxed mesh made no progress,
+    /// looks at the unrelaxed one: keeps it if it is better, and if it is clean, keeps the most
+    /// relaxed blend that stays clean.
+    fn relax_and_reanalyse(&mut self, pairs: usize) -> Result<(), ResolveError> {
+        self.corrected.clone_from(&self.cur.positions);
+        relax::relax(
+            &mut self.cur.positions,
+            &self.topo,
+            &self.rest,
+            &self.mobility,
+            self.relax_passes,
+        );
+        let t0 = std::time::Instant::now();
+        let relaxed = self.analyzer.run(&self.cur, &self.topo)?;
+        if relaxed.is_clean() || relaxed.intersecting_pairs.len() < pairs {
+            // Clean, or still progressing: keep the relaxed mesh.
+            self.analysis = relaxed;
+        } else {
+            self.trial.positions.clone_from(&self.corrected);
+            let unrelaxed = self.analyzer.run(&self.trial, &self.topo)?;
+            if unrelaxed.is_clean() {
+                self.analysis = self.clean_blend(unrelaxed)?;
+            } else if unrelaxed.intersecting_pairs.len() < relaxed.intersecting_pairs.len() {
+                self.cur.positions.clone_from(&self.corrected);
+                self.analysis = unrelaxed;
+            } else {
+                self.analysis = relaxed;
+            }
+        }
+        self.analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
+        Ok(())
+    }
+
+    /// The corrected mesh (`trial`, analysed clean as `unrelaxed`) blended toward the relaxed
+    /// one (`cur`) as far as it stays clean, into `cur`; returns its analysis.
+    fn clean_blend(&mut self, unrelaxed: Analysis) -> Result<Analysis, ResolveError> {
+        let mut accepted = unrelaxed;
+        for t in [0.5, 0.25, 0.125] {
+            for ((p, c), r) in self
+                .trial
+                .positions
+                .iter_mut()
+                .zip(&self.corrected)
+                .zip(&self.cur.positions)
+            {
+                for k in 0..3 {
+                    p[k] = c[k] + t * (r[k] - c[k]);
+                }
+            }
+            let a = self.analyzer.run(&self.trial, &self.topo)?;
+            if a.is_clean() {
+                accepted = a;
+                break;
+            }
+            self.trial.positions.clone_from(&self.corrected);
+        }
+        std::mem::swap(&mut self.cur.positions, &mut self.trial.positions);
+        Ok(accepted)
+    }
+
+    /// The summary of the returned mesh `out`.
+    fn summarize(&self, out: &Mesh) -> ResolveSummary {
+        let (input, topo, rest) = (self.input, &self.topo, &self.rest);
+        let mut e2 = 0.0;
+        for (e, &[a, b]) in topo.edges.iter().enumerate() {
+            let l = dist(out.positions[a as usize], out.positions[b as usize]);
+            if rest[e] > 0.0 {
+                e2 += ((l - rest[e]) / rest[e]).powi(2);
+            }
+        }
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &input.positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let diag = dist(lo, hi).max(f64::MIN_POSITIVE);
+        let (mut d2, mut dmax) = (0.0, 0.0f64);
+        for (p, q) in input.positions.iter().zip(&out.positions) {
+            let d = dist(*p, *q);
+            d2 += d * d;
+            dmax = dmax.max(d);
+        }
+        let nv = input.vertex_count().max(1) as f64;
+        let p = &self.progress;
+        let clean = p.best_pairs == 0;
+        ResolveSummary {
+            clean,
+            iterations: p.iterations,
+            best_iteration: p.best_iteration,
+            initial_pairs: p.initial_pairs,
+            final_pairs: p.best_pairs,
+            rms_edge_change: (e2 / topo.edges.len().max(1) as f64).sqrt(),
+            rms_displacement: (d2 / nv).sqrt() / diag,
+            max_displacement: dmax / diag,
+            mode: self.opts.mode,
+            stopped: p.stopped.clone().filter(|_| !clean),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::cleanup::snap_back;
+    use super::relax::relax;
+    use super::*;
+    use crate::response::test_meshes::two_sheets;
+
+    #[test]
+    fn relax_restores_rest_lengths_and_respects_mobility() {
+        let mut m = two_sheets(5, 0.0);
+        let topo = Topology::build(&m).unwrap();
+        let rest: Vec<f64> = topo
+            .edges
+            .iter()
+            .map(|&[a, b]| dist(m.positions[a as usize], m.positions[b as usize]))
+            .collect();
+        let orig = m.positions.clone();
+        m.positions[12][0] += 0.1;
+        m.positions[12][1] -= 0.05;
+        let mut mob = vec![0.0; m.vertex_count()];
+        mob[12] = 1.0;
+        relax(&mut m.positions, &topo, &rest, &mob, 50);
+        assert!(
+            dist(m.positions[12], orig[12]) < 1e-6,
+            "{:?}",
+            m.positions[12]
+        );
+        for v in (0..m.vertex_count()).filter(|&v| v != 12) {
+            assert_eq!(m.positions[v], orig[v]);
+        }
+    }
+
+    #[test]
+    fn snap_back_restores_vanishing_moves_only() {
+        let input = two_sheets(9, 0.0);
+        let topo = Topology::build(&input).unwrap();
+        let mut cur = input.clone();
+        cur.positions[0][2] = 1e-140;
+        cur.positions[1][0] += 1e-12;
+        cur.positions[2][2] = 0.01;
+        let mut trial = cur.clone();
+        let mut analyzer = Analyzer::default();
+        snap_back(&mut cur, &mut trial, &input, &topo, 1e-7, &mut analyzer).unwrap();
+        assert_eq!(cur.positions[0], input.positions[0]);
+        assert_eq!(cur.positions[1], input.positions[1]);
+        assert_eq!(cur.positions[2][2], 0.01, "a real move stays");
+
+        // (Separating touching vertices is checked on every scene by tests/resolve_scenes.rs:
+        // no two vertices are left on one point, `two_layers_same_grid` included.)
+    }
+
+    #[test]
+    fn bump_through_a_sheet_is_resolved_in_both_modes() {
+        for mode in [Mode::Displace, Mode::Forces] {
+            let mesh = two_sheets(17, 1.25);
+            let opts = ResolveOptions {
+                max_iters: 60,
+                mode,
+                ..Default::default()
+            };
+            let mut seen = vec![];
+            let out = resolve(&mesh, &opts, |r| seen.push(r.intersecting_pairs)).unwrap();
+            eprintln!("{mode:?}: {seen:?} {:?}", out.summary);
+            assert!(seen[0] > 0);
+            assert!(out.summary.clean, "{mode:?}: {:?}", out.summary);
+            let again = crate::gia::analyze(&out.mesh).unwrap();
+            assert!(again.is_clean());
+            assert_eq!(out.mesh.triangles, mesh.triangles);
+            assert_eq!(out.mesh.uvs, mesh.uvs);
+            // The corners of both sheets (far from the bump) stay within 1% of the diagonal
+            // (3 world units); the bump goes 2 edge lengths through the sheet.
+            for v in [0, 16, 17 * 17 - 1, 17 * 17, 2 * 17 * 17 - 1] {
+                let d = dist(out.mesh.positions[v], mesh.positions[v]);
+                assert!(d < 0.03, "vertex {v} moved {d}");
+            }
+            assert!(out.summary.rms_edge_change < 0.05, "{:?}", out.summary);
+        }
+    }
+}
