@@ -41,7 +41,7 @@ pub struct ServeSettings {
     /// the last frame; 32k vertices or more) on the rayon pool instead of the daemon's thread.
     /// The pass is bound by one core's memory bandwidth, so with a core to spare this can speed
     /// it up; on a machine whose cores are all busy a preempted helper stalls the frame (the
-    /// README's serve table has both). Off by default.
+    /// daemon benchmark in `docs/benchmarks.md` has both). Off by default.
     pub parallel_load: bool,
     /// Gains of the response (the `[response]` table; see `ResponseSettings`). Forces are in the
     /// simulator's units; set your simulator's in `[response]` (the bundled mock scales what it

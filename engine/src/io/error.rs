@@ -206,6 +206,10 @@ impl SourceMap {
                 vertices[1] as u64 + 1,
                 vertices[2] as u64 + 1
             ),
+            MeshError::Empty => {
+                "empty mesh: no triangles to analyse (an OBJ needs `f` lines, a PLY a face element)"
+                    .to_string()
+            }
             other => other.to_string(),
         })
     }

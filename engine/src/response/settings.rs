@@ -39,8 +39,7 @@ pub struct ResponseSettings {
     /// affected. Default 0.15: the bundled mock's demo (drape 24) and every cell
     /// `tests/mock_convergence.rs` asserts hold, and the MuJoCo drape example still reaches 0;
     /// from 0.25 on, that example has tangled steps among its last 100 (its vertices weigh
-    /// 0.75 g, and the push throws them through other layers). RELIABILITY.md, "Mock
-    /// convergence", has the sweep.
+    /// 0.75 g, and the push throws them through other layers).
     pub overshoot: f64,
     /// `k` of the boundary push (eq. 6): force per uv unit of distance to the cloth boundary
     /// (force units / uv unit).
