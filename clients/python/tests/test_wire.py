@@ -298,3 +298,11 @@ def test_status_codes_and_flag_bits_are_the_ones_of_protocol_md() -> None:
     assert re.search(r"^# The untangle sidecar protocol, version (\d+)$", SPEC.read_text(), flags=re.M).group(1) == str(
         wire.PROTOCOL_VERSION
     )
+
+
+@pytest.mark.skipif(not (PROTO / "services.rs").exists(), reason="needs the repository's proto/src")
+def test_daemon_node_name_matches_the_protocol_crate() -> None:
+    text = (PROTO / "services.rs").read_text()
+    m = re.search(r'pub const DAEMON_NODE_NAME: &str = "([^"]*)";', text)
+    assert m is not None, "DAEMON_NODE_NAME not found in proto/src/services.rs"
+    assert wire.DAEMON_NODE_NAME == m.group(1)

@@ -21,6 +21,7 @@ from . import wire
 from .obj import ObjError, ObjMesh, parse_obj, read_obj
 from .client import (
     Client,
+    ForeignSessionError,
     MeshRejectedError,
     NoDaemonError,
     ProtocolError,
@@ -30,6 +31,7 @@ from .client import (
 
 __all__ = [
     "Client",
+    "ForeignSessionError",
     "MeshRejectedError",
     "NoDaemonError",
     "ObjError",

@@ -40,6 +40,13 @@ class MeshRejectedError(UntangleError, ValueError):
         self.reason = reason
 
 
+class ForeignSessionError(UntangleError):
+    """The session's services were set up by another program than an untangle daemon.
+
+    The message names the service and what differs. Stop that program or pick another session.
+    """
+
+
 class ProtocolError(UntangleError):
     """The daemon sent a sample that breaks the protocol (a bug in the daemon; please report)."""
 
@@ -183,6 +190,16 @@ class _Ports:
             wire.QoS.CORRECTIONS,
         )
         stats = pubsub("stats", wire.Stats, None, wire.QoS.STATS)
+        for name, svc, qos in (
+            ("mesh", mesh, wire.QoS.MESH),
+            ("state", state, wire.QoS.STATE),
+            ("corrections", corr, wire.QoS.CORRECTIONS),
+            ("stats", stats, wire.QoS.STATS),
+        ):
+            _check_limits(session, name, svc.static_config, qos)
+        self.corr_service = corr
+        # The node id of the publisher last found to be the daemon's.
+        self.daemon_node: Optional[int] = None
         ev_mesh, ev_state, ev_corr, ev_stats, ev_control = (
             event(n) for n in ("mesh", "state", "corrections", "stats", "control")
         )
@@ -209,6 +226,25 @@ class _Ports:
         self.corr_listen = ev_corr.listener_builder().create()
         self.stats_listen = ev_stats.listener_builder().create()
         self._services = [mesh, state, corr, stats, ev_mesh, ev_state, ev_corr, ev_stats, ev_control]
+
+    def is_daemons(self, node_id: int) -> bool:
+        """Whether an answer from the node ``node_id`` is the daemon's: a live node attached to
+        the corrections service (which admits one publisher) named ``wire.DAEMON_NODE_NAME``.
+        Looked up once per node; a restarted daemon is found again."""
+        if node_id == self.daemon_node:
+            return True
+        for state in self.corr_service.nodes:
+            if not isinstance(state, iox2.NodeState.Alive):
+                continue
+            view = state[0]
+            if view.id.value != node_id:
+                continue
+            details = view.details
+            if details is not None and details.name.as_str() == wire.DAEMON_NODE_NAME:
+                self.daemon_node = node_id
+                return True
+            return False
+        return False
 
     def close(self) -> None:
         """Releases every port, then the services, then the node."""
@@ -590,6 +626,9 @@ class Client:
                 sample = ports.corr_sub.receive()
                 if sample is None:
                     break
+                if not ports.is_daemons(sample.header.node_id.value):
+                    del sample
+                    continue
                 h = wire.CorrectionsHeader.from_buffer_copy(
                     ctypes.string_at(sample.user_header_ptr, ctypes.sizeof(wire.CorrectionsHeader))
                 )
@@ -616,6 +655,27 @@ class Client:
             if left <= 0:
                 raise self._lost(what)
             ports.corr_listen.timed_wait(iox2.Duration.from_secs_f64(left))
+
+
+def _check_limits(session: str, name: str, cfg: Any, qos: Tuple[int, ...]) -> None:
+    """Raises ForeignSessionError unless an opened service has exactly the protocol's limits
+    (iceoryx2 opens a service whose limits are at least those asked for)."""
+    pubs, subs, history, buffer, borrowed = qos
+    pairs = (
+        ("max_publishers", cfg.max_publishers, pubs),
+        ("max_subscribers", cfg.max_subscribers, subs),
+        ("history_size", cfg.history_size, history),
+        ("subscriber_max_buffer_size", cfg.subscriber_max_buffer_size, buffer),
+        ("subscriber_max_borrowed_samples", cfg.subscriber_max_borrowed_samples, borrowed),
+        ("safe_overflow", int(cfg.has_safe_overflow), int(wire.QoS.SAFE_OVERFLOW)),
+    )
+    diff = [f"{n} {got}, the protocol's {want}" for n, got, want in pairs if got != want]
+    if diff:
+        raise ForeignSessionError(
+            f"session {session!r} is not an untangle daemon's: service untangle/{session}/{name} "
+            f"has other limits than the protocol's ({'; '.join(diff)}); stop the program that "
+            "holds it, or pick another session"
+        )
 
 
 def _as_float_array(a: Any, name: str, columns: int) -> np.ndarray:

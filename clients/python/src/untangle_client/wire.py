@@ -238,6 +238,11 @@ CORRECTION_DTYPE = np.dtype(
 """numpy twin of :class:`VertexCorrection`."""
 
 
+# The daemon's node name (``proto/src/services.rs``): answers count only from a publisher on a
+# live node of this name attached to the corrections service.
+DAEMON_NODE_NAME: str = "untangle-daemon"
+
+
 class QoS:
     """Quality of service of each service (``proto/src/qos.rs``); opening requires exactly these."""
 

@@ -1,0 +1,137 @@
+"""The client takes answers only from the session's daemon.
+
+A session another program set up with more room than the protocol's is refused at connect, and
+an answer from a publisher on a node not named like the daemon's is dropped unread.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import threading
+import time
+from typing import Any, Dict, Optional
+
+import iceoryx2 as iox2
+import pytest
+
+import untangle_client as uc
+from untangle_client import wire
+
+from conftest import unique_session
+from meshes import grid
+
+
+def _pubsub(node: Any, name: str, payload: Any, header: Any, qos: Any, **override: int) -> Any:
+    b = node.service_builder(iox2.ServiceName.new(name)).publish_subscribe(payload)
+    if header is not None:
+        b = b.user_header(header)
+    pubs, subs, history, buffer, borrowed = qos
+    return (
+        b.max_publishers(override.get("max_publishers", pubs))
+        .max_subscribers(subs)
+        .history_size(history)
+        .subscriber_max_buffer_size(buffer)
+        .subscriber_max_borrowed_samples(borrowed)
+        .enable_safe_overflow(wire.QoS.SAFE_OVERFLOW)
+        .create()
+    )
+
+
+def _event(node: Any, name: str) -> Any:
+    return (
+        node.service_builder(iox2.ServiceName.new(name))
+        .event()
+        .max_notifiers(wire.QoS.EVENT_MAX_NOTIFIERS)
+        .max_listeners(wire.QoS.EVENT_MAX_LISTENERS)
+        .event_id_max_value(wire.QoS.EVENT_ID_MAX_VALUE)
+        .create()
+    )
+
+
+def _set_up(session: str, node_name: str, corrections_publishers: Optional[int] = None) -> Dict:
+    """Creates every service of `session` on a node named `node_name`, as a daemon would."""
+    node = (
+        iox2.NodeBuilder.new()
+        .name(iox2.NodeName.new(node_name))
+        .signal_handling_mode(iox2.SignalHandlingMode.Disabled)
+        .create(iox2.ServiceType.Ipc)
+    )
+    base = f"untangle/{session}/"
+    extra = {} if corrections_publishers is None else {"max_publishers": corrections_publishers}
+    s = {
+        "node": node,
+        "mesh": _pubsub(node, base + "mesh", iox2.Slice[ctypes.c_uint32], wire.MeshHeader, wire.QoS.MESH),
+        "state": _pubsub(node, base + "state", iox2.Slice[ctypes.c_float], wire.StateHeader, wire.QoS.STATE),
+        "corrections": _pubsub(
+            node,
+            base + "corrections",
+            iox2.Slice[wire.VertexCorrection],
+            wire.CorrectionsHeader,
+            wire.QoS.CORRECTIONS,
+            **extra,
+        ),
+        "stats": _pubsub(node, base + "stats", wire.Stats, None, wire.QoS.STATS),
+    }
+    for ev in ("mesh", "state", "corrections", "stats", "control"):
+        s["ev_" + ev] = _event(node, base + ev)
+    return s
+
+
+def test_a_session_with_room_for_a_second_answer_publisher_is_refused() -> None:
+    session = unique_session("limits")
+    _services = _set_up(session, "squatter", corrections_publishers=2)
+    tri, uv = grid(3)
+    with pytest.raises(uc.ForeignSessionError) as e:
+        with uc.Client(session=session, timeout=1.0) as c:
+            c.set_mesh(tri, uv)
+    assert f"untangle/{session}/corrections" in str(e.value)
+    assert "max_publishers 2, the protocol's 1" in str(e.value)
+
+
+def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
+    """Acknowledges every mesh it reads with status ok, as the daemon would."""
+    mesh_sub = services["mesh"].subscriber_builder().create()
+    corr_pub = services["corrections"].publisher_builder().initial_max_slice_len(1).create()
+    notify = services["ev_corrections"].notifier_builder().create()
+    while not stop.is_set():
+        m = mesh_sub.receive()
+        if m is None:
+            time.sleep(0.002)
+            continue
+        got = wire.MeshHeader.from_buffer_copy(
+            ctypes.string_at(m.user_header_ptr, ctypes.sizeof(wire.MeshHeader))
+        )
+        del m
+        h = wire.CorrectionsHeader()
+        h.magic = wire.MAGIC
+        h.version = wire.PROTOCOL_VERSION
+        h.generation = got.generation
+        h.frame = wire.MESH_ACK_FRAME
+        h.status = 0
+        sample = corr_pub.loan_slice_uninit(1)
+        ctypes.memmove(sample.user_header_ptr, ctypes.addressof(h), ctypes.sizeof(h))
+        sample.assume_init().send()
+        notify.notify_with_custom_event_id(iox2.EventId.new(wire.CORRECTIONS_SENT))
+        sent.append(got.generation)
+    del corr_pub, mesh_sub, notify
+
+
+@pytest.mark.parametrize("node_name,believed", [("forger", False), (wire.DAEMON_NODE_NAME, True)])
+def test_an_answer_from_another_node_than_the_daemons_is_ignored(node_name: str, believed: bool) -> None:
+    session = unique_session("forged")
+    services = _set_up(session, node_name)
+    stop, sent = threading.Event(), []
+    t = threading.Thread(target=_forge, args=(services, stop, sent), daemon=True)
+    t.start()
+    tri, uv = grid(3)
+    try:
+        with uc.Client(session=session, timeout=1.0) as c:
+            if believed:
+                c.set_mesh(tri, uv)
+            else:
+                with pytest.raises(TimeoutError):
+                    c.set_mesh(tri, uv)
+    finally:
+        stop.set()
+        t.join(5)
+    assert sent, "the forger answered nothing"
