@@ -7,12 +7,12 @@
 //!   a frame from before it receives the sample until the clients are notified (receive, header
 //!   checks, the corrections written into shared memory, send, notify: the `daemon_ns` of its
 //!   "answered" debug event, caught here by a tracing layer) minus the processor's own time
-//!   (`timings_ms[6]`), at 10k and 100k vertices; beside it the same until the corrections
-//!   sample is written (the header's "daemon total", `timings_ms[7]`), the processor's load of
-//!   the positions (`timings_ms[0]`: `NullProcessor` checks them for NaN, `GiaProcessor` widens,
-//!   checks and compares them with the last frame), and how often per frame the daemon's thread
-//!   was preempted (its involuntary context switches: the notify wakes the client, which may take
-//!   its core); the 100k analysis row once more with `parallel_load`;
+//!   (`timing::ANALYSIS_TOTAL`), at 10k and 100k vertices; beside it the same until the
+//!   corrections sample is written (the header's "daemon total", `timing::DAEMON_TOTAL`), the
+//!   processor's load of the positions (`timing::LOAD`: `NullProcessor` checks them for NaN,
+//!   `GiaProcessor` widens, checks and compares them with the last frame), and how often per
+//!   frame the daemon's thread was preempted (its involuntary context switches: the notify wakes
+//!   the client, which may take its core); the 100k analysis row once more with `parallel_load`;
 //! - round trip from the client's publish to its corrections received, p50 and p99, without and
 //!   with the analysis (`GiaProcessor`);
 //! - the old daemon's floor for reference: a frame widened to f64 in the daemon (12 bytes read and
@@ -34,6 +34,7 @@ use untangle::serve::{
     serve, FrameProcessor, GiaProcessor, NullProcessor, ServeSettings, Shutdown,
 };
 use untangle_client::{Client, ClientOptions};
+use untangle_proto::timing;
 
 fn pct(mut v: Vec<f64>) -> (f64, f64) {
     v.sort_by(f64::total_cmp);
@@ -221,9 +222,10 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
         if f >= 5 {
             rtt_us.push(rtt);
             let t = a.header().timings_ms;
-            analysis_ms.push(t[6] as f64);
-            load_us.push(t[0] as f64 * 1e3);
-            written_us.push(((t[7] - t[6]) as f64 * 1e3).max(0.0));
+            let (analysis, written) = (t[timing::ANALYSIS_TOTAL], t[timing::DAEMON_TOTAL]);
+            analysis_ms.push(analysis as f64);
+            load_us.push(t[timing::LOAD] as f64 * 1e3);
+            written_us.push(((written - analysis) as f64 * 1e3).max(0.0));
         }
         drop(a);
         if f % move_every == 0 {

@@ -60,18 +60,18 @@ fn frames_loaded_as_f32_equal_full_analyses_of_the_same_positions() {
             // Another mesh buffer, holding stale positions: it is written in full.
             let mut other = m.clone();
             other.positions.iter_mut().for_each(|p| p[0] += 1.0);
-            inc.load_frame(&flat, &mut other, false).unwrap();
+            let f = inc.load(&flat, &mut other, false).unwrap();
             assert_eq!(other.positions, expected.positions, "frame {frame}: loaded");
-            let a = inc.run(&other, &topo).unwrap();
+            let a = inc.run_loaded(f, &other, &topo).unwrap().clone();
             loaded = other;
             a
         } else {
-            inc.load_frame(&flat, &mut loaded, frame % 2 == 0).unwrap();
+            let f = inc.load(&flat, &mut loaded, frame % 2 == 0).unwrap();
             assert_eq!(
                 loaded.positions, expected.positions,
                 "frame {frame}: loaded"
             );
-            inc.run(&loaded, &topo).unwrap()
+            inc.run_loaded(f, &loaded, &topo).unwrap().clone()
         };
         let full = Analyzer::default().run_full(&expected, &topo).unwrap();
         assert_eq!(strip(&got), strip(&full), "frame {frame}");
@@ -92,8 +92,8 @@ fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
     let mut inc = Analyzer::default();
     let mut loaded = m.clone();
     let good = wire(&m);
-    inc.load_frame(&good, &mut loaded, false).unwrap();
-    inc.run(&loaded, &topo).unwrap();
+    let f = inc.load(&good, &mut loaded, false).unwrap();
+    inc.run_loaded(f, &loaded, &topo).unwrap();
 
     // A NaN names its vertex.
     let mut bad = good.clone();
@@ -128,10 +128,10 @@ fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
     // good frame: only the triangles around vertex 7 are retested.
     let mut next = good.clone();
     next[3 * 7 + 2] += 1e-3;
-    inc.load_frame(&next, &mut loaded, false).unwrap();
+    let f = inc.load(&next, &mut loaded, false).unwrap();
     // Every vertex the bad frames wrote is written back, not only the one that moved.
     assert_eq!(loaded.positions, widened(&m, &next).positions);
-    let got = inc.run(&loaded, &topo).unwrap();
+    let got = inc.run_loaded(f, &loaded, &topo).unwrap();
     let full = Analyzer::default()
         .run_full(&widened(&m, &next), &topo)
         .unwrap();
@@ -158,10 +158,10 @@ fn a_fresh_mesh_every_frame_is_loaded_in_full() {
             flat[3 * v + 2] += 1e-4;
         }
         let mut mesh = template.clone();
-        inc.load_frame(&flat, &mut mesh, false).unwrap();
+        let f = inc.load(&flat, &mut mesh, false).unwrap();
         let expected = widened(&m, &flat);
         assert_eq!(mesh.positions, expected.positions, "frame {frame}");
-        let got = inc.run(&mesh, &topo).unwrap();
+        let got = inc.run_loaded(f, &mesh, &topo).unwrap();
         let full = Analyzer::default().run_full(&expected, &topo).unwrap();
         assert_eq!(strip(&got), strip(&full), "frame {frame}");
     }
@@ -183,11 +183,12 @@ fn a_large_frame_loads_the_same_in_parallel_and_names_the_first_bad_vertex() {
                 flat[3 * v] += 1e-3;
             }
         }
-        seq.load_frame(&flat, &mut ms, false).unwrap();
-        par.load_frame(&flat, &mut mp, true).unwrap();
+        let fs = seq.load(&flat, &mut ms, false).unwrap();
+        let fp = par.load(&flat, &mut mp, true).unwrap();
         assert_eq!(ms.positions, widened(&m, &flat).positions, "frame {frame}");
         assert_eq!(mp.positions, ms.positions, "frame {frame}");
-        let (a, b) = (seq.run(&ms, &topo).unwrap(), par.run(&mp, &topo).unwrap());
+        let a = seq.run_loaded(fs, &ms, &topo).unwrap();
+        let b = par.run_loaded(fp, &mp, &topo).unwrap();
         assert_eq!(strip(&a), strip(&b), "frame {frame}");
         assert_eq!(
             seq.moved_triangles(),
@@ -203,4 +204,36 @@ fn a_large_frame_loads_the_same_in_parallel_and_names_the_first_bad_vertex() {
         MeshError::NonFinite { index, .. } => assert_eq!(index, 20_000),
         e => panic!("{e:?}"),
     }
+}
+
+#[test]
+fn a_stale_or_misdirected_loaded_frame_is_compared_not_trusted() {
+    // A loaded frame used after another load, or with another mesh buffer, does not vouch for
+    // the positions: the run compares them itself, and the analysis is still exact.
+    let m = untangle::scenes::build("tangled_sheet", Some(36)).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let full_of = |mesh: &Mesh| Analyzer::default().run_full(mesh, &topo).unwrap();
+    let start = full_of(&m);
+    // A vertex on an intersection: moving it changes the segments.
+    let v = m.triangles[start.intersecting_pairs[0][0] as usize][0] as usize;
+    let mut moved = m.clone();
+    moved.positions[v][2] += 0.5 * m.mean_edge_length();
+    let mut inc = Analyzer::default();
+    let mut held = m.clone();
+    let f = inc.load(&wire(&m), &mut held, false).unwrap();
+    inc.run_loaded(f, &held, &topo).unwrap();
+    // Loaded: the moved frame into `held`, then the unmoved one into another buffer; the first
+    // is run.
+    let first = inc.load(&wire(&moved), &mut held, false).unwrap();
+    let mut other = m.clone();
+    let _second = inc.load(&wire(&m), &mut other, false).unwrap();
+    let expected = full_of(&widened(&m, &wire(&moved)));
+    assert_ne!(strip(&expected), strip(&start), "the move must matter");
+    let got = inc.run_loaded(first, &held, &topo).unwrap();
+    assert_eq!(strip(got), strip(&expected), "a stale loaded frame");
+    // Loaded unmoved into `held`, run on another buffer holding the moved positions.
+    let f = inc.load(&wire(&m), &mut held, false).unwrap();
+    let copy = widened(&m, &wire(&moved));
+    let got = inc.run_loaded(f, &copy, &topo).unwrap();
+    assert_eq!(strip(got), strip(&expected), "another buffer");
 }

@@ -289,11 +289,16 @@ impl untangle::serve::FrameProcessor for OneVertexProcessor {
         _: &untangle::mesh::Topology,
     ) -> Result<&untangle::serve::FrameOutput, untangle::serve::FrameError> {
         let n = mesh.vertex_count();
-        self.out.reset_touched(n);
+        self.out.clear(n);
         let v = self.frame % n;
-        self.out.forces[v] = [1.0, 2.0, self.frame as f32];
-        self.out.flags[v] = untangle_proto::flags::INSIDE;
-        self.out.touched.push(v as u32);
+        self.out.push(
+            v as u32,
+            untangle_proto::VertexCorrection {
+                force: [1.0, 2.0, self.frame as f32],
+                flags: untangle_proto::flags::INSIDE,
+                ..Default::default()
+            },
+        );
         self.frame += 1;
         Ok(&self.out)
     }

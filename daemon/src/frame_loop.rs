@@ -14,7 +14,9 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use std::time::{Duration, Instant};
 use tracing::{debug, info, info_span, warn};
-use untangle_proto::{event, CorrectionsHeader, ServiceNames, StateHeader, Status, MESH_ACK_FRAME};
+use untangle_proto::{
+    event, timing, CorrectionsHeader, ServiceNames, StateHeader, Status, MESH_ACK_FRAME,
+};
 
 /// A running daemon's state (everything but the WaitSet and its listeners).
 struct Daemon<'p> {
@@ -164,8 +166,8 @@ pub fn serve(
 }
 
 /// Loans a corrections sample, writes `header` and (when given) one correction per vertex of
-/// `out`, stamps the header's "daemon total" (`timings_ms[7]`, from `t0` to the sample ready to
-/// send), sends it and wakes the clients. Failures are logged: the daemon keeps serving.
+/// `out`, stamps the header's "daemon total" (`timing::DAEMON_TOTAL`, from `t0` to the sample
+/// ready to send), sends it and wakes the clients. Failures are logged: the daemon keeps serving.
 fn publish_corrections(
     ports: &DaemonPorts,
     writer: &mut CorrectionsWriter,
@@ -173,7 +175,7 @@ fn publish_corrections(
     out: Option<&FrameOutput>,
     t0: Instant,
 ) {
-    let n = out.map_or(0, |o| o.forces.len());
+    let n = out.map_or(0, |o| o.vertex_count);
     let sample = match ports.corr_pub.loan_slice_uninit(n) {
         Ok(s) => s,
         Err(e) => {
@@ -185,7 +187,7 @@ fn publish_corrections(
     *sample.user_header_mut() = *header;
     sample.user_header_mut().vertex_count = n as u32;
     let mut sample = writer.write(sample, out);
-    sample.user_header_mut().timings_ms[7] = t0.elapsed().as_secs_f32() * 1e3;
+    sample.user_header_mut().timings_ms[timing::DAEMON_TOTAL] = t0.elapsed().as_secs_f32() * 1e3;
     if let Err(e) = sample.send() {
         warn!("sending corrections failed: {e:?}");
         return;
@@ -312,32 +314,7 @@ impl Daemon<'_> {
             Ok(out) => {
                 drop(sample);
                 header.status = Status::Ok.code();
-                header.intersecting_pairs = out.intersecting_pairs;
-                header.segments = out.segments;
-                header.path_counts[..7].copy_from_slice(&out.path_counts);
-                header.flagged_vertices = if out.sparse {
-                    out.touched
-                        .iter()
-                        .filter(|&&i| out.flags.get(i as usize).is_some_and(|&f| f != 0))
-                        .count()
-                } else {
-                    out.flags.iter().filter(|&&f| f != 0).count()
-                } as u32;
-                header.timings_ms[..7].copy_from_slice(&out.timings_ms);
-                header.units = if out.physical {
-                    untangle_proto::units::PHYSICAL
-                } else {
-                    untangle_proto::units::RESPONSE
-                };
-                header.dt = out.dt as f32;
-                let c = &out.coupling;
-                header.tracked_paths = c.tracked_paths;
-                header.shrinking_paths = c.shrinking_paths;
-                header.stalled_paths = c.stalled_paths;
-                header.oldest_path_frames = c.oldest_path_frames;
-                header.settling_vertices = c.settling_vertices;
-                header.max_step = c.max_step;
-                header.kept_apart = c.kept_apart;
+                out.write_header(&mut header);
                 self.counters.answered += 1;
                 self.last_frame = h.frame;
                 header.frames_skipped = self.counters.skipped;

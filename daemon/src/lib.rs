@@ -13,7 +13,7 @@
 //!   (re-exported, so the fuzz targets in `fuzz/` can drive them directly).
 //! - `counters`: frames in, answered, skipped, bad.
 //! - `process`: the load + analysis + response seam.
-//! - `write_corrections`: corrections into recycled shared-memory samples, sparsely.
+//! - `write_corrections`: the processor's sparse corrections into recycled shared-memory samples.
 //! - `shutdown`: a shutdown flag passed in (signals stop it too).
 //! - `logging`: `RUST_LOG`-driven tracing, with iceoryx2's log routed into it.
 
@@ -31,7 +31,7 @@ mod write_corrections;
 pub use counters::Counters;
 pub use frame_loop::serve;
 pub use logging::init_tracing;
-pub use process::{FrameOutput, FrameProcessor, GiaProcessor, NullProcessor};
+pub use process::{FrameOutput, FrameProcessor, FrameTimings, GiaProcessor, NullProcessor};
 pub use settings::{Limits, ServeSettings, SettingsError};
 pub use shutdown::Shutdown;
 pub use validate_frame::{check_finite, check_state, check_tag, decode_mesh, FrameError};

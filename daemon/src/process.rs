@@ -2,8 +2,8 @@
 //!
 //! [`FrameProcessor`] is the seam: the daemon owns the ports, the header checks and the mesh
 //! state, and hands each frame's positions, as they lie in shared memory, to a processor that
-//! loads and checks them and returns per-vertex forces, displacements and flags with the report
-//! numbers. [`GiaProcessor`] is the real one (the incremental
+//! loads and checks them and returns the nonzero corrections (vertex, force, velocity,
+//! displacement, flags) with the report numbers. [`GiaProcessor`] is the real one (the incremental
 //! [`Analyzer`](untangle_engine::gia::Analyzer), then the response); tests and the overhead benchmark use
 //! [`NullProcessor`].
 
@@ -11,34 +11,61 @@ use crate::validate_frame::{check_finite, FrameError};
 use std::time::Instant;
 use untangle_engine::gia::{Analysis, Analyzer, GiaError};
 use untangle_engine::mesh::{validate, Mesh, MeshError, Topology};
-use untangle_engine::response::{CouplingReport, Physics, Responder, ResponseSettings};
+use untangle_engine::response::{Correction, CouplingReport, Physics, Responder, ResponseSettings};
+use untangle_proto::{timing, units, CorrectionsHeader, VertexCorrection};
 
-/// What the engine computed for one frame. Buffers are reused between frames.
+/// Milliseconds each stage of a frame took, as the corrections header carries them (its
+/// `timings_ms`, slots `untangle_proto::timing`; the daemon adds `DAEMON_TOTAL`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrameTimings {
+    /// The positions widened and checked (see [`timing::LOAD`]).
+    pub load: f32,
+    /// The broad phase of the analysis.
+    pub broad_phase: f32,
+    /// Exact triangle/triangle tests.
+    pub narrow_phase: f32,
+    /// Segments chained into paths and classified.
+    pub paths: f32,
+    /// Inside regions.
+    pub regions: f32,
+    /// The response.
+    pub response: f32,
+    /// The processor's whole time for the frame.
+    pub analysis_total: f32,
+}
+
+impl FrameTimings {
+    /// Writes every slot but `DAEMON_TOTAL` of a header's `timings_ms`.
+    pub fn write_into(&self, slots: &mut [f32; 8]) {
+        slots[timing::LOAD] = self.load;
+        slots[timing::BROAD_PHASE] = self.broad_phase;
+        slots[timing::NARROW_PHASE] = self.narrow_phase;
+        slots[timing::PATHS] = self.paths;
+        slots[timing::REGIONS] = self.regions;
+        slots[timing::RESPONSE] = self.response;
+        slots[timing::ANALYSIS_TOTAL] = self.analysis_total;
+    }
+}
+
+/// What the engine computed for one frame: the nonzero corrections, sparse, and the report
+/// numbers. Buffers are reused between frames.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameOutput {
-    /// Force per vertex.
-    pub forces: Vec<[f32; 3]>,
-    /// Velocity change per vertex (physical units; zero otherwise).
-    pub velocities: Vec<[f32; 3]>,
-    /// Displacement per vertex.
-    pub displacements: Vec<[f32; 3]>,
-    /// Flag bits per vertex (`untangle_proto::flags`).
-    pub flags: Vec<u32>,
+    /// Vertices of the mesh (the length of the corrections payload).
+    pub vertex_count: usize,
+    /// The vertices with a nonzero correction, each once with it; every other vertex's
+    /// correction is zero.
+    pub corrections: Vec<Correction>,
+    /// How many of `corrections` have flags set.
+    pub flagged_vertices: u32,
     /// Intersecting triangle pairs.
     pub intersecting_pairs: u32,
     /// Intersection segments.
     pub segments: u32,
     /// Paths per kind, in `PathKind::ALL` order.
     pub path_counts: [u32; 7],
-    /// Milliseconds: load (positions widened and checked), broad, narrow, paths, regions,
-    /// response, total.
-    pub timings_ms: [f32; 7],
-    /// When `sparse`: the only vertices whose force, displacement or flags may be nonzero (all
-    /// others are zero). The daemon then writes only these (and clears last time's) into a reused
-    /// shared-memory sample instead of all V corrections.
-    pub touched: Vec<u32>,
-    /// Whether `touched` is complete.
-    pub sparse: bool,
+    /// How long each stage took.
+    pub timings: FrameTimings,
     /// Whether the corrections are in physical units (`untangle_proto::units::PHYSICAL`).
     pub physical: bool,
     /// The time step the corrections are for (0 in response units).
@@ -48,67 +75,24 @@ pub struct FrameOutput {
 }
 
 impl FrameOutput {
-    /// Zeroes the per-vertex buffers, sized for `n` vertices (no allocation once grown).
-    pub fn reset(&mut self, n: usize) {
-        self.forces.clear();
-        self.forces.resize(n, [0.0; 3]);
-        self.velocities.clear();
-        self.velocities.resize(n, [0.0; 3]);
-        self.displacements.clear();
-        self.displacements.resize(n, [0.0; 3]);
-        self.flags.clear();
-        self.flags.resize(n, 0);
-        self.touched.clear();
-        self.sparse = true;
-        self.reset_report();
-    }
-
-    /// Zeroes the entries listed in `touched` (and the report), keeping the buffers: O(touched)
-    /// when the buffers already have `n` entries, a full [`FrameOutput::reset`] otherwise.
-    pub fn reset_touched(&mut self, n: usize) {
-        if !self.sparse
-            || self.forces.len() != n
-            || self.velocities.len() != n
-            || self.displacements.len() != n
-            || self.flags.len() != n
-        {
-            self.reset(n);
-            return;
-        }
-        for &i in &self.touched {
-            let i = i as usize;
-            self.forces[i] = [0.0; 3];
-            self.velocities[i] = [0.0; 3];
-            self.displacements[i] = [0.0; 3];
-            self.flags[i] = 0;
-        }
-        self.touched.clear();
-        self.reset_report();
-    }
-
-    /// Rebuilds `touched` by scanning every vertex (for a response that writes densely).
-    pub fn collect_touched(&mut self) {
-        self.touched.clear();
-        for i in 0..self.forces.len() {
-            if self.forces[i] != [0.0; 3]
-                || self.velocities[i] != [0.0; 3]
-                || self.displacements[i] != [0.0; 3]
-                || self.flags[i] != 0
-            {
-                self.touched.push(i as u32);
-            }
-        }
-        self.sparse = true;
-    }
-
-    fn reset_report(&mut self) {
+    /// No corrections and a zero report, for a mesh of `n` vertices (no allocation once grown).
+    pub fn clear(&mut self, n: usize) {
+        self.vertex_count = n;
+        self.corrections.clear();
+        self.flagged_vertices = 0;
         self.intersecting_pairs = 0;
         self.segments = 0;
         self.path_counts = [0; 7];
-        self.timings_ms = [0.0; 7];
+        self.timings = FrameTimings::default();
         self.physical = false;
         self.dt = 0.0;
         self.coupling = CouplingReport::default();
+    }
+
+    /// Adds vertex `vertex`'s correction (a vertex not listed yet).
+    pub fn push(&mut self, vertex: u32, value: VertexCorrection) {
+        self.flagged_vertices += u32::from(value.flags != 0);
+        self.corrections.push(Correction { vertex, value });
     }
 
     /// Fills the report numbers from an analysis.
@@ -119,10 +103,34 @@ impl FrameOutput {
             *c = n.min(u32::MAX as usize) as u32;
         }
         let t = &a.timings;
-        self.timings_ms[1] = t.broad as f32;
-        self.timings_ms[2] = t.narrow as f32;
-        self.timings_ms[3] = t.paths as f32;
-        self.timings_ms[4] = t.regions as f32;
+        self.timings.broad_phase = t.broad as f32;
+        self.timings.narrow_phase = t.narrow as f32;
+        self.timings.paths = t.paths as f32;
+        self.timings.regions = t.regions as f32;
+    }
+
+    /// Writes the report into a corrections header (all but its identity, status and
+    /// `DAEMON_TOTAL`).
+    pub fn write_header(&self, header: &mut CorrectionsHeader) {
+        header.intersecting_pairs = self.intersecting_pairs;
+        header.segments = self.segments;
+        header.path_counts[..7].copy_from_slice(&self.path_counts);
+        header.flagged_vertices = self.flagged_vertices;
+        self.timings.write_into(&mut header.timings_ms);
+        header.units = if self.physical {
+            units::PHYSICAL
+        } else {
+            units::RESPONSE
+        };
+        header.dt = self.dt as f32;
+        let c = &self.coupling;
+        header.tracked_paths = c.tracked_paths;
+        header.shrinking_paths = c.shrinking_paths;
+        header.stalled_paths = c.stalled_paths;
+        header.oldest_path_frames = c.oldest_path_frames;
+        header.settling_vertices = c.settling_vertices;
+        header.max_step = c.max_step;
+        header.kept_apart = c.kept_apart;
     }
 }
 
@@ -166,11 +174,11 @@ impl FrameProcessor for NullProcessor {
         _topo: &Topology,
     ) -> Result<&FrameOutput, FrameError> {
         let t0 = Instant::now();
-        self.out.reset_touched(mesh.vertex_count());
+        self.out.clear(mesh.vertex_count());
         check_finite(flat)?;
         let ms = t0.elapsed().as_secs_f64() as f32 * 1e3;
-        self.out.timings_ms[0] = ms;
-        self.out.timings_ms[6] = ms;
+        self.out.timings.load = ms;
+        self.out.timings.analysis_total = ms;
         Ok(&self.out)
     }
 }
@@ -215,9 +223,9 @@ impl GiaProcessor {
 }
 
 impl FrameProcessor for GiaProcessor {
-    fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology) {
+    fn set_mesh(&mut self, mesh: &Mesh, _topo: &Topology) {
         self.analyzer.reset();
-        self.responder.set_mesh(mesh, topo);
+        self.responder.set_mesh(mesh);
         self.validated = false;
         self.had_paths = false;
         self.physics = Physics::default();
@@ -244,9 +252,10 @@ impl FrameProcessor for GiaProcessor {
         topo: &Topology,
     ) -> Result<&FrameOutput, FrameError> {
         let t0 = Instant::now();
-        self.out.reset_touched(mesh.vertex_count());
-        self.analyzer
-            .load_frame(flat, mesh, self.parallel_load)
+        self.out.clear(mesh.vertex_count());
+        let frame = self
+            .analyzer
+            .load(flat, mesh, self.parallel_load)
             .map_err(|e| match e {
                 // The wire's own error, with the offending value.
                 MeshError::NonFinite { .. } => check_finite(flat).err().unwrap_or_else(|| e.into()),
@@ -257,14 +266,17 @@ impl FrameProcessor for GiaProcessor {
             self.validated = true;
         }
         let t1 = Instant::now();
-        let analysis = self.analyzer.run(mesh, topo).map_err(|e| match e {
-            GiaError::Mesh(m) => FrameError::InvalidMesh(m),
-            other => FrameError::AnalysisFailed(other.to_string()),
-        })?;
-        self.out.set_report(&analysis);
+        let analysis = self
+            .analyzer
+            .run_loaded(frame, mesh, topo)
+            .map_err(|e| match e {
+                GiaError::Mesh(m) => FrameError::InvalidMesh(m),
+                other => FrameError::AnalysisFailed(other.to_string()),
+            })?;
+        self.out.set_report(analysis);
         let t2 = Instant::now();
         // A clean frame has nothing to correct: the outputs stay zero (and sparse), and neither
-        // the response nor the O(V) copy runs, unless the closed loop still holds a path that
+        // the response runs, unless the closed loop still holds a path that
         // cleared apart, or must see that the last frame's paths cleared.
         let physical = self.physics.is_physical();
         let has_paths = !analysis.paths.is_empty();
@@ -273,20 +285,12 @@ impl FrameProcessor for GiaProcessor {
         if has_paths || (physical && (keeping || self.had_paths || self.responder.is_settling())) {
             let response = self
                 .responder
-                .run_with(mesh, topo, &analysis, &self.settings, &self.physics)
+                .run_with(mesh, topo, analysis, &self.settings, &self.physics)
                 .map_err(|e| FrameError::AnalysisFailed(e.to_string()))?;
             self.out.coupling = response.coupling;
-            // Copy only what the response wrote (O(touched), not O(V)).
-            let response = self.responder.response();
-            for &v in self.responder.touched() {
-                let i = v as usize;
-                self.out.forces[i] = response.forces[i];
-                self.out.velocities[i] = response.velocities[i];
-                self.out.displacements[i] = response.displacements[i];
-                self.out.flags[i] = response.flags[i];
-                self.out.touched.push(v);
-            }
-            self.out.sparse = true;
+            // Only what the response wrote (O(touched), not O(V)).
+            let flagged = self.responder.corrections_into(&mut self.out.corrections);
+            self.out.flagged_vertices = flagged.min(u32::MAX as usize) as u32;
             if physical {
                 for t in self.responder.path_tracks() {
                     tracing::trace!(
@@ -311,9 +315,9 @@ impl FrameProcessor for GiaProcessor {
         self.out.dt = if physical { self.physics.dt } else { 0.0 };
         let t3 = Instant::now();
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() as f32 * 1e3;
-        self.out.timings_ms[0] = ms(t0, t1);
-        self.out.timings_ms[5] = ms(t2, t3);
-        self.out.timings_ms[6] = ms(t0, t3);
+        self.out.timings.load = ms(t0, t1);
+        self.out.timings.response = ms(t2, t3);
+        self.out.timings.analysis_total = ms(t0, t3);
         Ok(&self.out)
     }
 }

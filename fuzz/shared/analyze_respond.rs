@@ -222,7 +222,7 @@ pub fn run(data: &[u8]) -> Result<Outcome, String> {
     Ok(outcome)
 }
 
-/// The daemon's path: both frames loaded as f32 (`Analyzer::load_frame`, the positions are
+/// The daemon's path: both frames loaded as f32 (`Analyzer::load`, the positions are
 /// small integers, exact in f32) into one mesh buffer, as the daemon does, must give the fresh
 /// analysis of the second frame.
 fn wire_frames_match(
@@ -240,16 +240,16 @@ fn wire_frames_match(
     let mut analyzer = Analyzer::default();
     let mut held = first.clone();
     for (k, m) in [first, second].into_iter().enumerate() {
-        analyzer
-            .load_frame(&wire(m), &mut held, k == 1)
+        let frame = analyzer
+            .load(&wire(m), &mut held, k == 1)
             .map_err(|e| format!("loading valid frame {k} failed: {e}"))?;
         if held.positions != m.positions {
             return Err(format!("frame {k} loaded other positions"));
         }
         let a = analyzer
-            .run(&held, topo)
+            .run_loaded(frame, &held, topo)
             .map_err(|e| format!("loaded frame {k}: {e}"))?;
-        if k == 1 && !same_analysis(&a, full) {
+        if k == 1 && !same_analysis(a, full) {
             return Err("a loaded frame's analysis differs from a fresh one".into());
         }
     }

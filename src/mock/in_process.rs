@@ -103,9 +103,15 @@ pub fn run_in_process_with(
                 })?;
         pairs.push(out.intersecting_pairs);
         if opts.untangle {
-            forces.copy_from_slice(&out.forces);
-            velocities.copy_from_slice(&out.velocities);
-            flags.copy_from_slice(&out.flags);
+            forces.fill([0.0; 3]);
+            velocities.fill([0.0; 3]);
+            flags.fill(0);
+            for c in &out.corrections {
+                let i = c.vertex as usize;
+                forces[i] = c.value.force;
+                velocities[i] = c.value.velocity;
+                flags[i] = c.value.flags;
+            }
         }
         scene.cloth.step_with(External::of(
             opts.untangle,

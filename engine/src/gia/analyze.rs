@@ -41,6 +41,9 @@ pub fn intersect_triangles(mesh: &Mesh, topo: &Topology, a: u32, b: u32) -> Opti
 /// exactly what [`Analyzer::run_full`] gives (segments are kept sorted by triangle pair, so path
 /// order does not depend on which pairs were retested). Call [`Analyzer::reset`] when the topology
 /// changes (a new mesh generation).
+///
+/// A frame as a simulator sends it (f32 positions) goes through [`Analyzer::load`], which returns
+/// the [`LoadedFrame`] that [`Analyzer::run_loaded`] takes: the analysis lent out, without a copy.
 #[derive(Default)]
 pub struct Analyzer {
     broad: BroadPhase,
@@ -48,20 +51,41 @@ pub struct Analyzer {
     planes: Vec<PlaneFilter>,
     flat: super::flat_fans::FlatFans,
     /// The last analysed frame's positions, as f64 (after a frame given to [`Analyzer::run`] as
-    /// it is) or as f32 in `wire_prev` (after one loaded by [`Analyzer::load_frame`]).
+    /// it is) or as f32 in `wire_prev` (after one given to [`Analyzer::run_loaded`]).
     prev_positions: Vec<[f64; 3]>,
     wire_prev: Vec<f32>,
     prev_kind: PrevKind,
-    /// `moved_vertex` holds this frame's moved vertices, found by [`Analyzer::load_frame`].
-    loaded: bool,
+    /// Counts loads and runs: a [`LoadedFrame`] is this frame's when it carries the count of the
+    /// load that made it and nothing ran or loaded since (then `moved_vertex` is its).
+    stamp: u64,
     moved_vertex: Vec<bool>,
     moved_tri: Vec<bool>,
     touched: Vec<bool>,
+    /// The last frame's segments on the cut-open sheets (for a mesh with seams; without seams
+    /// they are kept in `out.segments`).
     segments: Vec<Segment>,
+    /// Whether the last frame's segments are in `segments` (the mesh had seams).
+    kept_cut: bool,
     fresh: Vec<Segment>,
+    /// The last frame's analysis, lent out by [`Analyzer::run_loaded`].
+    out: Analysis,
     regions: regions::RegionCache,
     /// The cut mesh of a mesh with seams (see [`crate::mesh::sheets`]), kept between frames.
     cut: Mesh,
+}
+
+/// A frame's positions loaded into a mesh and checked by [`Analyzer::load`]: hand it to
+/// [`Analyzer::run_loaded`] with the same mesh, its positions untouched, to analyse that frame
+/// without comparing its positions again. It is used up by the run; one whose analyzer loaded or
+/// ran another frame since, or given with another mesh buffer, is not trusted (that run compares
+/// the positions itself, with the same result).
+#[must_use = "a loaded frame is analysed by `Analyzer::run_loaded`"]
+#[derive(Debug)]
+pub struct LoadedFrame {
+    stamp: u64,
+    /// The address of the mesh's positions (compared, never read through).
+    positions: usize,
+    vertices: usize,
 }
 
 /// The last analysed frame's positions (the copy `kind` names), if there is one for `nv`
@@ -111,8 +135,9 @@ impl Analyzer {
     pub fn reset(&mut self) {
         self.broad.reset();
         self.prev_kind = PrevKind::None;
-        self.loaded = false;
+        self.stamp = self.stamp.wrapping_add(1);
         self.segments.clear();
+        self.out.segments.clear();
         self.regions.clear();
         self.cut = Mesh::default();
     }
@@ -123,22 +148,21 @@ impl Analyzer {
     /// exactly; after a frame loaded this way and analysed, only the triangles with a vertex that
     /// moved since are checked, the others were checked then). One pass reads the frame and the
     /// last frame's f32 copy, writes the f64 positions where they differ and notes which vertices
-    /// moved, so the [`Analyzer::run`] that follows does not compare positions again and keeps the
-    /// frame as f32 (half the bytes). With `parallel`, a large frame's pass is split over the
-    /// rayon pool.
+    /// moved, so the [`Analyzer::run_loaded`] given the returned [`LoadedFrame`] does not compare
+    /// positions again and keeps the frame as f32 (half the bytes). With `parallel`, a large
+    /// frame's pass is split over the rayon pool.
     ///
-    /// Call [`Analyzer::run`] (or [`Analyzer::run_full`]) next with the same `mesh`, its
-    /// positions untouched. `mesh` may be any mesh of the generation (the one loaded last time or
-    /// another: its positions are compared, not trusted); it must have valid indices (as
-    /// [`validate`] checks); its uvs are not looked at. On an error the positions are partly
-    /// loaded, and the next frame is compared with the last analysed one.
-    pub fn load_frame(
+    /// `mesh` may be any mesh of the generation (the one loaded last time or another: its
+    /// positions are compared, not trusted); it must have valid indices (as [`validate`] checks);
+    /// its uvs are not looked at. On an error the positions are partly loaded, and the next frame
+    /// is compared with the last analysed one.
+    pub fn load(
         &mut self,
         flat: &[f32],
         mesh: &mut Mesh,
         parallel: bool,
-    ) -> Result<(), MeshError> {
-        self.loaded = false;
+    ) -> Result<LoadedFrame, MeshError> {
+        self.stamp = self.stamp.wrapping_add(1);
         let nv = mesh.vertex_count();
         if flat.len() != 3 * nv {
             return Err(MeshError::PositionCountMismatch {
@@ -183,19 +207,66 @@ impl Analyzer {
                 });
             }
         }
-        self.loaded = true;
-        Ok(())
+        Ok(LoadedFrame {
+            stamp: self.stamp,
+            positions: mesh.positions.as_ptr() as usize,
+            vertices: nv,
+        })
+    }
+
+    /// Loads and checks a frame as [`Analyzer::load`] does, for a caller that only checks it: an
+    /// [`Analyzer::run`] after it compares the positions itself.
+    pub fn load_frame(
+        &mut self,
+        flat: &[f32],
+        mesh: &mut Mesh,
+        parallel: bool,
+    ) -> Result<(), MeshError> {
+        self.load(flat, mesh, parallel).map(drop)
+    }
+
+    /// Analyses the frame `frame` loaded into `mesh` (validated, with topology `topo`), reusing
+    /// what did not move since the last call. The analysis is lent, not copied: it stays the
+    /// analyzer's until its next run.
+    pub fn run_loaded(
+        &mut self,
+        frame: LoadedFrame,
+        mesh: &Mesh,
+        topo: &Topology,
+    ) -> Result<&Analysis, GiaError> {
+        let loaded = frame.stamp == self.stamp
+            && frame.positions == mesh.positions.as_ptr() as usize
+            && frame.vertices == mesh.vertex_count();
+        self.analyse(mesh, topo, true, loaded)?;
+        Ok(&self.out)
     }
 
     /// Analyses `mesh` (validated, with topology `topo`), reusing what did not move since the last
     /// call.
     pub fn run(&mut self, mesh: &Mesh, topo: &Topology) -> Result<Analysis, GiaError> {
-        self.analyse(mesh, topo, true)
+        self.analyse(mesh, topo, true, false)?;
+        Ok(self.owned())
     }
 
     /// Analyses `mesh` from scratch (the tree is still reused).
     pub fn run_full(&mut self, mesh: &Mesh, topo: &Topology) -> Result<Analysis, GiaError> {
-        self.analyse(mesh, topo, false)
+        self.analyse(mesh, topo, false, false)?;
+        Ok(self.owned())
+    }
+
+    /// The last analysis as a value of its own (the segments are copied: the next frame starts
+    /// from them).
+    fn owned(&mut self) -> Analysis {
+        let a = &mut self.out;
+        Analysis {
+            vertices: a.vertices,
+            triangles: a.triangles,
+            components: a.components,
+            segments: a.segments.clone(),
+            intersecting_pairs: std::mem::take(&mut a.intersecting_pairs),
+            paths: std::mem::take(&mut a.paths),
+            timings: a.timings,
+        }
     }
 
     /// Number of paths of the last run whose inside region was taken from the previous frame
@@ -210,41 +281,68 @@ impl Analyzer {
         self.moved_tri.iter().filter(|&&m| m).count()
     }
 
-    /// Analyses `mesh`; one with seams is analysed cut open into its sheets and the result said
-    /// in the input's vertices (triangles are the same in both).
+    /// Analyses `mesh` into `self.out` (`loaded`: `moved_vertex` is this frame's, found while
+    /// loading it); one with seams is analysed cut open into its sheets and the result said in
+    /// the input's vertices (triangles are the same in both).
     fn analyse(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
         incremental: bool,
-    ) -> Result<Analysis, GiaError> {
+        loaded: bool,
+    ) -> Result<(), GiaError> {
+        self.stamp = self.stamp.wrapping_add(1);
+        // The last frame's segments are where this mesh keeps them, or the frame is a full one.
+        let cut_open = topo.sheets.is_some();
+        let incremental = incremental && self.kept_cut == cut_open;
+        self.kept_cut = cut_open;
         let Some(sheets) = topo.sheets.as_deref() else {
-            return self.analyse_sheets(mesh, topo, &[], incremental);
+            let mut kept = std::mem::take(&mut self.out.segments);
+            let result = self.analyse_sheets(mesh, topo, &[], incremental, loaded, &mut kept);
+            if result.is_err() {
+                kept.clear();
+            }
+            self.out.segments = kept;
+            return result;
         };
         let mut cut = std::mem::take(&mut self.cut);
         sheets.load(mesh, &mut cut);
-        let result = self.analyse_sheets(&cut, &sheets.topology, &sheets.input_vertex, incremental);
-        let result = result.map(|mut a| {
-            super::sheet_results::to_input(&mut a, mesh, sheets, topo.component_count);
-            a
-        });
+        let mut kept = std::mem::take(&mut self.segments);
+        let result = self.analyse_sheets(
+            &cut,
+            &sheets.topology,
+            &sheets.input_vertex,
+            incremental,
+            loaded,
+            &mut kept,
+        );
+        match result {
+            Ok(()) => {
+                self.out.segments.clone_from(&kept);
+                super::sheet_results::to_input(&mut self.out, mesh, sheets, topo.component_count);
+            }
+            Err(_) => kept.clear(),
+        }
+        self.segments = kept;
         self.cut = cut;
         result
     }
 
+    /// Analyses `mesh` into `self.out`, its segments kept in `segments` (last frame's on entry).
     fn analyse_sheets(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
         weld: &[u32],
         incremental: bool,
-    ) -> Result<Analysis, GiaError> {
+        loaded: bool,
+        segments: &mut Vec<Segment>,
+    ) -> Result<(), GiaError> {
         use rayon::prelude::*;
         let t0 = Instant::now();
         let n = mesh.triangle_count();
         let nv = mesh.vertex_count();
-        // Whether `moved_vertex` is this frame's (found while loading it).
-        let loaded = std::mem::take(&mut self.loaded) && self.moved_vertex.len() == nv;
+        let loaded = loaded && self.moved_vertex.len() == nv;
         let previous = previous(self.prev_kind, &self.prev_positions, &self.wire_prev, nv)
             .filter(|_| incremental && self.moved_tri.len() == n);
         let incremental = self.broad.update_boxes(mesh, topo, previous) && previous.is_some();
@@ -298,15 +396,14 @@ impl Analyzer {
         tri_tri::intersect_pairs(&ctx, &self.candidates, &mut self.fresh);
         if incremental {
             let mt = &self.moved_tri;
-            self.segments
-                .retain(|s| !mt[s.tris[0] as usize] && !mt[s.tris[1] as usize]);
-            self.segments.append(&mut self.fresh);
+            segments.retain(|s| !mt[s.tris[0] as usize] && !mt[s.tris[1] as usize]);
+            segments.append(&mut self.fresh);
         } else {
-            std::mem::swap(&mut self.segments, &mut self.fresh);
+            std::mem::swap(segments, &mut self.fresh);
             self.fresh.clear();
         }
-        self.segments.par_sort_unstable_by_key(|s| s.tris);
-        let segments = &self.segments;
+        segments.par_sort_unstable_by_key(|s| s.tris);
+        let segments = &*segments;
         let t2 = Instant::now();
         let chains = match chains::assemble(topo, segments) {
             Ok(c) => c,
@@ -321,8 +418,11 @@ impl Analyzer {
         let t3 = Instant::now();
         regions::inside_regions_reusing(mesh, topo, &mut paths, &mut self.regions, incremental);
         let t4 = Instant::now();
-        let mut intersecting_pairs: Vec<[u32; 2]> = segments.iter().map(|s| s.tris).collect();
-        intersecting_pairs.dedup();
+        let out = &mut self.out;
+        out.intersecting_pairs.clear();
+        out.intersecting_pairs
+            .extend(segments.iter().map(|s| s.tris));
+        out.intersecting_pairs.dedup();
         if loaded {
             // Every position is an f32 widened: keep the frame as f32, rewriting only the
             // vertices that moved when the last frame was kept that way too.
@@ -336,20 +436,18 @@ impl Analyzer {
             self.prev_kind = PrevKind::F64;
         }
         let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
-        Ok(Analysis {
-            vertices: mesh.vertex_count(),
-            triangles: n,
-            components: topo.component_count,
-            segments: segments.clone(),
-            intersecting_pairs,
-            paths,
-            timings: Timings {
-                broad: ms(t0, t1),
-                narrow: ms(t1, t2),
-                paths: ms(t2, t3),
-                regions: ms(t3, t4),
-                total: ms(t0, Instant::now()),
-            },
-        })
+        let out = &mut self.out;
+        out.vertices = mesh.vertex_count();
+        out.triangles = n;
+        out.components = topo.component_count;
+        out.paths = paths;
+        out.timings = Timings {
+            broad: ms(t0, t1),
+            narrow: ms(t1, t2),
+            paths: ms(t2, t3),
+            regions: ms(t3, t4),
+            total: ms(t0, Instant::now()),
+        };
+        Ok(())
     }
 }

@@ -27,5 +27,5 @@ pub(crate) mod tri_tri;
 mod analyze;
 mod types;
 
-pub use analyze::{analyze, analyze_with_topology, intersect_triangles, Analyzer};
+pub use analyze::{analyze, analyze_with_topology, intersect_triangles, Analyzer, LoadedFrame};
 pub use types::*;

@@ -202,7 +202,6 @@ impl Corrector {
 
     /// Solves `pulls` into one move per vertex and writes the three forms of it for every
     /// vertex moved (touching it). Returns the largest move in local edge lengths.
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn solve(
         &mut self,
         mesh: &Mesh,
@@ -210,7 +209,6 @@ impl Corrector {
         pulls: &[Pull],
         physics: &Physics,
         settings: &ResponseSettings,
-        touched: &mut Touched,
         out: &mut Outputs,
     ) -> f64 {
         self.gross.clear();
@@ -284,7 +282,7 @@ impl Corrector {
         let mut max_step: f64 = 0.0;
         for (&v, &dx) in &self.moves {
             let i = v as usize;
-            touched.touch(v);
+            out.touched.touch(v);
             let h = self.h.get(&v).copied().unwrap_or(0.0);
             let len = geom::norm3(dx);
             if h > 0.0 {
@@ -302,8 +300,9 @@ impl Corrector {
     }
 }
 
-/// The per-vertex output buffers the corrector writes.
+/// The per-vertex output buffers the corrector writes, and the list of vertices written.
 pub(crate) struct Outputs<'a> {
+    pub(crate) touched: &'a mut Touched,
     pub(crate) forces: &'a mut [[f32; 3]],
     pub(crate) velocities: &'a mut [[f32; 3]],
     pub(crate) displacements: &'a mut [[f32; 3]],

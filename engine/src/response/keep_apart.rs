@@ -188,7 +188,14 @@ impl Keeper {
             });
         }
         let mut kept: Vec<u32> = out.iter().map(|&(v, _)| v).collect();
-        self.edge_pulls(mesh, topo, gap, cell, &flagged, pulls, &mut kept);
+        self.edge_pulls(
+            mesh,
+            topo,
+            Spacing { gap, cell },
+            &flagged,
+            pulls,
+            &mut kept,
+        );
         kept.sort_unstable();
         kept.dedup();
         kept.len() as u32
@@ -198,13 +205,11 @@ impl Keeper {
     /// to come closer than the gap are pulled apart along the line between those points, one
     /// pull per edge (the pair it would come closest in). This is what keeps a fold from
     /// closing through itself, where no vertex is over the other side's triangles.
-    #[allow(clippy::too_many_arguments)]
     fn edge_pulls(
         &mut self,
         mesh: &Mesh,
         topo: &Topology,
-        gap: f64,
-        cell: f64,
+        Spacing { gap, cell }: Spacing,
         flagged: &impl Fn(u32) -> bool,
         pulls: &mut Vec<Pull>,
         kept: &mut Vec<u32>,
@@ -328,6 +333,13 @@ fn mean_edge(mesh: &Mesh, topo: &Topology) -> f64 {
         })
         .sum();
     sum / topo.edges.len() as f64
+}
+
+/// The gap to keep and the grid's cell size, in world units.
+#[derive(Clone, Copy, Debug)]
+struct Spacing {
+    gap: f64,
+    cell: f64,
 }
 
 fn bounds(points: &[[f64; 3]], grow: f64) -> ([f64; 3], [f64; 3]) {

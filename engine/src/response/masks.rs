@@ -8,8 +8,10 @@
 //! | `1` | [`INSIDE`] | every inside vertex of any path (the wrong-side cloth) |
 //! | `2` | [`NEAR_PATH`] | the band around the intersection lines: the vertices of every intersecting triangle, grown by `band_rings` edge rings and by `band_width` world units along edges |
 //! | `4` | [`BOUNDARY_PUSH`] | every vertex receiving a BI/BI boundary-push force (both sides) |
+//! | `8` | [`SETTLING`] | vertices of a path that cleared in the last frames, held apart (physical units only) |
 //!
-//! Other bits are reserved and always zero.
+//! The bits are `untangle_proto::flags`, the wire's one definition. Other bits are reserved and
+//! always zero.
 
 use super::{ResponseSettings, Touched};
 use crate::gia::Analysis;

@@ -63,7 +63,9 @@ pub use masks::{BOUNDARY_PUSH, INSIDE, NEAR_PATH, SETTLING};
 pub use physics::{check_dt, Masses, Physics, PhysicsError, SelfContact};
 pub use rbf::{RbfError, RbfFit};
 pub(crate) use respond::Touched;
-pub use respond::{respond, PathIssue, Responder, Response, ResponseError, ResponseTimings};
+pub use respond::{
+    respond, Correction, PathIssue, Responder, Response, ResponseError, ResponseTimings,
+};
 pub use settings::{ResponseSettings, SettingsError};
 pub use targets::{Location, Target, UvLocator};
 pub use track::PathTrack;

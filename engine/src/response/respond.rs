@@ -4,14 +4,24 @@
 use super::correct::{Corners, Corrector, CouplingReport, Outputs, Pull};
 use super::track::PathTrack;
 use super::{
-    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, RbfError, RbfFit,
-    ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
+    boundary_push, displace, forces, geom, masks, rbf, targets, BoundaryField, Physics, RbfError,
+    RbfFit, ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
 };
 use crate::gia::{Analysis, Path, PathKind};
 use crate::mesh::{Mesh, Topology};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
+use untangle_proto::VertexCorrection;
+
+/// One vertex's correction, as the daemon writes it into shared memory.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Correction {
+    /// The vertex.
+    pub vertex: u32,
+    /// Its force, velocity change, displacement and flags.
+    pub value: VertexCorrection,
+}
 
 /// Wall-clock time of each response stage, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -155,8 +165,7 @@ pub fn respond(
 impl Responder {
     /// (Re)builds the per-mesh structures (uv BVH, per-vertex uvs; the boundary field lazily).
     /// Call it when a mesh's uvs change without its counts changing.
-    pub fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology) {
-        let _ = topo;
+    pub fn set_mesh(&mut self, mesh: &Mesh) {
         self.corrector.reset();
         self.vertex_uvs = mesh.vertex_uvs();
         self.locator = UvLocator::build(mesh);
@@ -227,6 +236,83 @@ impl Responder {
         physics: &Physics,
     ) -> Result<&Response, ResponseError> {
         let t0 = Instant::now();
+        self.begin_frame(mesh, topo, analysis)?;
+
+        // Correspondence and targets, one path per task (paths are independent); then the
+        // sample-point forces of vertex-free regions.
+        let fits = self.fit_paths(mesh, topo, analysis, settings);
+        let ts = Instant::now();
+        self.sample_forces(mesh, topo, analysis, settings, &fits);
+        let t_sample = ms(ts, Instant::now());
+        self.response.targets = self.targets.len();
+        let t1 = Instant::now();
+
+        self.target_forces(mesh, settings);
+        let t2 = Instant::now();
+
+        self.boundary_push(mesh, topo, analysis, settings, physics);
+        let t3 = Instant::now();
+
+        // CCD-disable mask (before the physical solve: the keeper leaves flagged vertices alone).
+        let out = &mut self.response;
+        masks::mark_inside(analysis, &mut out.flags, &mut self.touched);
+        masks::mark_band(
+            mesh,
+            topo,
+            analysis,
+            settings,
+            &mut out.flags,
+            &mut self.touched,
+            &mut self.band,
+        );
+        let t4 = Instant::now();
+
+        out.physical = physics.is_physical();
+        out.coupling = CouplingReport::default();
+        if out.physical {
+            self.physical(mesh, topo, analysis, settings, physics);
+        }
+        let t5 = Instant::now();
+        self.response.timings = ResponseTimings {
+            correspondence: ms(t0, t1) - t_sample,
+            forces: ms(t1, t2) + t_sample + ms(t4, t5),
+            boundary: ms(t2, t3),
+            masks: ms(t3, t4),
+            total: ms(t0, t5),
+        };
+        Ok(&self.response)
+    }
+
+    /// The nonzero corrections of the last frame, one entry a vertex (every vertex not listed
+    /// has none), into `out`; returns how many of them have flags set.
+    pub fn corrections_into(&self, out: &mut Vec<Correction>) -> usize {
+        let r = &self.response;
+        out.clear();
+        let mut flagged = 0;
+        out.extend(self.touched.list.iter().map(|&v| {
+            let i = v as usize;
+            flagged += usize::from(r.flags[i] != 0);
+            Correction {
+                vertex: v,
+                value: VertexCorrection {
+                    force: r.forces[i],
+                    velocity: r.velocities[i],
+                    displacement: r.displacements[i],
+                    flags: r.flags[i],
+                },
+            }
+        }));
+        flagged
+    }
+
+    /// Checks that `analysis` is of `mesh`, rebuilds the per-mesh structures if the mesh
+    /// changed, and clears what the last frame wrote (every buffer, when its size changed).
+    fn begin_frame(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        analysis: &Analysis,
+    ) -> Result<(), ResponseError> {
         let (nv, nt) = (mesh.vertex_count(), mesh.triangle_count());
         if analysis.vertices != nv || analysis.triangles != nt || topo.tri_component.len() != nt {
             return Err(ResponseError::MeshMismatch {
@@ -237,7 +323,7 @@ impl Responder {
             });
         }
         if self.mesh_key != Some(key(mesh)) {
-            self.set_mesh(mesh, topo);
+            self.set_mesh(mesh);
         }
         let out = &mut self.response;
         out.issues.clear();
@@ -276,15 +362,26 @@ impl Responder {
         }
         self.targets.clear();
         self.pulls.clear();
+        Ok(())
+    }
 
-        // Correspondence and targets, one path per task (paths are independent); then the
-        // sample-point forces of vertex-free regions.
+    /// Each path's RBF correspondence with its partner and the targets of its inside vertices
+    /// (into `path_targets`), one path per task: `None` for II and BI paths (they have none),
+    /// else the fit and the partner's side, or why it could not be fitted.
+    fn fit_paths(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        analysis: &Analysis,
+        settings: &ResponseSettings,
+    ) -> Vec<Fit> {
+        let (nv, nt) = (mesh.vertex_count(), mesh.triangle_count());
         let np = analysis.paths.len();
         if self.path_targets.len() < np {
             self.path_targets.resize_with(np, Vec::new);
         }
         let (locator, vertex_uvs) = (&self.locator, &self.vertex_uvs);
-        let fits: Vec<Option<Result<(RbfFit, u32), ResponseError>>> = analysis
+        analysis
             .paths
             .par_iter()
             .zip(self.path_targets[..np].par_iter_mut())
@@ -319,9 +416,21 @@ impl Responder {
                 );
                 Some(Ok((fit, component)))
             })
-            .collect();
-        let ts = Instant::now();
-        for (path, fit) in analysis.paths.iter().zip(&fits) {
+            .collect()
+    }
+
+    /// The paths that could not be fitted become issues; the fitted ones without an inside
+    /// vertex get sample-point forces; every path's targets are gathered into `targets`.
+    fn sample_forces(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        analysis: &Analysis,
+        settings: &ResponseSettings,
+        fits: &[Fit],
+    ) {
+        let out = &mut self.response;
+        for (path, fit) in analysis.paths.iter().zip(fits) {
             match fit {
                 None => {}
                 Some(Err(error)) => out.issues.push(PathIssue {
@@ -350,14 +459,13 @@ impl Responder {
                 Some(Ok(_)) => {}
             }
         }
-        for t in &self.path_targets[..np] {
+        for t in &self.path_targets[..analysis.paths.len()] {
             self.targets.extend_from_slice(t);
         }
-        let t_sample = ms(ts, Instant::now());
-        out.targets = self.targets.len();
-        let t1 = Instant::now();
+    }
 
-        // Eq. 4 forces and displacements.
+    /// Eq. 4 forces toward the targets, and the direct-separation displacements.
+    fn target_forces(&mut self, mesh: &Mesh, settings: &ResponseSettings) {
         forces::apply_target_forces(
             &mut forces::Accum {
                 acc: &mut self.acc,
@@ -381,17 +489,27 @@ impl Responder {
             &self.dsum,
             &self.dcount,
             &self.touched.list,
-            &mut out.displacements,
+            &mut self.response.displacements,
         );
-        let t2 = Instant::now();
+    }
 
-        // BI/BI boundary push.
+    /// The BI/BI boundary push (eqs. 5-6) of each pair, then every accumulated force written
+    /// out as f32.
+    fn boundary_push(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        analysis: &Analysis,
+        settings: &ResponseSettings,
+        physics: &Physics,
+    ) {
+        let (nv, nt) = (mesh.vertex_count(), mesh.triangle_count());
         for path in &analysis.paths {
             if path.kind != PathKind::BI {
                 continue;
             }
             if let Err(error) = check_path(analysis, path, nv, nt) {
-                out.issues.push(PathIssue {
+                self.response.issues.push(PathIssue {
                     path: path.id,
                     error,
                 });
@@ -401,88 +519,75 @@ impl Responder {
             if partner.kind != PathKind::BI || partner.id == path.id {
                 continue;
             }
-            let field = self
-                .field
-                .get_or_insert_with(|| BoundaryField::build(mesh, topo));
-            let f = boundary_push::average_over_path(mesh, topo, field, partner, settings);
-            boundary_push::segment_vertices(mesh, path, &mut self.va);
-            boundary_push::segment_vertices(mesh, partner, &mut self.vb);
-            if self.va.is_empty() || self.vb.is_empty() {
-                continue;
-            }
-            let back = -(self.va.len() as f64) / self.vb.len() as f64;
-            // In physical units each pushed vertex of this side pulls against one of the other
-            // side's, at the step bound (the gain and the bound scale it).
-            let fl = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
-            if fl > 0.0 && fl.is_finite() {
-                let [ta, tb, tc] = mesh.triangle_points(path.segment_tris[0] as usize);
-                let h = (crate::response::geom::norm3(crate::response::geom::sub3(tb, ta))
-                    + crate::response::geom::norm3(crate::response::geom::sub3(tc, tb))
-                    + crate::response::geom::norm3(crate::response::geom::sub3(ta, tc)))
-                    / 3.0;
-                let step = settings.step_limit(physics.dt) * h / fl;
-                for (i, &v) in self.va.iter().enumerate() {
-                    self.pulls.push(Pull {
-                        a: Corners::vertex(v),
-                        b: Corners::vertex(self.vb[i % self.vb.len()]),
-                        goal: f.map(|x| x * step),
-                        path: path.id as u32,
-                        predicted: false,
-                    });
-                }
-            }
-            for &v in &self.va {
-                self.touched.touch(v);
-                let a = &mut self.acc[v as usize];
-                for k in 0..3 {
-                    a[k] += f[k];
-                }
-                out.flags[v as usize] |= BOUNDARY_PUSH;
-            }
-            for &v in &self.vb {
-                self.touched.touch(v);
-                let a = &mut self.acc[v as usize];
-                for k in 0..3 {
-                    a[k] += back * f[k];
-                }
-                out.flags[v as usize] |= BOUNDARY_PUSH;
-            }
-            out.pushed_paths += 1;
+            self.push_pair(mesh, topo, path, partner, settings, physics);
         }
+        let out = &mut self.response;
         for &v in &self.touched.list {
             let a = self.acc[v as usize];
             out.forces[v as usize] = [a[0] as f32, a[1] as f32, a[2] as f32];
         }
-        let t3 = Instant::now();
+    }
 
-        // CCD-disable mask (before the physical solve: the keeper leaves flagged vertices alone).
-        masks::mark_inside(analysis, &mut out.flags, &mut self.touched);
-        masks::mark_band(
-            mesh,
-            topo,
-            analysis,
-            settings,
-            &mut out.flags,
-            &mut self.touched,
-            &mut self.band,
-        );
-        let t4 = Instant::now();
-
-        out.physical = physics.is_physical();
-        out.coupling = CouplingReport::default();
-        if out.physical {
-            self.physical(mesh, topo, analysis, settings, physics);
+    /// One BI/BI pair: `path`'s segment vertices pushed along the partner's distance-to-boundary
+    /// gradient, the partner's back (momentum conserved), and in physical units the pulls that
+    /// carry the push.
+    fn push_pair(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        path: &Path,
+        partner: &Path,
+        settings: &ResponseSettings,
+        physics: &Physics,
+    ) {
+        let field = self
+            .field
+            .get_or_insert_with(|| BoundaryField::build(mesh, topo));
+        let f = boundary_push::average_over_path(mesh, topo, field, partner, settings);
+        boundary_push::segment_vertices(mesh, path, &mut self.va);
+        boundary_push::segment_vertices(mesh, partner, &mut self.vb);
+        if self.va.is_empty() || self.vb.is_empty() {
+            return;
         }
-        let t5 = Instant::now();
+        let back = -(self.va.len() as f64) / self.vb.len() as f64;
+        // In physical units each pushed vertex of this side pulls against one of the other
+        // side's, at the step bound (the gain and the bound scale it).
+        let fl = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+        if fl > 0.0 && fl.is_finite() {
+            let [ta, tb, tc] = mesh.triangle_points(path.segment_tris[0] as usize);
+            let h = (geom::norm3(geom::sub3(tb, ta))
+                + geom::norm3(geom::sub3(tc, tb))
+                + geom::norm3(geom::sub3(ta, tc)))
+                / 3.0;
+            let step = settings.step_limit(physics.dt) * h / fl;
+            for (i, &v) in self.va.iter().enumerate() {
+                self.pulls.push(Pull {
+                    a: Corners::vertex(v),
+                    b: Corners::vertex(self.vb[i % self.vb.len()]),
+                    goal: f.map(|x| x * step),
+                    path: path.id as u32,
+                    predicted: false,
+                });
+            }
+        }
         let out = &mut self.response;
-        out.timings = ResponseTimings {
-            correspondence: ms(t0, t1) - t_sample,
-            forces: ms(t1, t2) + t_sample + ms(t4, t5),
-            boundary: ms(t2, t3),
-            masks: ms(t3, t4),
-            total: ms(t0, t5),
-        };
-        Ok(&self.response)
+        for &v in &self.va {
+            self.touched.touch(v);
+            let a = &mut self.acc[v as usize];
+            for k in 0..3 {
+                a[k] += f[k];
+            }
+            out.flags[v as usize] |= BOUNDARY_PUSH;
+        }
+        for &v in &self.vb {
+            self.touched.touch(v);
+            let a = &mut self.acc[v as usize];
+            for k in 0..3 {
+                a[k] += back * f[k];
+            }
+            out.flags[v as usize] |= BOUNDARY_PUSH;
+        }
+        out.pushed_paths += 1;
     }
 }
 
@@ -504,8 +609,59 @@ impl Responder {
             out.forces[v] = [0.0; 3];
             out.displacements[v] = [0.0; 3];
         }
-        // Vertex targets become pulls against the partner point, aimed past the surface by the
-        // overshoot or the simulator's thickness, whichever is more.
+        self.target_pulls(mesh, settings, physics);
+        self.loop_gains(mesh, analysis, settings, physics);
+        let mut report = CouplingReport::default();
+        if physics.self_contact == SelfContact::Daemon {
+            let (flags, held) = (&self.response.flags, &self.held);
+            report.kept_apart = self.corrector.keeper.pulls(
+                mesh,
+                topo,
+                physics.thickness,
+                settings.settle_gap,
+                |v| flags[v as usize] != 0 || held.binary_search(&v).is_ok(),
+                &mut self.pulls,
+            );
+        } else {
+            self.corrector.keeper.forget_motion();
+        }
+        for t in &self.corrector.tracker.current {
+            if t.tracked {
+                report.tracked_paths += 1;
+                if t.shrinking {
+                    report.shrinking_paths += 1;
+                } else {
+                    report.stalled_paths += 1;
+                }
+            }
+            report.oldest_path_frames = report.oldest_path_frames.max(t.age);
+        }
+        let out = &mut self.response;
+        let max_step = self.corrector.solve(
+            mesh,
+            topo,
+            &self.pulls,
+            physics,
+            settings,
+            &mut Outputs {
+                touched: &mut self.touched,
+                forces: &mut out.forces,
+                velocities: &mut out.velocities,
+                displacements: &mut out.displacements,
+            },
+        );
+        for &v in &self.held {
+            self.touched.touch(v);
+            out.flags[v as usize] |= SETTLING;
+        }
+        report.settling_vertices = self.held.len() as u32;
+        report.max_step = max_step as f32;
+        out.coupling = report;
+    }
+
+    /// Vertex targets become pulls against the partner point, aimed past the surface by the
+    /// overshoot or the simulator's thickness, whichever is more.
+    fn target_pulls(&mut self, mesh: &Mesh, settings: &ResponseSettings, physics: &Physics) {
         for t in &self.targets {
             let x = mesh.positions[t.vertex as usize];
             let aim = forces::aim_past(
@@ -519,11 +675,22 @@ impl Responder {
             self.pulls.push(Pull {
                 a: Corners::vertex(t.vertex),
                 b: Corners::of_location(mesh, &t.at),
-                goal: crate::response::geom::sub3(aim, x),
+                goal: geom::sub3(aim, x),
                 path: t.path,
                 predicted: false,
             });
         }
+    }
+
+    /// The closed loop: paths followed from the last frames, each pull scaled by its path's
+    /// gain, and the settling pulls of cleared paths (their vertices into `held`, sorted).
+    fn loop_gains(
+        &mut self,
+        mesh: &Mesh,
+        analysis: &Analysis,
+        settings: &ResponseSettings,
+        physics: &Physics,
+    ) {
         let tracker = &mut self.corrector.tracker;
         tracker.update(analysis, &self.targets, settings);
         for p in &mut self.pulls {
@@ -543,54 +710,12 @@ impl Responder {
         );
         self.held.sort_unstable();
         self.held.dedup();
-        let mut report = CouplingReport::default();
-        if physics.self_contact == SelfContact::Daemon {
-            let (flags, held) = (&out.flags, &self.held);
-            report.kept_apart = self.corrector.keeper.pulls(
-                mesh,
-                topo,
-                physics.thickness,
-                settings.settle_gap,
-                |v| flags[v as usize] != 0 || held.binary_search(&v).is_ok(),
-                &mut self.pulls,
-            );
-        } else {
-            self.corrector.keeper.forget_motion();
-        }
-        let tracker = &self.corrector.tracker;
-        for t in &tracker.current {
-            if t.tracked {
-                report.tracked_paths += 1;
-                if t.shrinking {
-                    report.shrinking_paths += 1;
-                } else {
-                    report.stalled_paths += 1;
-                }
-            }
-            report.oldest_path_frames = report.oldest_path_frames.max(t.age);
-        }
-        let max_step = self.corrector.solve(
-            mesh,
-            topo,
-            &self.pulls,
-            physics,
-            settings,
-            &mut self.touched,
-            &mut Outputs {
-                forces: &mut out.forces,
-                velocities: &mut out.velocities,
-                displacements: &mut out.displacements,
-            },
-        );
-        for &v in &self.held {
-            self.touched.touch(v);
-            out.flags[v as usize] |= SETTLING;
-        }
-        report.settling_vertices = self.held.len() as u32;
-        report.max_step = max_step as f32;
-        out.coupling = report;
     }
 }
+
+/// A path's correspondence and the partner's side, or why it has none (see
+/// [`Responder::fit_paths`]).
+type Fit = Option<Result<(RbfFit, u32), ResponseError>>;
 
 fn key(mesh: &Mesh) -> (usize, usize, usize) {
     (mesh.vertex_count(), mesh.triangle_count(), mesh.uvs.len())
