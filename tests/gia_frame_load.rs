@@ -135,7 +135,7 @@ fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
     let full = Analyzer::default()
         .run_full(&widened(&m, &next), &topo)
         .unwrap();
-    assert_eq!(strip(&got), strip(&full));
+    assert_eq!(strip(got), strip(&full));
     let around_7 = m.triangles.iter().filter(|t| t.contains(&7)).count();
     assert_eq!(inc.moved_triangles(), around_7);
 }
@@ -163,7 +163,7 @@ fn a_fresh_mesh_every_frame_is_loaded_in_full() {
         assert_eq!(mesh.positions, expected.positions, "frame {frame}");
         let got = inc.run_loaded(f, &mesh, &topo).unwrap();
         let full = Analyzer::default().run_full(&expected, &topo).unwrap();
-        assert_eq!(strip(&got), strip(&full), "frame {frame}");
+        assert_eq!(strip(got), strip(&full), "frame {frame}");
     }
 }
 
@@ -189,7 +189,7 @@ fn a_large_frame_loads_the_same_in_parallel_and_names_the_first_bad_vertex() {
         assert_eq!(mp.positions, ms.positions, "frame {frame}");
         let a = seq.run_loaded(fs, &ms, &topo).unwrap();
         let b = par.run_loaded(fp, &mp, &topo).unwrap();
-        assert_eq!(strip(&a), strip(&b), "frame {frame}");
+        assert_eq!(strip(a), strip(b), "frame {frame}");
         assert_eq!(
             seq.moved_triangles(),
             par.moved_triangles(),
