@@ -15,8 +15,8 @@
 //! so that `scripts/count_instructions.sh` can subtract the motion's cost.
 //!
 //! `--wire` (with `--incremental` or `--drift`) sends each frame as the daemon gets it: f32
-//! positions loaded by [`untangle::gia::Analyzer::load_frame`] (widened, checked, compared with
-//! the last frame) into one kept mesh, then analysed; `--wire-old` does what the daemon did
+//! positions loaded by [`untangle::gia::Analyzer::load`] (widened, checked, compared with the
+//! last frame) into one kept mesh, then analysed by `run_loaded`; `--wire-old` does what the daemon did
 //! before: widen every position into the mesh, [`untangle::mesh::validate`] the whole mesh, then
 //! analyse (comparing positions in the analyzer). Both print the median load time too.
 
@@ -76,30 +76,35 @@ fn main() {
             if motion_only {
                 continue;
             }
-            if wire_new || wire_old {
+            if wire_new {
                 let t = std::time::Instant::now();
-                let loaded = if wire_new {
-                    analyzer.load_frame(&flat, &mut held, false)
-                } else {
-                    for (p, q) in held.positions.iter_mut().zip(flat.chunks_exact(3)) {
-                        *p = [q[0] as f64, q[1] as f64, q[2] as f64];
-                    }
-                    untangle::mesh::validate(&held)
-                };
+                let loaded = analyzer.load(&flat, &mut held, false);
                 loads.push(t.elapsed().as_secs_f64() * 1e3);
-                if let Err(e) = loaded {
+                let loaded = loaded.unwrap_or_else(|e| {
+                    eprintln!("error: {e}");
+                    std::process::exit(1);
+                });
+                analyzer.run_loaded(loaded, &held, &topo).map(|a| a.timings)
+            } else if wire_old {
+                let t = std::time::Instant::now();
+                for (p, q) in held.positions.iter_mut().zip(flat.chunks_exact(3)) {
+                    *p = [q[0] as f64, q[1] as f64, q[2] as f64];
+                }
+                let checked = untangle::mesh::validate(&held);
+                loads.push(t.elapsed().as_secs_f64() * 1e3);
+                if let Err(e) = checked {
                     eprintln!("error: {e}");
                     std::process::exit(1);
                 }
-                analyzer.run(&held, &topo)
+                analyzer.run(&held, &topo).map(|a| a.timings)
             } else {
-                analyzer.run(&mesh, &topo)
+                analyzer.run(&mesh, &topo).map(|a| a.timings)
             }
         } else {
-            analyzer.run_full(&mesh, &topo)
+            analyzer.run_full(&mesh, &topo).map(|a| a.timings)
         };
         match result {
-            Ok(a) => frames.push(a.timings),
+            Ok(t) => frames.push(t),
             Err(e) => {
                 eprintln!("error: {e}");
                 std::process::exit(1);
@@ -118,11 +123,7 @@ fn main() {
         loads.sort_by(f64::total_cmp);
         println!(
             "median load ({}): {:.3} ms",
-            if wire_new {
-                "load_frame"
-            } else {
-                "widen + validate"
-            },
+            if wire_new { "load" } else { "widen + validate" },
             loads[loads.len() / 2]
         );
     }

@@ -1,4 +1,4 @@
-//! Frames given to the analyzer as a simulator sends them (f32 positions, `Analyzer::load_frame`)
+//! Frames given to the analyzer as a simulator sends them (f32 positions, `Analyzer::load`)
 //! are analysed exactly as the same positions widened and analysed from scratch, every frame,
 //! whatever moved; bad frames are named and lose nothing.
 
@@ -98,7 +98,7 @@ fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
     // A NaN names its vertex.
     let mut bad = good.clone();
     bad[3 * 7 + 1] = f32::NAN;
-    let e = inc.load_frame(&bad, &mut loaded, false).unwrap_err();
+    let e = inc.load(&bad, &mut loaded, false).map(drop).unwrap_err();
     assert!(matches!(e, MeshError::NonFinite { index: 7, .. }), "{e:?}");
 
     // A triangle collapsed by moving one corner onto another is named exactly.
@@ -112,13 +112,19 @@ fn bad_frames_are_named_and_the_next_good_frame_is_exact() {
         .iter()
         .position(|t| t.contains(&a) && t.contains(&b))
         .unwrap();
-    match inc.load_frame(&collapsed, &mut loaded, false).unwrap_err() {
+    match inc
+        .load(&collapsed, &mut loaded, false)
+        .map(drop)
+        .unwrap_err()
+    {
         MeshError::ZeroArea { triangle, .. } => assert_eq!(triangle, first),
         e => panic!("{e:?}"),
     }
 
     // A wrong count is named, not a panic.
-    let e = inc.load_frame(&good[..good.len() - 3], &mut loaded, false);
+    let e = inc
+        .load(&good[..good.len() - 3], &mut loaded, false)
+        .map(drop);
     assert!(matches!(
         e,
         Err(MeshError::PositionCountMismatch { vertices, .. }) if vertices == m.vertex_count()
@@ -200,7 +206,7 @@ fn a_large_frame_loads_the_same_in_parallel_and_names_the_first_bad_vertex() {
     let mut bad = flat.clone();
     bad[3 * 39_990 + 1] = f32::NAN;
     bad[3 * 20_000 + 2] = f32::NEG_INFINITY;
-    match par.load_frame(&bad, &mut mp, true).unwrap_err() {
+    match par.load(&bad, &mut mp, true).map(drop).unwrap_err() {
         MeshError::NonFinite { index, .. } => assert_eq!(index, 20_000),
         e => panic!("{e:?}"),
     }

@@ -186,7 +186,7 @@ impl FrameProcessor for NullProcessor {
 /// The engine: the positions loaded and checked exactly, the incremental GIA, then the response
 /// (RBF correspondence, forces, boundary push, CCD masks, displacements).
 ///
-/// The load is the analysis' own first stage ([`Analyzer::load_frame`]): one pass over the
+/// The load is the analysis' own first stage ([`Analyzer::load`]): one pass over the
 /// frame in shared memory widens it to f64, checks it is finite and finds the vertices that
 /// moved since the last frame, so that only their triangles are checked for zero area and
 /// retested; the whole mesh is validated once a generation, on its first frame.

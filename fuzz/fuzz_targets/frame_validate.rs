@@ -1,6 +1,6 @@
 //! The daemon's checks of what arrives over IPC (`daemon/src/validate_frame.rs`): `decode_mesh`
 //! on an arbitrary mesh header and payload, then `check_state`, `check_finite` and the analysis'
-//! `Analyzer::load_frame` (what the daemon runs on a frame) on an arbitrary state header and
+//! `Analyzer::load` (what the daemon runs on a frame) on an arbitrary state header and
 //! positions for the mesh held. No panic; nothing allocated beyond
 //! libFuzzer's limit (counts up to `u32::MAX` against limits taken from the input); and what
 //! passes is what the header said: counts, index ranges, finite values.
@@ -154,7 +154,7 @@ fuzz_target!(|data: &[u8]| {
             }
             // The daemon's two loads: the check of `serve --no-analysis`, and the analysis'.
             let checked = check_finite(&flat);
-            let loaded = Analyzer::default().load_frame(&flat, &mut mesh, false);
+            let loaded = Analyzer::default().load(&flat, &mut mesh, false).map(drop);
             let widened_exactly = |mesh: &Mesh| {
                 for (p, c) in mesh.positions.iter().zip(flat.chunks_exact(3)) {
                     assert_eq!(*p, [c[0] as f64, c[1] as f64, c[2] as f64]);

@@ -214,17 +214,6 @@ impl Analyzer {
         })
     }
 
-    /// Loads and checks a frame as [`Analyzer::load`] does, for a caller that only checks it: an
-    /// [`Analyzer::run`] after it compares the positions itself.
-    pub fn load_frame(
-        &mut self,
-        flat: &[f32],
-        mesh: &mut Mesh,
-        parallel: bool,
-    ) -> Result<(), MeshError> {
-        self.load(flat, mesh, parallel).map(drop)
-    }
-
     /// Analyses the frame `frame` loaded into `mesh` (validated, with topology `topo`), reusing
     /// what did not move since the last call. The analysis is lent, not copied: it stays the
     /// analyzer's until its next run.

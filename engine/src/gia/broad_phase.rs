@@ -561,7 +561,7 @@ impl BroadPhase {
 }
 
 /// The last analysed frame's positions: as f64, or as the f32 they arrived in (a frame loaded by
-/// `Analyzer::load_frame`; widening is exact, so both give the same numbers).
+/// `Analyzer::load`; widening is exact, so both give the same numbers).
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Previous<'a> {
     F64(&'a [[f64; 3]]),

@@ -1,7 +1,7 @@
 //! A frame's positions as a simulator sends them (f32, x, y, z per vertex) loaded into the mesh:
 //! one pass that widens them exactly to f64, checks that they are finite and notes which vertices
 //! moved since the last analysed frame; then the exact zero-area check of the triangles that
-//! moved. The first stage of an incremental frame in the daemon (see `Analyzer::load_frame`).
+//! moved. The first stage of an incremental frame in the daemon (see `Analyzer::load`).
 
 use super::broad_phase::Previous;
 use crate::mesh::{is_degenerate, Mesh};
