@@ -138,3 +138,55 @@ fn headers_claiming_more_than_the_limit_over_a_short_payload_are_refused_before_
         "{stats:?}"
     );
 }
+
+/// What one client could get wrong without harming anyone: a mesh of generation 0 (the wire's
+/// "none held") is refused with its own status; a sequence number that jumps by four billion
+/// does not add four billion to the skipped counter; a frame numbered `u64::MAX` is answered as
+/// a frame, told apart from a mesh's answer by the header's `answer` field.
+#[test]
+fn generation_zero_sequence_jumps_and_the_last_frame_number_are_handled() {
+    use untangle_proto::answer;
+    let s = session("small-ones");
+    let d = Daemon::start(&s, None);
+    let mut client = d.client();
+    let raw = RawPeer::open(&s);
+    let (tris, uvs, pos) = grid();
+    let words = mesh_words(&tris, &uvs);
+
+    let (st, reason) = raw.send_mesh(MeshHeader::new(0, 9, 8, 9, uv_mode::PER_VERTEX), &words);
+    assert_eq!(status_name(st), "bad_generation", "{reason}");
+    assert!(reason.contains("generation 0"), "{reason}");
+
+    raw.publish_mesh(MeshHeader::new(7, 9, 8, 9, uv_mode::PER_VERTEX), &words);
+    let ack = raw.answer_header(7, None);
+    assert_eq!(status_name(ack.status), "ok", "{}", ack.reason());
+    assert_eq!(ack.answer, answer::MESH);
+
+    let flat: Vec<f32> = pos.iter().flatten().copied().collect();
+    assert_eq!(
+        status_name(raw.send_state(StateHeader::new(7, 1, 9, 1, 0), &flat).0),
+        "ok"
+    );
+    assert_eq!(
+        status_name(
+            raw.send_state(StateHeader::new(7, 2, 9, 0xFFFF_FFFE, 0), &flat)
+                .0
+        ),
+        "ok"
+    );
+    assert_eq!(
+        status_name(
+            raw.send_state(StateHeader::new(7, 3, 9, 0xFFFF_FFFF, 0), &flat)
+                .0
+        ),
+        "ok"
+    );
+    let stats = client.stats().unwrap();
+    assert!(stats.skipped < 1000, "skipped {}", stats.skipped);
+
+    raw.publish_state(StateHeader::new(7, u64::MAX, 9, 1, 0), &flat);
+    let last = raw.answer_header(7, Some(u64::MAX));
+    assert_eq!(last.answer, answer::FRAME);
+    assert_eq!(status_name(last.status), "ok", "{}", last.reason());
+    assert_eq!(last.vertex_count, 9);
+}

@@ -121,7 +121,7 @@ fn forger(
     node_name: &str,
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
 ) -> std::thread::JoinHandle<usize> {
-    use untangle_proto::{event, CorrectionsHeader, Status, MESH_ACK_FRAME};
+    use untangle_proto::{answer, event, CorrectionsHeader, Status, MESH_ACK_FRAME};
     let names = ServiceNames::new(session).unwrap();
     let node_name = NodeName::new(node_name).unwrap();
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
@@ -170,6 +170,7 @@ fn forger(
                 *s.user_header_mut() = CorrectionsHeader {
                     generation: m.user_header().generation,
                     frame: MESH_ACK_FRAME,
+                    answer: answer::MESH,
                     status: Status::Ok.code(),
                     ..CorrectionsHeader::default()
                 };

@@ -15,7 +15,7 @@ use iceoryx2::waitset::WaitSetRunResult;
 use std::time::{Duration, Instant};
 use tracing::{debug, info, info_span, warn};
 use untangle_proto::{
-    event, timing, CorrectionsHeader, ServiceNames, StateHeader, Status, MESH_ACK_FRAME,
+    answer, event, timing, CorrectionsHeader, ServiceNames, StateHeader, Status, MESH_ACK_FRAME,
 };
 
 /// A running daemon's state (everything but the WaitSet and its listeners).
@@ -31,6 +31,8 @@ struct Daemon<'p> {
     /// The last sequence number received for the held generation, to count samples that were
     /// overwritten in the subscriber buffer (never received) as skipped.
     last_seen: Option<u32>,
+    /// When the sample numbered `last_seen` was received.
+    last_seen_at: Instant,
     /// The sequence number of the last frame processed without error (the closed loop measures
     /// motion between consecutive frames only).
     last_processed: Option<u32>,
@@ -84,6 +86,7 @@ pub fn serve(
         },
         last_frame: 0,
         last_seen: None,
+        last_seen_at: Instant::now(),
         last_processed: None,
         started: Instant::now(),
         last_log: Instant::now(),
@@ -251,6 +254,7 @@ impl Daemon<'_> {
             let mut header = CorrectionsHeader {
                 generation: h.generation,
                 frame: MESH_ACK_FRAME,
+                answer: answer::MESH,
                 status: status.code(),
                 frames_skipped: self.counters.skipped,
                 ..CorrectionsHeader::default()
@@ -344,6 +348,9 @@ impl Daemon<'_> {
 
     /// Samples whose sequence numbers lie between the last one received and this one never
     /// reached the daemon (overwritten in its buffer while it was busy): they count as skipped.
+    /// No client publishes more than one frame a microsecond, so a jump larger than the
+    /// microseconds since the last sample (or a step back) is the client renumbering, not frames
+    /// lost: the count starts again from it, and one client cannot inflate the counter.
     fn count_gap(&mut self, h: &StateHeader) {
         let held = self.held.as_ref().map(|s| s.generation);
         let numbered =
@@ -351,14 +358,16 @@ impl Daemon<'_> {
         if !numbered {
             return;
         }
-        let last = self.last_seen.unwrap_or(0);
-        if h.sequence > last {
-            self.counters.skipped += u64::from(h.sequence - last - 1);
-            self.last_seen = Some(h.sequence);
-        } else if h.sequence < last {
-            // Wrapped, or the client restarted its numbering: start again from here.
-            self.last_seen = Some(h.sequence);
+        let now = Instant::now();
+        if let Some(last) = self.last_seen {
+            let gap = u64::from(h.sequence.wrapping_sub(last)).saturating_sub(1);
+            let plausible = (now - self.last_seen_at).as_micros();
+            if h.sequence > last && u128::from(gap) <= plausible {
+                self.counters.skipped += gap;
+            }
         }
+        self.last_seen = Some(h.sequence);
+        self.last_seen_at = now;
     }
 
     fn publish_stats(&mut self) {

@@ -58,6 +58,8 @@ pub enum FrameError {
     BadMassMode(u32),
     #[error("unknown self_contact {0}: 0 is the simulator's, 1 is the daemon's")]
     BadSelfContact(u32),
+    #[error("mesh generation 0 stands for none held: give every mesh a new nonzero generation")]
+    BadGeneration,
     #[error("bad physics: {0}")]
     BadPhysics(#[from] PhysicsError),
 }
@@ -77,6 +79,7 @@ impl FrameError {
             FrameError::IndexOutOfRange { .. } => Status::IndexOutOfRange,
             FrameError::TooLarge { .. } => Status::MeshTooLarge,
             FrameError::BadUvMode(_) => Status::BadUvMode,
+            FrameError::BadGeneration => Status::BadGeneration,
             FrameError::InvalidMesh(MeshError::NonFinite { .. }) => Status::NonFinite,
             FrameError::InvalidMesh(
                 MeshError::VertexIndexOutOfRange { .. } | MeshError::UvIndexOutOfRange { .. },
@@ -174,6 +177,9 @@ pub fn decode_mesh(
     physics: &mut Physics,
 ) -> Result<(), FrameError> {
     check_tag(h.magic, h.version)?;
+    if h.generation == 0 {
+        return Err(FrameError::BadGeneration);
+    }
     let limit = |what, count: u32, limit: u32| {
         if count > limit {
             Err(FrameError::TooLarge { what, count, limit })

@@ -121,6 +121,16 @@ pub mod flags {
     }
 }
 
+/// What a corrections sample answers ([`CorrectionsHeader::answer`]). A client tells a mesh's
+/// answer from a frame's by this field, not by the frame number.
+pub mod answer {
+    /// The answer to a frame (`frame` is the frame's number).
+    pub const FRAME: u32 = 1;
+    /// The answer to a mesh: its acknowledgement or rejection (`frame` is
+    /// [`MESH_ACK_FRAME`](crate::MESH_ACK_FRAME)).
+    pub const MESH: u32 = 2;
+}
+
 /// Slots of [`CorrectionsHeader::timings_ms`], in milliseconds.
 pub mod timing {
     /// The positions widened, checked for NaN and infinities and, when they moved, for
@@ -184,11 +194,13 @@ pub enum Status {
     /// A mass, the time step or the thickness is out of range, or `mass_mode` or
     /// `self_contact` is unknown.
     BadPhysics = 12,
+    /// The mesh's `generation` is 0, which stands for "none held": pick a nonzero one.
+    BadGeneration = 13,
 }
 
 impl Status {
     /// Every status, by code.
-    pub const ALL: [Status; 13] = [
+    pub const ALL: [Status; 14] = [
         Status::Ok,
         Status::BadMagic,
         Status::BadVersion,
@@ -202,6 +214,7 @@ impl Status {
         Status::AnalysisFailed,
         Status::BadUvMode,
         Status::BadPhysics,
+        Status::BadGeneration,
     ];
 
     /// The status of wire code `code`, if known.
@@ -230,6 +243,7 @@ impl Status {
             Status::AnalysisFailed => "analysis_failed",
             Status::BadUvMode => "bad_uv_mode",
             Status::BadPhysics => "bad_physics",
+            Status::BadGeneration => "bad_generation",
         }
     }
 }
@@ -455,8 +469,8 @@ pub struct CorrectionsHeader {
     /// Vertices the daemon pushed apart this frame to keep the cloth from passing through
     /// itself (only with [`self_contact::DAEMON`]; 0 otherwise).
     pub kept_apart: u32,
-    /// Reserved, zero.
-    pub reserved0: u32,
+    /// What this sample answers: [`answer::FRAME`] or [`answer::MESH`] (never 0).
+    pub answer: u32,
     /// Reserved, zero.
     pub reserved: [u64; 7],
 }
@@ -488,22 +502,44 @@ impl Default for CorrectionsHeader {
             settling_vertices: 0,
             max_step: 0.0,
             kept_apart: 0,
-            reserved0: 0,
+            answer: answer::FRAME,
             reserved: [0; 7],
         }
     }
 }
 
+/// `text` as [`CorrectionsHeader::set_reason`] stores it: whole if it fits in [`REASON_LEN`]
+/// bytes, else its longest prefix of whole words that fits with "..." after it.
+pub fn fit_reason(text: &str) -> std::borrow::Cow<'_, str> {
+    if text.len() <= REASON_LEN {
+        return text.into();
+    }
+    const MORE: &str = "...";
+    let room = REASON_LEN - MORE.len();
+    // The last whitespace at or before `room` ends the last whole word that fits.
+    let mut end = room;
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let head = &text[..end];
+    let head = if text[end..].starts_with(char::is_whitespace) {
+        head
+    } else {
+        head.rfind(char::is_whitespace).map_or(head, |i| &head[..i])
+    };
+    let head =
+        head.trim_end_matches(|c: char| c.is_whitespace() || c == ',' || c == ';' || c == ':');
+    format!("{head}{MORE}").into()
+}
+
 impl CorrectionsHeader {
-    /// Sets the reason text, cut at a character boundary to fit [`REASON_LEN`].
+    /// Sets the reason text. A text longer than [`REASON_LEN`] bytes is cut after its last whole
+    /// word that fits with a closing "...", never inside a word or a character.
     pub fn set_reason(&mut self, text: &str) {
-        let mut n = text.len().min(REASON_LEN);
-        while !text.is_char_boundary(n) {
-            n -= 1;
-        }
+        let cut = fit_reason(text);
         self.reason = [0; REASON_LEN];
-        self.reason[..n].copy_from_slice(&text.as_bytes()[..n]);
-        self.reason_len = n as u32;
+        self.reason[..cut.len()].copy_from_slice(cut.as_bytes());
+        self.reason_len = cut.len() as u32;
     }
 
     /// The reason text (lossy on invalid UTF-8).
@@ -618,7 +654,7 @@ mod tests {
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, units), 256);
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, max_step), 284);
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, kept_apart), 288);
-        assert_eq!(std::mem::offset_of!(CorrectionsHeader, reserved0), 292);
+        assert_eq!(std::mem::offset_of!(CorrectionsHeader, answer), 292);
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, reserved), 296);
         assert_eq!(align_of::<VertexCorrection>(), 4);
         assert_eq!(size_of::<CorrectionsHeader>(), 352);
@@ -629,12 +665,26 @@ mod tests {
     }
 
     #[test]
-    fn reason_is_cut_on_a_char_boundary() {
+    fn reason_is_cut_after_a_whole_word() {
         let mut h = CorrectionsHeader::default();
-        let long = "é".repeat(100);
-        h.set_reason(&long);
-        assert!(h.reason_len as usize <= REASON_LEN);
-        assert_eq!(h.reason(), "é".repeat(64));
+        let words = "the quick brown fox jumps over ".repeat(8);
+        h.set_reason(&words);
+        let r = h.reason();
+        assert!(r.len() <= REASON_LEN && r.ends_with("..."), "{r}");
+        let body = r.trim_end_matches("...");
+        assert!(
+            words.starts_with(body) && words[body.len()..].starts_with(' '),
+            "{r}"
+        );
+        assert!(body.len() + 3 > REASON_LEN - 10, "cut too early: {r}");
+        h.set_reason("short");
+        assert_eq!(h.reason(), "short");
+        let exact = "x".repeat(REASON_LEN);
+        h.set_reason(&exact);
+        assert_eq!(h.reason(), exact);
+        // One word longer than the field: cut on a character boundary.
+        h.set_reason(&"é".repeat(100));
+        assert_eq!(h.reason(), format!("{}...", "é".repeat(62)));
     }
 
     #[test]

@@ -13,8 +13,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 use untangle_client::{Client, ClientOptions};
 use untangle_proto::{
-    event, services, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Status,
-    VertexCorrection, MESH_ACK_FRAME,
+    answer, event, services, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Status,
+    VertexCorrection,
 };
 
 /// The `untangle` binary: `UNTANGLE_BIN` when set, else the one cargo built for this test.
@@ -218,45 +218,65 @@ impl RawPeer {
         }
     }
 
-    /// Waits for the answer to (`generation`, `frame`): its status code and reason.
-    fn answer(&self, generation: u64, frame: u64) -> (u32, String) {
+    /// Waits for the answer to the mesh of `generation` (`frame` None) or to that frame, told
+    /// apart by the header's `answer` field: the whole header.
+    pub fn answer_header(&self, generation: u64, frame: Option<u64>) -> CorrectionsHeader {
         let deadline = Instant::now() + Duration::from_secs(5);
         loop {
             while let Some(c) = self.corr_sub.receive().unwrap() {
-                let h = c.user_header();
-                if h.frame == frame && h.generation == generation {
-                    return (h.status, h.reason());
+                let h = *c.user_header();
+                let kind = match frame {
+                    None => h.answer == answer::MESH,
+                    Some(f) => h.answer == answer::FRAME && h.frame == f,
+                };
+                if kind && h.generation == generation {
+                    return h;
                 }
             }
             let now = Instant::now();
             assert!(
                 now < deadline,
-                "no answer to generation {generation} frame {frame}"
+                "no answer to generation {generation} frame {frame:?}"
             );
             let _ = self.corr_listen.timed_wait(|_| {}, deadline - now);
         }
     }
 
-    /// Sends a state sample and returns the status code and reason of the answer to its frame.
-    pub fn send_state(&self, header: StateHeader, payload: &[f32]) -> (u32, String) {
+    fn answer(&self, generation: u64, frame: Option<u64>) -> (u32, String) {
+        let h = self.answer_header(generation, frame);
+        (h.status, h.reason())
+    }
+
+    /// Publishes a state sample without waiting for its answer.
+    pub fn publish_state(&self, header: StateHeader, payload: &[f32]) {
         let mut s = self.state_pub.loan_slice_uninit(payload.len()).unwrap();
         *s.user_header_mut() = header;
         s.write_from_slice(payload).send().unwrap();
         self.state_notify
             .notify_with_custom_event_id(EventId::new(event::STATE_SENT))
             .unwrap();
-        self.answer(header.generation, header.frame)
     }
 
-    /// Sends a mesh sample and returns the status code and reason of the answer to it.
-    pub fn send_mesh(&self, header: MeshHeader, payload: &[u32]) -> (u32, String) {
+    /// Sends a state sample and returns the status code and reason of the answer to its frame.
+    pub fn send_state(&self, header: StateHeader, payload: &[f32]) -> (u32, String) {
+        self.publish_state(header, payload);
+        self.answer(header.generation, Some(header.frame))
+    }
+
+    /// Publishes a mesh sample without waiting for its answer.
+    pub fn publish_mesh(&self, header: MeshHeader, payload: &[u32]) {
         let mut s = self.mesh_pub.loan_slice_uninit(payload.len()).unwrap();
         *s.user_header_mut() = header;
         s.write_from_slice(payload).send().unwrap();
         self.mesh_notify
             .notify_with_custom_event_id(EventId::new(event::MESH_SENT))
             .unwrap();
-        self.answer(header.generation, MESH_ACK_FRAME)
+    }
+
+    /// Sends a mesh sample and returns the status code and reason of the answer to it.
+    pub fn send_mesh(&self, header: MeshHeader, payload: &[u32]) -> (u32, String) {
+        self.publish_mesh(header, payload);
+        self.answer(header.generation, None)
     }
 }
 

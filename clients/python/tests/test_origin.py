@@ -107,6 +107,7 @@ def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
         h.version = wire.PROTOCOL_VERSION
         h.generation = got.generation
         h.frame = wire.MESH_ACK_FRAME
+        h.answer = wire.ANSWER_MESH
         h.status = 0
         sample = corr_pub.loan_slice_uninit(1)
         ctypes.memmove(sample.user_header_ptr, ctypes.addressof(h), ctypes.sizeof(h))

@@ -239,7 +239,7 @@ def test_layouts() -> None:
     assert wire.CorrectionsHeader.settling_vertices.offset == 280
     assert wire.CorrectionsHeader.max_step.offset == 284
     assert wire.CorrectionsHeader.kept_apart.offset == 288
-    assert wire.CorrectionsHeader.reserved0.offset == 292
+    assert wire.CorrectionsHeader.answer.offset == 292
     assert wire.CorrectionsHeader.reserved.offset == 296
     assert wire.MAGIC.to_bytes(4, "little") == b"UNTG"
     assert wire.PROTOCOL_VERSION == 3
@@ -306,3 +306,12 @@ def test_daemon_node_name_matches_the_protocol_crate() -> None:
     m = re.search(r'pub const DAEMON_NODE_NAME: &str = "([^"]*)";', text)
     assert m is not None, "DAEMON_NODE_NAME not found in proto/src/services.rs"
     assert wire.DAEMON_NODE_NAME == m.group(1)
+
+
+@pytest.mark.skipif(not (PROTO / "lib.rs").exists(), reason="needs the repository's proto/src")
+def test_answer_kinds_match_the_protocol_crate() -> None:
+    text = (PROTO / "lib.rs").read_text()
+    body = re.search(r"pub mod answer \{(.*?)\n\}", text, re.S)
+    assert body is not None, "pub mod answer not found in proto/src/lib.rs"
+    consts = dict(re.findall(r"pub const (\w+): u32 = (\d+);", body.group(1)))
+    assert consts == {"FRAME": str(wire.ANSWER_FRAME), "MESH": str(wire.ANSWER_MESH)}

@@ -50,8 +50,8 @@ use iceoryx2::service::port_factory::PortFactory;
 use std::time::{Duration, Instant};
 use untangle_proto::services::{PubSubLimits, DAEMON_NODE_NAME};
 use untangle_proto::{
-    event, mass_mode, self_contact, services, uv_mode, CorrectionsHeader, MeshHeader, ServiceNames,
-    StateHeader, Stats, Status, VertexCorrection, MESH_ACK_FRAME,
+    answer, event, mass_mode, self_contact, services, uv_mode, CorrectionsHeader, MeshHeader,
+    ServiceNames, StateHeader, Stats, Status, VertexCorrection,
 };
 
 pub use untangle_proto as proto;
@@ -521,7 +521,7 @@ impl Client {
             .notify_with_custom_event_id(EventId::new(event::MESH_SENT))
             .map_err(ipc("notify mesh"))?;
         self.mesh = None;
-        let answer = self.wait_for(generation, MESH_ACK_FRAME, "the mesh")?;
+        let answer = self.wait_for(generation, None, "the mesh")?;
         if !answer.is_ok() {
             return Err(ClientError::MeshRejected {
                 status: answer.status().map_or("unknown", |s| s.name()).to_string(),
@@ -620,7 +620,7 @@ impl Client {
     /// dropped; an answer to a newer frame (the daemon skipped this one) is returned instead.
     pub fn wait(&mut self, frame: u64) -> Result<Answer, ClientError> {
         let generation = self.generation().ok_or(ClientError::NoMesh)?;
-        self.wait_for(generation, frame, &format!("frame {frame}"))
+        self.wait_for(generation, Some(frame), &format!("frame {frame}"))
     }
 
     fn drain_answers(&mut self) {
@@ -628,7 +628,14 @@ impl Client {
         let _ = self.corr_listen.try_wait(|_| {});
     }
 
-    fn wait_for(&mut self, generation: u64, frame: u64, what: &str) -> Result<Answer, ClientError> {
+    /// Waits for the answer to the mesh of `generation` (`frame` None) or to that frame (an
+    /// answer to a later frame of the generation counts too: the daemon skipped this one).
+    fn wait_for(
+        &mut self,
+        generation: u64,
+        frame: Option<u64>,
+        what: &str,
+    ) -> Result<Answer, ClientError> {
         let deadline = Instant::now() + self.options.timeout;
         loop {
             while let Some(sample) = self
@@ -641,10 +648,10 @@ impl Client {
                 }
                 let h = sample.user_header();
                 let matches = h.generation == generation
-                    && (h.frame == frame
-                        || (frame != MESH_ACK_FRAME
-                            && h.frame != MESH_ACK_FRAME
-                            && h.frame > frame));
+                    && match frame {
+                        None => h.answer == answer::MESH,
+                        Some(f) => h.answer == answer::FRAME && h.frame >= f,
+                    };
                 if matches {
                     return Ok(Answer {
                         sample,

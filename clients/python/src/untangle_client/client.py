@@ -485,7 +485,7 @@ class Client:
         # keeps frames alive, and a lingering sample would keep the service from being removed.
         del sample
         ports.mesh_notify.notify_with_custom_event_id(iox2.EventId.new(wire.MESH_SENT))
-        got = self._wait_for(ports, generation, wire.MESH_ACK_FRAME, deadline, "the mesh")
+        got = self._wait_for(ports, generation, None, deadline, "the mesh")
         h, _ = got
         if h.status != 0:
             raise MeshRejectedError(wire.status_name(h.status), h.reason_text())
@@ -613,14 +613,16 @@ class Client:
         ports.corr_listen.try_wait()
 
     def _wait_for(
-        self, ports: _Ports, generation: int, frame: int, deadline: float, what: str
+        self, ports: _Ports, generation: int, frame: Optional[int], deadline: float, what: str
     ) -> Tuple[wire.CorrectionsHeader, Optional[np.ndarray]]:
-        """Waits for the corrections answering (generation, frame); older answers are dropped.
+        """Waits for the answer to the mesh of ``generation`` (``frame`` None) or to that frame;
+        older answers are dropped. A mesh's answer is told from a frame's by the header's
+        ``answer`` field, not by the frame number.
 
         For a frame, an answer to a newer frame of the same generation also counts (the daemon
         skipped this one). Returns the header (copied) and the payload (one copy) if ok.
         """
-        is_mesh = frame == wire.MESH_ACK_FRAME
+        is_mesh = frame is None
         while True:
             while True:
                 sample = ports.corr_sub.receive()
@@ -632,10 +634,14 @@ class Client:
                 h = wire.CorrectionsHeader.from_buffer_copy(
                     ctypes.string_at(sample.user_header_ptr, ctypes.sizeof(wire.CorrectionsHeader))
                 )
-                matches = h.generation == generation and (
-                    h.frame == frame
-                    or (not is_mesh and h.frame != wire.MESH_ACK_FRAME and h.frame > frame)
-                )
+                if is_mesh:
+                    matches = h.generation == generation and h.answer == wire.ANSWER_MESH
+                else:
+                    matches = (
+                        h.generation == generation
+                        and h.answer == wire.ANSWER_FRAME
+                        and h.frame >= frame
+                    )
                 if not matches:
                     del sample
                     continue

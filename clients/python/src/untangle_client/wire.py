@@ -78,7 +78,12 @@ STATUS_NAMES: Dict[int, str] = {
     10: "analysis_failed",
     11: "bad_uv_mode",
     12: "bad_physics",
+    13: "bad_generation",
 }
+
+# What a corrections sample answers (``CorrectionsHeader.answer``, ``untangle_proto::answer``).
+ANSWER_FRAME: int = 1
+ANSWER_MESH: int = 2
 
 
 def status_name(code: int) -> str:
@@ -182,7 +187,7 @@ class CorrectionsHeader(ctypes.Structure):
         ("settling_vertices", ctypes.c_uint32),
         ("max_step", ctypes.c_float),
         ("kept_apart", ctypes.c_uint32),
-        ("reserved0", ctypes.c_uint32),
+        ("answer", ctypes.c_uint32),
         ("reserved", ctypes.c_uint64 * 7),
     ]
 
@@ -282,7 +287,7 @@ def _check_layouts() -> None:
         (CorrectionsHeader.units, 256),
         (CorrectionsHeader.max_step, 284),
         (CorrectionsHeader.kept_apart, 288),
-        (CorrectionsHeader.reserved0, 292),
+        (CorrectionsHeader.answer, 292),
         (CorrectionsHeader.reserved, 296),
     ]
     if any(f.offset != off for f, off in offsets):
