@@ -1,33 +1,34 @@
 #!/usr/bin/env bash
-# The README's test command: every test of the project, on a fresh machine.
-# Installs what it needs (Python packages for the independent oracles), builds once in release,
-# runs the Rust suites with nextest, then the cross-checks against MeshLab, and ends with one
-# summary line "tests: N passed, N failed".
+# The README's test command, the full tier: every test of the project, on a fresh machine.
+# (The quick tier is `cargo test --workspace`: the Rust tests alone, in debug, no set-up.)
+#
+# What it installs, and where:
+# - Python packages: into a virtual environment of its own, target/test-venv (python3 -m venv;
+#   never the system's Python), by scripts/test_venv.sh: the pins of
+#   scripts/requirements-test.txt (pymeshlab, meshlib, numpy, pytest, mujoco) and the client
+#   ./clients/python with its dependencies (iceoryx2). It prints what it installs.
+# - cargo-nextest and cargo-fuzz, only when they are not on PATH: `cargo install --locked` puts
+#   them in ~/.cargo/bin (cargo's default; $CARGO_HOME/bin when that is set).
+#
+# What it builds, each cargo profile once: the release profile (nextest's test build, which
+# also builds target/release/untangle); the dev profile in check mode (clippy); and the
+# instrumented release build of the fuzz targets (fuzz/target, a workspace of its own).
+#
+# What it runs, each a counted check: `cargo fmt --all --check`; the Rust tests with nextest
+# (release, ignored tests included); the cross-checks against MeshLab and MeshLib; the Python
+# client's tests (scripts/test_clients.sh, pytest, in the venv); `cargo clippy --workspace
+# --all-targets -- -D warnings`, which also enforces a SAFETY comment on every unsafe block and
+# a `# Safety` section on every public unsafe fn (the workspace's lints); and a bounded fuzzing
+# run (scripts/fuzz_bounded.sh). It ends with one summary line "tests: N passed, N failed".
 set -uo pipefail
 cd "$(dirname "$0")/.."
+target="${CARGO_TARGET_DIR:-$PWD/target}"
+bin="$target/release/untangle"
+start=$(date +%s)
 
-log() { printf '\n== %s\n' "$*"; }
+log() { printf '\n== %s (%d s)\n' "$*" $(($(date +%s) - start)); }
 passed=0
 failed=0
-
-log "python packages"
-python3 -m pip install -q --disable-pip-version-check -r scripts/requirements-test.txt 2>&1 | grep -v "Running pip as the 'root'" || true
-
-log "build"
-cargo build --release --workspace --bins || { echo "tests: 0 passed, 1 failed"; exit 1; }
-
-log "rust tests (nextest)"
-if ! command -v cargo-nextest >/dev/null 2>&1; then
-    cargo install --locked cargo-nextest >/dev/null 2>&1 || true
-fi
-out=$(mktemp)
-cargo nextest run --release --workspace --no-fail-fast 2>&1 | tee "$out"
-summary=$(grep -E "Summary \[" "$out" | tail -n 1)
-p=$(echo "$summary" | grep -oE '[0-9]+ passed' | grep -oE '[0-9]+' || echo 0)
-f=$(echo "$summary" | grep -oE '[0-9]+ failed' | grep -oE '[0-9]+' || echo 0)
-[ -n "$summary" ] || f=1
-passed=$((passed + ${p:-0}))
-failed=$((failed + ${f:-0}))
 
 run_check() {
     local name=$1
@@ -41,40 +42,75 @@ run_check() {
     fi
 }
 
-if [ -f scripts/meshlab_check.py ]; then
-    run_check "MeshLab agrees on intersecting faces" python3 scripts/meshlab_check.py --untangle target/release/untangle --random 40
-    run_check "MeshLab agrees on the garment fixtures" python3 scripts/meshlab_check.py --untangle target/release/untangle $(printf -- '--obj %s ' tests/fixtures/garments/*.obj)
-fi
-if [ -f scripts/meshlib_contours.py ]; then
-    run_check "MeshLib agrees on contours, kinds and inside regions" python3 scripts/meshlib_contours.py --untangle target/release/untangle --random 40
-fi
-if [ -f scripts/meshlab_resolve_check.py ]; then
-    run_check "MeshLab finds nothing left after resolve (forces)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces
-    run_check "MeshLab finds nothing left after resolve (displace)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode displace
-    run_check "MeshLab finds nothing left after resolve (garments)" python3 scripts/meshlab_resolve_check.py target/release/untangle --mode forces --obj tests/fixtures/garments/polo_front_through_back.obj --obj tests/fixtures/garments/polo_placket_through_back.obj
+log "tools"
+for tool in cargo-nextest cargo-fuzz; do
+    if command -v "$tool" >/dev/null 2>&1; then
+        echo "$tool: $(command -v "$tool")"
+    else
+        echo "$tool: installing with cargo install --locked into ${CARGO_HOME:-$HOME/.cargo}/bin"
+        cargo install --locked "$tool" >/dev/null 2>&1 || echo "FAILED: cargo install $tool"
+    fi
+done
+
+log "python packages (virtual environment)"
+if python=$(bash scripts/test_venv.sh); then
+    echo "python: $python"
+else
+    echo "FAILED: the test venv"
+    failed=$((failed + 1))
+    python=
 fi
 
-# The Python client against real daemons (pytest; its closing line is printed above ours).
-if [ -f scripts/test_clients.sh ]; then
+run_check "formatting (cargo fmt --all --check)" cargo fmt --all --check
+
+# One release build: nextest's test build also builds the binary the integration tests run,
+# target/release/untangle, which the oracles and the Python client then use. (A separate
+# `cargo build --release` first would build the workspace's crates twice: the tests unify
+# dev-dependency features, e.g. untangle-engine's `test-support`, into them.)
+log "build (release, nextest's test build)"
+if ! cargo nextest run --release --workspace --no-run || [ ! -x "$bin" ]; then
+    echo "FAILED: the release build (or no $bin)"
+    echo "tests: $passed passed, $((failed + 1)) failed"
+    exit 1
+fi
+
+log "rust tests (nextest, release)"
+out=$(mktemp)
+cargo nextest run --release --workspace --no-fail-fast --run-ignored all 2>&1 | tee "$out"
+summary=$(grep -E "Summary \[" "$out" | tail -n 1)
+p=$(echo "$summary" | grep -oE '[0-9]+ passed' | grep -oE '[0-9]+' || echo 0)
+f=$(echo "$summary" | grep -oE '[0-9]+ failed' | grep -oE '[0-9]+' || echo 0)
+[ -n "$summary" ] || f=1
+passed=$((passed + ${p:-0}))
+failed=$((failed + ${f:-0}))
+rm -f "$out"
+
+if [ -n "$python" ]; then
+    run_check "MeshLab agrees on intersecting faces" "$python" scripts/meshlab_check.py --untangle "$bin" --random 40
+    run_check "MeshLab agrees on the garment fixtures" "$python" scripts/meshlab_check.py --untangle "$bin" $(printf -- '--obj %s ' tests/fixtures/garments/*.obj)
+    run_check "MeshLib agrees on contours, kinds and inside regions" "$python" scripts/meshlib_contours.py --untangle "$bin" --random 40
+    run_check "MeshLab finds nothing left after resolve (forces)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode forces
+    run_check "MeshLab finds nothing left after resolve (displace)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode displace
+    run_check "MeshLab finds nothing left after resolve (garments)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode forces --obj tests/fixtures/garments/polo_front_through_back.obj --obj tests/fixtures/garments/polo_placket_through_back.obj
+
+    # The Python client against real daemons (pytest; its closing line is printed above ours).
     log "python client (pytest)"
     pyout=$(mktemp)
-    UNTANGLE_BIN="$PWD/target/release/untangle" bash scripts/test_clients.sh 2>&1 | tee "$pyout"
+    UNTANGLE_BIN="$bin" bash scripts/test_clients.sh 2>&1 | tee "$pyout"
     pp=$(grep -oE '[0-9]+ passed' "$pyout" | tail -n 1 | grep -oE '[0-9]+' || echo 0)
     pf=$(grep -oE '[0-9]+ (failed|error)' "$pyout" | tail -n 1 | grep -oE '[0-9]+' || echo 0)
     [ "${pp:-0}" -gt 0 ] || pf=$((${pf:-0} + 1))
     passed=$((passed + ${pp:-0}))
     failed=$((failed + ${pf:-0}))
+    rm -f "$pyout"
 fi
 
-# Every unsafe block, fn and impl has a SAFETY comment (text scan, checks itself first).
-if [ -f scripts/check_unsafe.sh ]; then
-    run_check "every unsafe has a SAFETY comment" bash scripts/check_unsafe.sh
-fi
+run_check "lints (cargo clippy --workspace --all-targets -- -D warnings)" \
+    cargo clippy --workspace --all-targets -- -D warnings
 # A bounded cargo-fuzz run of each target (its own instrumented build; FUZZ_SECONDS a target).
-if [ -f scripts/fuzz_bounded.sh ]; then
-    run_check "bounded fuzzing (cargo-fuzz)" bash scripts/fuzz_bounded.sh
-fi
+run_check "bounded fuzzing (cargo-fuzz)" bash scripts/fuzz_bounded.sh
 
 echo
+echo "test.sh took $(($(date +%s) - start)) s"
 echo "tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

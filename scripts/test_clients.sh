@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Tests of the Python client (clients/python) against real `untangle serve` processes:
-# builds the daemon (release), pip-installs ./clients/python with pytest and mujoco, runs pytest.
+# Tests of the Python client (clients/python) against real `untangle serve` processes: pytest in
+# the tests' own virtual environment (target/test-venv, made and filled by scripts/test_venv.sh:
+# the client, pytest, MuJoCo), never the system's Python.
 # (The C client's tests are Rust integration tests: `cargo test -p untangle-c`.)
 #
 #   scripts/test_clients.sh [pytest args...]
 #
-# The daemon is $UNTANGLE_BIN when set, else target/release/untangle (or, until `serve` is
-# wired into src/main.rs, the development entry point examples/untangle_dev).
+# The daemon is $UNTANGLE_BIN when set, else <target>/release/untangle (<target> is
+# $CARGO_TARGET_DIR or ./target), built here with `cargo build --release --bin untangle`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 target="${CARGO_TARGET_DIR:-$PWD/target}"
@@ -14,14 +15,13 @@ target="${CARGO_TARGET_DIR:-$PWD/target}"
 if [[ -z "${UNTANGLE_BIN:-}" ]]; then
     cargo build --release --bin untangle
     UNTANGLE_BIN="$target/release/untangle"
-    if ! "$UNTANGLE_BIN" serve --help >/dev/null 2>&1; then
-        echo "test_clients: $UNTANGLE_BIN has no serve command yet; using examples/untangle_dev" >&2
-        cargo build --release --example untangle_dev
-        UNTANGLE_BIN="$target/release/examples/untangle_dev"
-    fi
+fi
+if ! "$UNTANGLE_BIN" serve --help >/dev/null 2>&1; then
+    echo "test_clients: $UNTANGLE_BIN is not an untangle binary with a serve command" >&2
+    exit 1
 fi
 export UNTANGLE_BIN
 
-python3 -m pip install --quiet --disable-pip-version-check --root-user-action=ignore ./clients/python pytest mujoco
+python=$(bash scripts/test_venv.sh)
 cd clients/python
-python3 -m pytest -q tests "$@"
+"$python" -m pytest -q tests "$@"

@@ -430,15 +430,30 @@ mod tests {
             words in proptest::collection::vec(proptest::prelude::any::<u32>(), 0..80),
             small in proptest::collection::vec(0u32..14, 0..80),
             use_small in proptest::bool::ANY,
+            fit in proptest::bool::weighted(0.75),
         ) {
             let mut h = MeshHeader::new(1, nv, nt, nu, mode);
             if !magic_ok {
                 h.magic = 0;
             }
-            let w = if use_small { small } else { words };
+            let mut w = if use_small { small } else { words };
+            // Mostly a payload of the length the header implies, so that many samples get past
+            // the size check to the index and topology checks.
+            if let (true, Some(len)) = (fit, h.payload_words()) {
+                w.resize(len, 1);
+            }
             let mut m = Mesh::default();
-            if decode_mesh(&h, &w, &Limits { max_vertices: 10, max_triangles: 10, max_uvs: 12 }, &mut m, &mut Physics::default()).is_ok() {
-                let _ = untangle_engine::mesh::Topology::build(&m);
+            let limits = Limits { max_vertices: 10, max_triangles: 10, max_uvs: 12 };
+            if decode_mesh(&h, &w, &limits, &mut m, &mut Physics::default()).is_ok() {
+                proptest::prop_assert_eq!(m.positions.len(), nv as usize);
+                proptest::prop_assert_eq!(m.triangles.len(), nt as usize);
+                proptest::prop_assert_eq!(m.tri_uvs.len(), m.triangles.len());
+                proptest::prop_assert!(
+                    m.tri_uvs.iter().flatten().all(|&u| (u as usize) < m.uvs.len()),
+                    "a corner names a uv the mesh lacks: {:?} with {} uvs", m.tri_uvs, m.uvs.len()
+                );
+                let topo = untangle_engine::mesh::Topology::build(&m);
+                proptest::prop_assert!(topo.is_ok(), "decoded, but the topology fails: {:?}", topo.err());
             }
         }
     }
