@@ -15,8 +15,8 @@
 # instrumented release build of the fuzz targets (fuzz/target, a workspace of its own).
 #
 # What it runs, each a counted check: `cargo fmt --all --check`; the Rust tests with nextest
-# (release, ignored tests included); the cross-checks against MeshLab and MeshLib; the Python
-# client's tests (scripts/test_clients.sh, pytest, in the venv); `cargo clippy --workspace
+# (release, ignored tests included) and the doc tests; the cross-checks against MeshLab and
+# MeshLib; the Python client's tests (scripts/test_clients.sh, pytest, in the venv); `cargo clippy --workspace
 # --all-targets -- -D warnings`, which also enforces a SAFETY comment on every unsafe block and
 # a `# Safety` section on every public unsafe fn (the workspace's lints); and a bounded fuzzing
 # run (scripts/fuzz_bounded.sh). It ends with one summary line "tests: N passed, N failed".
@@ -84,6 +84,10 @@ f=$(echo "$summary" | grep -oE '[0-9]+ failed' | grep -oE '[0-9]+' || echo 0)
 passed=$((passed + ${p:-0}))
 failed=$((failed + ${f:-0}))
 rm -f "$out"
+
+# nextest does not run doc tests; cargo does, against the release libraries just built.
+run_check "doc tests (cargo test --release --workspace --doc)" \
+    cargo test --release --workspace --doc
 
 if [ -n "$python" ]; then
     run_check "MeshLab agrees on intersecting faces" "$python" scripts/meshlab_check.py --untangle "$bin" --random 40
