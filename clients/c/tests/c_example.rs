@@ -2,8 +2,7 @@
 //! `tests/header_check.cpp` with the C++ compiler against the shared library, then runs them
 //! against a real `untangle serve` process.
 //!
-//! The daemon binary is `$UNTANGLE_BIN`, else the first of `untangle` and
-//! `examples/untangle_dev` beside this test's profile directory that has a `serve` command.
+//! The daemon binary is `$UNTANGLE_BIN`, else `untangle` beside this test's profile directory.
 
 mod common;
 

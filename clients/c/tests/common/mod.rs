@@ -37,14 +37,14 @@ fn has_serve(bin: &Path) -> bool {
         .is_ok_and(|s| s.success())
 }
 
-/// The daemon binary: `$UNTANGLE_BIN`, else the first of `untangle` and `examples/untangle_dev`
-/// beside this test's profile directory that has a `serve` command.
+/// The daemon binary: `$UNTANGLE_BIN`, else `untangle` beside this test's profile directory (it
+/// must have a `serve` command).
 pub fn daemon_bin() -> PathBuf {
     if let Some(p) = std::env::var_os("UNTANGLE_BIN") {
         return PathBuf::from(p);
     }
     let dir = profile_dir();
-    let candidates = [dir.join("untangle"), dir.join("examples/untangle_dev")];
+    let candidates = [dir.join("untangle")];
     candidates
         .iter()
         .find(|p| has_serve(p))
