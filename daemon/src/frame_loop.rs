@@ -240,7 +240,10 @@ impl Daemon<'_> {
                         info!("no masses or no time step declared: corrections in response units (stiffness x distance); declare them for physical units");
                     }
                     self.held = Some(state);
-                    self.last_seen = None;
+                    // A generation's frames are numbered from 1: those before the first one
+                    // received were lost since now.
+                    self.last_seen = Some(0);
+                    self.last_seen_at = Instant::now();
                     self.last_processed = None;
                     (Status::Ok, String::new())
                 }
@@ -359,12 +362,11 @@ impl Daemon<'_> {
             return;
         }
         let now = Instant::now();
-        if let Some(last) = self.last_seen {
-            let gap = u64::from(h.sequence.wrapping_sub(last)).saturating_sub(1);
-            let plausible = (now - self.last_seen_at).as_micros();
-            if h.sequence > last && u128::from(gap) <= plausible {
-                self.counters.skipped += gap;
-            }
+        let last = self.last_seen.unwrap_or(0);
+        let gap = u64::from(h.sequence.wrapping_sub(last)).saturating_sub(1);
+        let plausible = (now - self.last_seen_at).as_micros();
+        if h.sequence > last && u128::from(gap) <= plausible {
+            self.counters.skipped += gap;
         }
         self.last_seen = Some(h.sequence);
         self.last_seen_at = now;

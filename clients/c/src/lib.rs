@@ -883,7 +883,7 @@ pub unsafe extern "C" fn untangle_result_reason(c: *const UntangleClient) -> *co
 /// from a newer daemon. A static string.
 #[no_mangle]
 pub extern "C" fn untangle_status_name(code: u32) -> *const c_char {
-    const NAMES: [&CStr; 13] = [
+    const NAMES: [&CStr; 14] = [
         c"ok",
         c"bad_magic",
         c"bad_version",
@@ -897,6 +897,7 @@ pub extern "C" fn untangle_status_name(code: u32) -> *const c_char {
         c"analysis_failed",
         c"bad_uv_mode",
         c"bad_physics",
+        c"bad_generation",
     ];
     NAMES
         .get(code as usize)
