@@ -17,6 +17,7 @@
 //!   CCD masks, path tracking, the layer keeper, displacements.
 //! - [`resolve`]: offline untangling of a mesh by repeated analysis and response.
 //! - [`io`]: OBJ/PLY reading and writing and the JSON report.
+//! - [`vec3`]: the one small vector type of the engine's geometry.
 //! - [`scenes`]: built-in tangled meshes of every path kind, for tests, benchmarks, demos and a
 //!   simulator's own coupling tests.
 pub mod gia;
@@ -25,3 +26,4 @@ pub mod mesh;
 pub mod resolve;
 pub mod response;
 pub mod scenes;
+pub mod vec3;

@@ -25,6 +25,7 @@
 use super::chains::{Chain, End};
 use super::{Feature, Path, PathKind, PathPoint, Segment, SplitFrom};
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 use rustc_hash::FxHashMap;
 
 /// One copy of a chain (or of part of one) as a point sequence on one side.
@@ -104,8 +105,8 @@ fn point_uv(mesh: &Mesh, topo: &Topology, tri: u32, f: Feature, x: [f64; 3]) -> 
                 return uvs[0];
             };
             let (pp, pq) = (mesh.positions[p as usize], mesh.positions[q as usize]);
-            let d = sub(pq, pp);
-            let lam = (dot(sub(x, pp), d) / dot(d, d)).clamp(0.0, 1.0);
+            let d = Vec3(pq) - Vec3(pp);
+            let lam = ((Vec3(x) - Vec3(pp)).dot(d) / d.dot(d)).clamp(0.0, 1.0);
             let lam = if lam.is_finite() { lam } else { 0.5 };
             lerp2(uvs[kp], uvs[kq], lam)
         }
@@ -120,21 +121,16 @@ fn point_uv(mesh: &Mesh, topo: &Topology, tri: u32, f: Feature, x: [f64; 3]) -> 
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
 fn lerp2(a: [f64; 2], b: [f64; 2], t: f64) -> [f64; 2] {
     [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
 }
 
 /// Barycentric coordinates of `x` projected onto the plane of `a, b, c`.
 pub(crate) fn barycentric(a: [f64; 3], b: [f64; 3], c: [f64; 3], x: [f64; 3]) -> [f64; 3] {
-    let (v0, v1, v2) = (sub(b, a), sub(c, a), sub(x, a));
-    let (d00, d01, d11) = (dot(v0, v0), dot(v0, v1), dot(v1, v1));
-    let (d20, d21) = (dot(v2, v0), dot(v2, v1));
+    let (a, b, c, x) = (Vec3(a), Vec3(b), Vec3(c), Vec3(x));
+    let (v0, v1, v2) = (b - a, c - a, x - a);
+    let (d00, d01, d11) = (v0.dot(v0), v0.dot(v1), v1.dot(v1));
+    let (d20, d21) = (v2.dot(v0), v2.dot(v1));
     let den = d00 * d11 - d01 * d01;
     if den == 0.0 || !den.is_finite() {
         return [1.0 / 3.0; 3];

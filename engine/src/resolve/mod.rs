@@ -34,7 +34,8 @@ pub use settings::{ResolveSettings, ResolveSettingsError};
 use crate::gia::{Analysis, Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
 use crate::response::{Location, Responder, ResponseError};
-use relax::{apply_correction, dist, spread_mobility, MoveLimits, MoveMarks, RingScratch};
+use crate::vec3::Vec3;
+use relax::{apply_correction, spread_mobility, MoveLimits, MoveMarks, RingScratch};
 use serde::Serialize;
 
 /// How corrections are applied.
@@ -219,7 +220,7 @@ impl<'a> Resolver<'a> {
         let rest: Vec<f64> = topo
             .edges
             .iter()
-            .map(|&[a, b]| dist(mesh.positions[a as usize], mesh.positions[b as usize]))
+            .map(|&[a, b]| Vec3(mesh.positions[a as usize]).dist(Vec3(mesh.positions[b as usize])))
             .collect();
         let mean_edge = rest.iter().sum::<f64>() / rest.len().max(1) as f64;
         let mut analyzer = Analyzer::default();
@@ -428,7 +429,7 @@ impl<'a> Resolver<'a> {
             .responder
             .targets()
             .iter()
-            .map(|t| dist(t.world, self.cur.positions[t.vertex as usize]))
+            .map(|t| Vec3(t.world).dist(Vec3(self.cur.positions[t.vertex as usize])))
             .fold(max_move, f64::max);
         let rings = s
             .relax_rings
@@ -508,7 +509,7 @@ impl<'a> Resolver<'a> {
         let (input, topo, rest) = (self.input, &self.topo, &self.rest);
         let mut e2 = 0.0;
         for (e, &[a, b]) in topo.edges.iter().enumerate() {
-            let l = dist(out.positions[a as usize], out.positions[b as usize]);
+            let l = Vec3(out.positions[a as usize]).dist(Vec3(out.positions[b as usize]));
             if rest[e] > 0.0 {
                 e2 += ((l - rest[e]) / rest[e]).powi(2);
             }
@@ -521,10 +522,10 @@ impl<'a> Resolver<'a> {
                 hi[k] = hi[k].max(p[k]);
             }
         }
-        let diag = dist(lo, hi).max(f64::MIN_POSITIVE);
+        let diag = Vec3(lo).dist(Vec3(hi)).max(f64::MIN_POSITIVE);
         let (mut d2, mut dmax) = (0.0, 0.0f64);
         for (p, q) in input.positions.iter().zip(&out.positions) {
-            let d = dist(*p, *q);
+            let d = Vec3(*p).dist(Vec3(*q));
             d2 += d * d;
             dmax = dmax.max(d);
         }
@@ -560,7 +561,7 @@ mod tests {
         let rest: Vec<f64> = topo
             .edges
             .iter()
-            .map(|&[a, b]| dist(m.positions[a as usize], m.positions[b as usize]))
+            .map(|&[a, b]| Vec3(m.positions[a as usize]).dist(Vec3(m.positions[b as usize])))
             .collect();
         let orig = m.positions.clone();
         m.positions[12][0] += 0.1;
@@ -569,7 +570,7 @@ mod tests {
         mob[12] = 1.0;
         relax(&mut m.positions, &topo, &rest, &mob, 50);
         assert!(
-            dist(m.positions[12], orig[12]) < 1e-6,
+            Vec3(m.positions[12]).dist(Vec3(orig[12])) < 1e-6,
             "{:?}",
             m.positions[12]
         );
@@ -618,7 +619,7 @@ mod tests {
             // The corners of both sheets (far from the bump) stay within 1% of the diagonal
             // (3 world units); the bump goes 2 edge lengths through the sheet.
             for v in [0, 16, 17 * 17 - 1, 17 * 17, 2 * 17 * 17 - 1] {
-                let d = dist(out.mesh.positions[v], mesh.positions[v]);
+                let d = Vec3(out.mesh.positions[v]).dist(Vec3(mesh.positions[v]));
                 assert!(d < 0.03, "vertex {v} moved {d}");
             }
             assert!(out.summary.rms_edge_change < 0.05, "{:?}", out.summary);

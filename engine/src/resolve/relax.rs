@@ -4,6 +4,7 @@
 use super::ResolveSettings;
 use crate::mesh::Topology;
 use crate::response::{Response, BOUNDARY_PUSH};
+use crate::vec3::Vec3;
 
 /// How far one iteration's correction moves a vertex, in world units, and how freely the moved
 /// vertices then relax.
@@ -185,10 +186,6 @@ pub(super) fn edge_error(x: &[[f64; 3]], topo: &Topology, rest: &[f64]) -> f64 {
         .iter()
         .zip(rest)
         .filter(|(_, &r)| r > 0.0)
-        .map(|(&[a, b], &r)| ((dist(x[a as usize], x[b as usize]) - r) / r).powi(2))
+        .map(|(&[a, b], &r)| ((Vec3(x[a as usize]).dist(Vec3(x[b as usize])) - r) / r).powi(2))
         .sum()
-}
-
-pub(super) fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

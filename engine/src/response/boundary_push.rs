@@ -16,6 +16,7 @@
 use super::{geom, ResponseSettings};
 use crate::gia::Path;
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
@@ -115,7 +116,7 @@ pub fn boundary_force(
         -(j[0][1] * g[0] + j[1][1] * g[1]),
         -(j[0][2] * g[0] + j[1][2] * g[1]),
     ];
-    let len = geom::norm3(dir);
+    let len = Vec3(dir).norm();
     if !(len > 0.0 && len.is_finite()) {
         return [0.0; 3];
     }

@@ -28,11 +28,11 @@
 //! The move `dx` of each vertex is then given as `displacement = dx`, `velocity = dx / dt` and
 //! `force = m dx / dt^2`.
 
-use super::geom;
 use super::keep_apart::Keeper;
 use super::track::Tracker;
 use super::{Location, Physics, ResponseSettings, Touched};
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 use rustc_hash::FxHashMap;
 
 /// Up to three weighted vertices: a vertex (one corner of weight 1) or a point of a triangle.
@@ -186,10 +186,7 @@ impl Corrector {
                 .iter()
                 .map(|&e| {
                     let [a, b] = topo.edges[e as usize];
-                    geom::norm3(geom::sub3(
-                        mesh.positions[a as usize],
-                        mesh.positions[b as usize],
-                    ))
+                    (Vec3(mesh.positions[a as usize]) - Vec3(mesh.positions[b as usize])).norm()
                 })
                 .sum();
             if edges.is_empty() {
@@ -231,7 +228,7 @@ impl Corrector {
                     }
                 }
             }
-            let gl = geom::norm3(p.goal);
+            let gl = Vec3(p.goal).norm();
             let mut c = [0.0; 3];
             if gl > 0.0 && gl.is_finite() {
                 let along = (rel[0] * p.goal[0] + rel[1] * p.goal[1] + rel[2] * p.goal[2]) / gl;
@@ -247,7 +244,7 @@ impl Corrector {
             } else {
                 [0.0; 3]
             };
-            let ll = geom::norm3(lambda);
+            let ll = Vec3(lambda).norm();
             for &(v, c) in coef {
                 let g = c.abs() * physics.inv_mass(v as usize) * ll;
                 *self.gross.entry(v).or_insert(0.0) += g;
@@ -284,7 +281,7 @@ impl Corrector {
             let i = v as usize;
             out.touched.touch(v);
             let h = self.h.get(&v).copied().unwrap_or(0.0);
-            let len = geom::norm3(dx);
+            let len = Vec3(dx).norm();
             if h > 0.0 {
                 max_step = max_step.max(len / h);
             }
@@ -311,7 +308,7 @@ pub(crate) struct Outputs<'a> {
 /// The unit normal of triangle `tri` (zero for a degenerate one).
 pub(crate) fn unit_normal(mesh: &Mesh, tri: u32) -> [f64; 3] {
     let [a, b, c] = mesh.triangle_points(tri as usize);
-    geom::unit_normal3(a, b, c)
+    Vec3::unit_normal(Vec3(a), Vec3(b), Vec3(c)).0
 }
 
 /// The weighted point of `c` in the current positions.
@@ -324,6 +321,7 @@ mod tests {
     use crate::mesh::Topology;
     use crate::response::test_meshes::two_sheets;
     use crate::response::{Masses, Physics, Responder, ResponseSettings};
+    use crate::vec3::Vec3;
 
     /// A bump of sheet A through sheet B, analysed for real.
     fn tangled() -> (crate::mesh::Mesh, Topology, crate::gia::Analysis) {
@@ -339,10 +337,7 @@ mod tests {
         e.iter()
             .map(|&e| {
                 let [a, b] = topo.edges[e as usize];
-                crate::response::geom::norm3(crate::response::geom::sub3(
-                    mesh.positions[a as usize],
-                    mesh.positions[b as usize],
-                ))
+                (Vec3(mesh.positions[a as usize]) - Vec3(mesh.positions[b as usize])).norm()
             })
             .sum::<f64>()
             / e.len() as f64
@@ -370,7 +365,7 @@ mod tests {
                 let mut moved = 0;
                 for v in 0..mesh.vertex_count() {
                     let d = r.displacements[v].map(f64::from);
-                    let len = crate::response::geom::norm3(d);
+                    let len = Vec3(d).norm();
                     let bound = s.step_limit(dt) * local_edge(&mesh, &topo, v);
                     assert!(
                         len <= bound * (1.0 + 1e-6),
@@ -455,7 +450,7 @@ mod tests {
         let sum = |r: &crate::response::Response| -> f64 {
             r.displacements[..nb]
                 .iter()
-                .map(|d| crate::response::geom::norm3(d.map(f64::from)))
+                .map(|d| Vec3(d.map(f64::from)).norm())
                 .sum()
         };
         assert!(

@@ -18,11 +18,12 @@ use super::{
 };
 use crate::gia::Path;
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 
 /// Eq. 4: the force on a point at `x` toward its target `p` (zero when they coincide).
 pub fn penalty_force(x: [f64; 3], p: [f64; 3], stiffness: f64, max_force: f64) -> [f64; 3] {
-    let d = geom::sub3(p, x);
-    let len = geom::norm3(d);
+    let d = (Vec3(p) - Vec3(x)).0;
+    let len = Vec3(d).norm();
     if !(len > 0.0 && len.is_finite()) {
         return [0.0; 3];
     }
@@ -48,15 +49,19 @@ pub(crate) fn aim_past(
         return p;
     }
     let [a, b, c] = mesh.triangle_points(at.tri as usize);
-    let (e0, e1, e2) = (geom::sub3(b, a), geom::sub3(c, b), geom::sub3(a, c));
+    let (e0, e1, e2) = (
+        (Vec3(b) - Vec3(a)).0,
+        (Vec3(c) - Vec3(b)).0,
+        (Vec3(a) - Vec3(c)).0,
+    );
     let n = [
         e0[1] * e2[2] - e0[2] * e2[1],
         e0[2] * e2[0] - e0[0] * e2[2],
         e0[0] * e2[1] - e0[1] * e2[0],
     ];
-    let nl = geom::norm3(n);
-    let h = (geom::norm3(e0) + geom::norm3(e1) + geom::norm3(e2)) / 3.0;
-    let side = geom::sub3(p, x);
+    let nl = Vec3(n).norm();
+    let h = (Vec3(e0).norm() + Vec3(e1).norm() + Vec3(e2).norm()) / 3.0;
+    let side = (Vec3(p) - Vec3(x)).0;
     let s = side[0] * n[0] + side[1] * n[1] + side[2] * n[2];
     if !(nl > 0.0 && nl.is_finite() && s != 0.0 && s.is_finite()) {
         return p;
@@ -172,7 +177,7 @@ pub(crate) fn apply_sample_forces(
             acc.pulls.push(Pull {
                 a: Corners::on_triangle(mesh, t, w),
                 b: Corners::of_location(mesh, &at),
-                goal: geom::sub3(aim, x),
+                goal: (Vec3(aim) - Vec3(x)).0,
                 path: path.id as u32,
                 predicted: false,
             });
@@ -181,7 +186,9 @@ pub(crate) fn apply_sample_forces(
             // Direct separation of the sample point: the least-norm corner displacements
             // that move it `displacement_fraction` of the way to its target.
             let w2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-            let d = geom::sub3(p, x).map(|c| c * settings.displacement_fraction / w2);
+            let d = (Vec3(p) - Vec3(x))
+                .0
+                .map(|c| c * settings.displacement_fraction / w2);
             for (k, &v) in mesh.triangles[t as usize].iter().enumerate() {
                 let v = v as usize;
                 for (s, dc) in acc.dsum[v].iter_mut().zip(d) {

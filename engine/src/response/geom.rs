@@ -1,6 +1,7 @@
 //! Small parameter-space geometry shared by the response stages: exact point-in-triangle and
 //! point-in-polygon (via `robust::orient2d`), barycentric coordinates, the 3x2 Jacobian.
 
+use crate::vec3::Vec3;
 use robust::{orient2d, Coord};
 
 #[inline]
@@ -103,8 +104,8 @@ pub(crate) fn jacobian(x: &[[f64; 3]; 3], uv: &[[f64; 2]; 3]) -> Option<[[f64; 3
     if det == 0.0 || !det.is_finite() {
         return None;
     }
-    let e1 = sub3(x[1], x[0]);
-    let e2 = sub3(x[2], x[0]);
+    let e1 = (Vec3(x[1]) - Vec3(x[0])).0;
+    let e2 = (Vec3(x[2]) - Vec3(x[0])).0;
     // [e1 e2] = J [du1 du2]  =>  J = [e1 e2] [du1 du2]^-1.
     let inv = [[du2[1] / det, -du2[0] / det], [-du1[1] / det, du1[0] / det]];
     let mut ju = [0.0; 3];
@@ -114,41 +115,6 @@ pub(crate) fn jacobian(x: &[[f64; 3]; 3], uv: &[[f64; 2]; 3]) -> Option<[[f64; 3
         jv[k] = e1[k] * inv[0][1] + e2[k] * inv[1][1];
     }
     Some([ju, jv])
-}
-
-#[inline]
-pub(crate) fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-#[inline]
-pub(crate) fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-pub(crate) fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-/// The unit normal of triangle `a b c` (zero for a degenerate or non-finite one).
-pub(crate) fn unit_normal3(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
-    let n = cross3(sub3(b, a), sub3(c, a));
-    let l = norm3(n);
-    if l > 0.0 && l.is_finite() {
-        n.map(|x| x / l)
-    } else {
-        [0.0; 3]
-    }
-}
-
-#[inline]
-pub(crate) fn norm3(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
 /// `sum_k w_k p_k`.

@@ -28,6 +28,7 @@
 use super::correct::{Corners, Pull};
 use super::geom;
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 use rustc_hash::FxHashMap;
 
 /// The largest number of grid cells one box may cover.
@@ -129,11 +130,11 @@ impl Keeper {
             }
             let [a, b, c] = tri.map(|v| x[v as usize]);
             let [pa, pb, pc] = tri.map(|v| self.predicted[v as usize]);
-            let n = geom::unit_normal3(a, b, c);
+            let n = Vec3::unit_normal(Vec3(a), Vec3(b), Vec3(c)).0;
             if n == [0.0; 3] {
                 continue;
             }
-            let pn = geom::unit_normal3(pa, pb, pc);
+            let pn = Vec3::unit_normal(Vec3(pa), Vec3(pb), Vec3(pc)).0;
             let (lo, hi) = bounds(&[a, b, c, pa, pb, pc], gap);
             let Some((ca, cb)) = cells(lo, hi, cell) else {
                 self.too_fast += 1;
@@ -157,13 +158,13 @@ impl Keeper {
                     else {
                         continue;
                     };
-                    let d = geom::dot3(geom::sub3(p, a), n);
+                    let d = (Vec3(p) - Vec3(a)).dot(Vec3(n));
                     if d == 0.0 {
                         continue;
                     }
                     let s = d.signum();
                     let q = geom::blend3(&[pa, pb, pc], bary);
-                    let dp = s * geom::dot3(geom::sub3(self.predicted[v as usize], q), n);
+                    let dp = s * (Vec3(self.predicted[v as usize]) - Vec3(q)).dot(Vec3(n));
                     let need = gap - dp;
                     if need <= 0.0 {
                         continue;
@@ -275,21 +276,19 @@ impl Keeper {
                     let Some((s, t)) = closest_inner(p1, q1, p2, q2) else {
                         continue;
                     };
-                    let c1 = lerp(p1, q1, s);
-                    let c2 = lerp(p2, q2, t);
-                    let d = geom::sub3(c1, c2);
-                    let dist = geom::norm3(d);
+                    let c1 = Vec3(p1).lerp(Vec3(q1), s).0;
+                    let c2 = Vec3(p2).lerp(Vec3(q2), t).0;
+                    let d = (Vec3(c1) - Vec3(c2)).0;
+                    let dist = Vec3(d).norm();
                     if dist.is_nan() || dist <= 0.0 {
                         continue;
                     }
                     let u = d.map(|c| c / dist);
-                    let pc1 = lerp(pp1, pq1, s);
-                    let pc2 = lerp(
-                        self.predicted[f[0] as usize],
-                        self.predicted[f[1] as usize],
-                        t,
-                    );
-                    let dp = geom::dot3(geom::sub3(pc1, pc2), u);
+                    let pc1 = Vec3(pp1).lerp(Vec3(pq1), s).0;
+                    let pc2 = Vec3(self.predicted[f[0] as usize])
+                        .lerp(Vec3(self.predicted[f[1] as usize]), t)
+                        .0;
+                    let dp = (Vec3(pc1) - Vec3(pc2)).dot(Vec3(u));
                     let need = gap - dp;
                     if need <= 0.0 {
                         continue;
@@ -325,12 +324,7 @@ fn mean_edge(mesh: &Mesh, topo: &Topology) -> f64 {
     let sum: f64 = topo
         .edges
         .iter()
-        .map(|&[a, b]| {
-            geom::norm3(geom::sub3(
-                mesh.positions[a as usize],
-                mesh.positions[b as usize],
-            ))
-        })
+        .map(|&[a, b]| (Vec3(mesh.positions[a as usize]) - Vec3(mesh.positions[b as usize])).norm())
         .sum();
     sum / topo.edges.len() as f64
 }
@@ -389,33 +383,29 @@ fn cell_range(a: [i64; 3], b: [i64; 3]) -> impl Iterator<Item = (i64, i64, i64)>
 /// The barycentric weights of `p`'s projection onto the plane of `a b c` (unit normal `n`),
 /// when the projection lies in the closed triangle.
 fn interior(a: [f64; 3], b: [f64; 3], c: [f64; 3], n: [f64; 3], p: [f64; 3]) -> Option<[f64; 3]> {
-    let area = geom::dot3(geom::cross3(geom::sub3(b, a), geom::sub3(c, a)), n);
+    let area = (Vec3(b) - Vec3(a)).cross(Vec3(c) - Vec3(a)).dot(Vec3(n));
     if area.is_nan() || area <= 0.0 {
         return None;
     }
-    let wa = geom::dot3(geom::cross3(geom::sub3(b, p), geom::sub3(c, p)), n) / area;
-    let wb = geom::dot3(geom::cross3(geom::sub3(c, p), geom::sub3(a, p)), n) / area;
+    let wa = (Vec3(b) - Vec3(p)).cross(Vec3(c) - Vec3(p)).dot(Vec3(n)) / area;
+    let wb = (Vec3(c) - Vec3(p)).cross(Vec3(a) - Vec3(p)).dot(Vec3(n)) / area;
     let wc = 1.0 - wa - wb;
     (wa >= 0.0 && wb >= 0.0 && wc >= 0.0).then_some([wa, wb, wc])
-}
-
-fn lerp(a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3] {
-    [
-        a[0] + s * (b[0] - a[0]),
-        a[1] + s * (b[1] - a[1]),
-        a[2] + s * (b[2] - a[2]),
-    ]
 }
 
 /// The parameters `(s, t)` of the closest points of segments `p1 q1` and `p2 q2`, when both
 /// lie strictly inside their segments (the other cases are a vertex's, with its triangles) and
 /// the segments are not parallel.
 fn closest_inner(p1: [f64; 3], q1: [f64; 3], p2: [f64; 3], q2: [f64; 3]) -> Option<(f64, f64)> {
-    let d1 = geom::sub3(q1, p1);
-    let d2 = geom::sub3(q2, p2);
-    let r = geom::sub3(p1, p2);
-    let (a, e) = (geom::dot3(d1, d1), geom::dot3(d2, d2));
-    let (b, c, f) = (geom::dot3(d1, d2), geom::dot3(d1, r), geom::dot3(d2, r));
+    let d1 = (Vec3(q1) - Vec3(p1)).0;
+    let d2 = (Vec3(q2) - Vec3(p2)).0;
+    let r = (Vec3(p1) - Vec3(p2)).0;
+    let (a, e) = (Vec3(d1).dot(Vec3(d1)), Vec3(d2).dot(Vec3(d2)));
+    let (b, c, f) = (
+        Vec3(d1).dot(Vec3(d2)),
+        Vec3(d1).dot(Vec3(r)),
+        Vec3(d2).dot(Vec3(r)),
+    );
     let denom = a * e - b * b;
     if denom.is_nan() || denom <= 1e-12 * a * e {
         return None;

@@ -16,6 +16,7 @@
 use super::{ResponseSettings, Touched};
 use crate::gia::Analysis;
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -138,7 +139,7 @@ pub(crate) fn mark_band(
             for &e in topo.vertex_edges(v) {
                 let w = topo.other_vertex(e, v);
                 let pw = mesh.positions[w as usize];
-                let nd = d + super::geom::norm3(super::geom::sub3(pw, pv));
+                let nd = d + (Vec3(pw) - Vec3(pv)).norm();
                 if nd <= settings.band_width
                     && (s.mstamp[w as usize] != frame || nd < s.dist[w as usize])
                 {

@@ -4,11 +4,12 @@
 use super::correct::{Corners, Corrector, CouplingReport, Outputs, Pull};
 use super::track::PathTrack;
 use super::{
-    boundary_push, displace, forces, geom, masks, rbf, targets, BoundaryField, Physics, RbfError,
-    RbfFit, ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
+    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, RbfError, RbfFit,
+    ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
 };
 use crate::gia::{Analysis, Path, PathKind};
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -555,9 +556,9 @@ impl Responder {
         let fl = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
         if fl > 0.0 && fl.is_finite() {
             let [ta, tb, tc] = mesh.triangle_points(path.segment_tris[0] as usize);
-            let h = (geom::norm3(geom::sub3(tb, ta))
-                + geom::norm3(geom::sub3(tc, tb))
-                + geom::norm3(geom::sub3(ta, tc)))
+            let h = ((Vec3(tb) - Vec3(ta)).norm()
+                + (Vec3(tc) - Vec3(tb)).norm()
+                + (Vec3(ta) - Vec3(tc)).norm())
                 / 3.0;
             let step = settings.step_limit(physics.dt) * h / fl;
             for (i, &v) in self.va.iter().enumerate() {
@@ -675,7 +676,7 @@ impl Responder {
             self.pulls.push(Pull {
                 a: Corners::vertex(t.vertex),
                 b: Corners::of_location(mesh, &t.at),
-                goal: geom::sub3(aim, x),
+                goal: (Vec3(aim) - Vec3(x)).0,
                 path: t.path,
                 predicted: false,
             });

@@ -17,9 +17,10 @@
 //!   cleared tangle does not snap back.
 
 use super::correct::{point, unit_normal, Corners, Pull};
-use super::{geom, Location, ResponseSettings, Target};
+use super::{Location, ResponseSettings, Target};
 use crate::gia::Analysis;
 use crate::mesh::Mesh;
+use crate::vec3::Vec3;
 use rustc_hash::FxHashMap;
 
 /// How one path of this frame relates to the earlier frames.
@@ -198,7 +199,7 @@ impl Tracker {
                 let b = Corners::of_location(mesh, at);
                 let p = point(mesh, &b);
                 let x = mesh.positions[*v as usize];
-                let d = geom::sub3(x, p);
+                let d = (Vec3(x) - Vec3(p)).0;
                 let along = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
                 let dir = match side {
                     Some(dir) => *dir,
@@ -211,9 +212,9 @@ impl Tracker {
                 };
                 let gap_now = d[0] * dir[0] + d[1] * dir[1] + d[2] * dir[2];
                 let [ta, tb, tc] = mesh.triangle_points(at.tri as usize);
-                let h = (geom::norm3(geom::sub3(tb, ta))
-                    + geom::norm3(geom::sub3(tc, tb))
-                    + geom::norm3(geom::sub3(ta, tc)))
+                let h = ((Vec3(tb) - Vec3(ta)).norm()
+                    + (Vec3(tc) - Vec3(tb)).norm()
+                    + (Vec3(ta) - Vec3(tc)).norm())
                     / 3.0;
                 let gap = if thickness > 0.0 {
                     thickness
