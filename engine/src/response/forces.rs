@@ -13,11 +13,10 @@
 //! move the point that far.
 
 use super::correct::{Corners, Pull};
-use super::{
-    geom, sampling::SplitMix64, Location, RbfFit, ResponseSettings, Target, Touched, UvLocator,
-};
+use super::targets::Mapping;
+use super::{geom, sampling::SplitMix64, Location, ResponseSettings, Target, Touched, UvLocator};
 use crate::gia::Path;
-use crate::mesh::{Mesh, Topology};
+use crate::mesh::Mesh;
 use crate::vec3::Vec3;
 
 /// Eq. 4: the force on a point at `x` toward its target `p` (zero when they coincide).
@@ -118,18 +117,20 @@ pub(crate) fn apply_target_forces(
 
 /// Forces of a vertex-free inside region of `path`: one sample point per triangle holding a
 /// segment of the path. `tri_seen` is scratch (cleared before return).
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn apply_sample_forces(
     acc: &mut Accum,
-    mesh: &Mesh,
-    topo: &Topology,
-    locator: &UvLocator,
-    fit: &RbfFit,
+    map: Mapping<'_>,
     path: &Path,
-    component: u32,
     settings: &ResponseSettings,
     tri_seen: &mut Vec<u32>,
 ) -> usize {
+    let Mapping {
+        mesh,
+        topo,
+        locator,
+        fit,
+        component,
+    } = map;
     tri_seen.clear();
     tri_seen.extend(path.segment_tris.iter().copied());
     tri_seen.sort_unstable();
@@ -222,7 +223,7 @@ mod tests {
         // Sheet B (component 1) is flat at z = 1; its grid spacing is 2 / 4, so its triangles'
         // mean edge length is (0.5 + 0.5 + 0.5 * 2^0.5) / 3.
         let mesh = crate::response::test_meshes::two_sheets(5, 0.0);
-        let topo = Topology::build(&mesh).unwrap();
+        let topo = crate::mesh::Topology::build(&mesh).unwrap();
         let at = UvLocator::build(&mesh)
             .locate(&mesh, &topo, [0.3, 0.55], 1)
             .unwrap();

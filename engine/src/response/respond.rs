@@ -405,14 +405,16 @@ impl Responder {
                     Err(e) => return Some(Err(e.into())),
                 };
                 targets::compute_targets(
-                    mesh,
-                    topo,
-                    locator,
-                    &fit,
+                    targets::Mapping {
+                        mesh,
+                        topo,
+                        locator,
+                        fit: &fit,
+                        component,
+                    },
                     vertex_uvs,
                     &path.inside_vertices,
                     path.id as u32,
-                    component,
                     out_targets,
                 );
                 Some(Ok((fit, component)))
@@ -447,12 +449,14 @@ impl Responder {
                             dcount: &mut self.dcount,
                             pulls: &mut self.pulls,
                         },
-                        mesh,
-                        topo,
-                        &self.locator,
-                        fit,
+                        targets::Mapping {
+                            mesh,
+                            topo,
+                            locator: &self.locator,
+                            fit,
+                            component: *component,
+                        },
                         path,
-                        *component,
                         settings,
                         &mut self.tri_seen,
                     );

@@ -186,21 +186,34 @@ fn uv_box(uv: &[[f64; 2]; 3]) -> Aabb {
     )
 }
 
+/// A path's correspondence and where it maps to: the fit, evaluated in uv and located on
+/// component `component` of `mesh` through `locator`.
+#[derive(Clone, Copy)]
+pub(crate) struct Mapping<'a> {
+    pub mesh: &'a Mesh,
+    pub topo: &'a Topology,
+    pub locator: &'a UvLocator,
+    pub fit: &'a RbfFit,
+    pub component: u32,
+}
+
 /// Appends a target for each of `vertices` (inside vertices of path `path`, with per-vertex uvs
-/// `vertex_uvs`) under the correspondence `fit`, located on component `component`. Vertices
+/// `vertex_uvs`) under the correspondence `map`. Vertices
 /// whose target cannot be located (a non-finite uv) get none.
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_targets(
-    mesh: &Mesh,
-    topo: &Topology,
-    locator: &UvLocator,
-    fit: &RbfFit,
+    map: Mapping<'_>,
     vertex_uvs: &[[f64; 2]],
     vertices: &[u32],
     path: u32,
-    component: u32,
     out: &mut Vec<Target>,
 ) {
+    let Mapping {
+        mesh,
+        topo,
+        locator,
+        fit,
+        component,
+    } = map;
     let mut hint = None;
     for &v in vertices {
         let Some(&uv) = vertex_uvs.get(v as usize) else {
