@@ -29,9 +29,10 @@ struct Daemon<'p> {
     counters: Counters,
     last_frame: u64,
     /// The last sequence number received for the held generation, to count samples that were
-    /// overwritten in the subscriber buffer (never received) as skipped.
-    last_seen: Option<u32>,
-    /// When the sample numbered `last_seen` was received.
+    /// overwritten in the subscriber buffer (never received) as skipped; 0 until the first
+    /// (a generation's frames are numbered from 1).
+    last_seen: u32,
+    /// When the sample numbered `last_seen` was received (or the mesh accepted).
     last_seen_at: Instant,
     /// The sequence number of the last frame processed without error (the closed loop measures
     /// motion between consecutive frames only).
@@ -85,7 +86,7 @@ pub fn serve(
             ..Counters::default()
         },
         last_frame: 0,
-        last_seen: None,
+        last_seen: 0,
         last_seen_at: Instant::now(),
         last_processed: None,
         started: Instant::now(),
@@ -240,9 +241,8 @@ impl Daemon<'_> {
                         info!("no masses or no time step declared: corrections in response units (stiffness x distance); declare them for physical units");
                     }
                     self.held = Some(state);
-                    // A generation's frames are numbered from 1: those before the first one
-                    // received were lost since now.
-                    self.last_seen = Some(0);
+                    // Frames before the first one received were lost since now.
+                    self.last_seen = 0;
                     self.last_seen_at = Instant::now();
                     self.last_processed = None;
                     (Status::Ok, String::new())
@@ -362,13 +362,13 @@ impl Daemon<'_> {
             return;
         }
         let now = Instant::now();
-        let last = self.last_seen.unwrap_or(0);
+        let last = self.last_seen;
         let gap = u64::from(h.sequence.wrapping_sub(last)).saturating_sub(1);
         let plausible = (now - self.last_seen_at).as_micros();
         if h.sequence > last && u128::from(gap) <= plausible {
             self.counters.skipped += gap;
         }
-        self.last_seen = Some(h.sequence);
+        self.last_seen = h.sequence;
         self.last_seen_at = now;
     }
 

@@ -21,7 +21,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use untangle_proto::services::PubSubLimits;
+use untangle_proto::services::SessionConfigs;
 use untangle_proto::{
     services, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, VertexCorrection,
 };
@@ -128,28 +128,14 @@ impl DaemonPorts {
         let stats_svc = services::stats(node.service_builder(&sname(&names.stats)?))
             .open_or_create()
             .map_err(exists(&names.stats))?;
-        let limits = [
-            (
-                &names.mesh,
-                PubSubLimits::MESH.mismatch(mesh_svc.static_config()),
-            ),
-            (
-                &names.state,
-                PubSubLimits::STATE.mismatch(state_svc.static_config()),
-            ),
-            (
-                &names.corrections,
-                PubSubLimits::CORRECTIONS.mismatch(corr_svc.static_config()),
-            ),
-            (
-                &names.stats,
-                PubSubLimits::STATS.mismatch(stats_svc.static_config()),
-            ),
-        ];
-        for (name, mismatch) in limits {
-            if let Some(m) = mismatch {
-                return Err(foreign(name, format!("it exists with other limits ({m})")));
-            }
+        let configs = SessionConfigs {
+            mesh: mesh_svc.static_config(),
+            state: state_svc.static_config(),
+            corrections: corr_svc.static_config(),
+            stats: stats_svc.static_config(),
+        };
+        if let Some((name, m)) = configs.mismatch(names) {
+            return Err(foreign(&name, format!("it exists with other limits ({m})")));
         }
         // Only the daemon reads the simulator's mesh and frames and writes answers; dead
         // daemons' ports were removed before this, so any such port left is alive and foreign.

@@ -5,7 +5,9 @@
 //! Each function takes the builder of `node.service_builder(&name)` for the service's name (see
 //! [`crate::ServiceNames`]).
 
-use crate::{qos, CorrectionsHeader, MeshHeader, StateHeader, Stats, VertexCorrection};
+use crate::{
+    qos, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, VertexCorrection,
+};
 use iceoryx2::service::builder::{event, publish_subscribe, Builder};
 use iceoryx2::service::static_config;
 use iceoryx2::service::Service;
@@ -91,6 +93,32 @@ impl PubSubLimits {
             .map(|(n, g, w)| format!("{n} {g}, the protocol's {w}"))
             .collect();
         (!diff.is_empty()).then(|| diff.join("; "))
+    }
+}
+
+/// The static configurations of a session's four publish-subscribe services.
+pub struct SessionConfigs<'a> {
+    pub mesh: &'a static_config::publish_subscribe::StaticConfig,
+    pub state: &'a static_config::publish_subscribe::StaticConfig,
+    pub corrections: &'a static_config::publish_subscribe::StaticConfig,
+    pub stats: &'a static_config::publish_subscribe::StaticConfig,
+}
+
+impl SessionConfigs<'_> {
+    /// The first service whose limits differ from the protocol's: its name and what differs
+    /// (see [`PubSubLimits::mismatch`]). The daemon and the clients both check a session so.
+    pub fn mismatch(&self, names: &ServiceNames) -> Option<(String, String)> {
+        [
+            (&names.mesh, PubSubLimits::MESH.mismatch(self.mesh)),
+            (&names.state, PubSubLimits::STATE.mismatch(self.state)),
+            (
+                &names.corrections,
+                PubSubLimits::CORRECTIONS.mismatch(self.corrections),
+            ),
+            (&names.stats, PubSubLimits::STATS.mismatch(self.stats)),
+        ]
+        .into_iter()
+        .find_map(|(name, m)| m.map(|m| (name.clone(), m)))
     }
 }
 

@@ -48,7 +48,7 @@ use iceoryx2::sample::Sample;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use iceoryx2::service::port_factory::PortFactory;
 use std::time::{Duration, Instant};
-use untangle_proto::services::{PubSubLimits, DAEMON_NODE_NAME};
+use untangle_proto::services::{SessionConfigs, DAEMON_NODE_NAME};
 use untangle_proto::{
     answer, event, mass_mode, self_contact, services, uv_mode, CorrectionsHeader, MeshHeader,
     ServiceNames, StateHeader, Stats, Status, VertexCorrection,
@@ -283,31 +283,18 @@ impl Client {
         let stats_svc = services::stats(node.service_builder(&sname(&names.stats)?))
             .open()
             .map_err(|e| no_daemon(format!("stats: {e:?}")))?;
-        for (name, limits) in [
-            (
-                &names.mesh,
-                PubSubLimits::MESH.mismatch(mesh_svc.static_config()),
-            ),
-            (
-                &names.state,
-                PubSubLimits::STATE.mismatch(state_svc.static_config()),
-            ),
-            (
-                &names.corrections,
-                PubSubLimits::CORRECTIONS.mismatch(corr_svc.static_config()),
-            ),
-            (
-                &names.stats,
-                PubSubLimits::STATS.mismatch(stats_svc.static_config()),
-            ),
-        ] {
-            if let Some(detail) = limits {
-                return Err(ClientError::ForeignSession {
-                    session: session.to_string(),
-                    service: name.clone(),
-                    detail: format!("has other limits than the protocol's ({detail})"),
-                });
-            }
+        let configs = SessionConfigs {
+            mesh: mesh_svc.static_config(),
+            state: state_svc.static_config(),
+            corrections: corr_svc.static_config(),
+            stats: stats_svc.static_config(),
+        };
+        if let Some((service, detail)) = configs.mismatch(&names) {
+            return Err(ClientError::ForeignSession {
+                session: session.to_string(),
+                service,
+                detail: format!("has other limits than the protocol's ({detail})"),
+            });
         }
 
         let hint = options.expected_vertices.max(1);
