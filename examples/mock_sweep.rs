@@ -1,6 +1,6 @@
 //! Sweeps of the bundled mock against the daemon's frame processor in one process
 //! (`untangle::mock::run_in_process`: the same frames as `untangle serve` + `untangle mock
-//! --json`, checked by `tests/mock_convergence.rs`), without the IPC, so the response's settings
+//! --json`, checked by `tests/it/mock_convergence.rs`), without the IPC, so the response's settings
 //! can be swept fast (the 8 tested cells in ~2 s).
 //!
 //! ```text
@@ -8,7 +8,7 @@
 //!     [--trace] [--response 'toml text'] [--cloth 'field=value,...'] CELL...
 //! ```
 //!
-//! A `CELL` is `scene:size` (`drape:24`) or `tested` (the cells `tests/mock_convergence.rs`
+//! A `CELL` is `scene:size` (`drape:24`) or `tested` (the cells `tests/it/mock_convergence.rs`
 //! asserts, with the daemon or, with `--no-untangle`, without). One line per cell: final and max
 //! pairs, last tangled frame, how many of the last `tail` frames are tangled, and `HOLDS` when the final frame and every one of the
 //! last `tail` frames are clean (with `--no-untangle`: when every one of them is tangled).
@@ -19,7 +19,7 @@
 
 use untangle::response::ResponseSettings;
 
-/// The cells `tests/mock_convergence.rs` runs with the daemon.
+/// The cells `tests/it/mock_convergence.rs` runs with the daemon.
 const TESTED: &[(&str, usize)] = &[
     ("drape", 8),
     ("drape", 12),
@@ -31,7 +31,7 @@ const TESTED: &[(&str, usize)] = &[
     ("offset", 16),
 ];
 
-/// The cells `tests/mock_convergence.rs` runs with `--no-untangle`.
+/// The cells `tests/it/mock_convergence.rs` runs with `--no-untangle`.
 const TESTED_NO_UNTANGLE: &[(&str, usize)] =
     &[("drape", 8), ("drape", 24), ("drape", 32), ("offset", 12)];
 

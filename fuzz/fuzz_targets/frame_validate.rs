@@ -7,9 +7,9 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use untangle::gia::Analyzer;
-use untangle::mesh::{validate, Mesh, MeshError, Topology};
-use untangle::serve::{check_finite, check_state, check_tag, decode_mesh, FrameError, Limits};
+use untangle_engine::gia::Analyzer;
+use untangle_engine::mesh::{validate, Mesh, MeshError, Topology};
+use untangle_daemon::{check_finite, check_state, check_tag, decode_mesh, FrameError, Limits};
 use untangle_proto::{MeshHeader, StateHeader, MAGIC, PROTOCOL_VERSION};
 
 struct Input<'a>(&'a [u8]);
@@ -86,7 +86,7 @@ fuzz_target!(|data: &[u8]| {
     };
     let words: Vec<u32> = (0..len).map(|_| input.word(small)).collect();
     let mut mesh = Mesh::default();
-    let mut physics = untangle::response::Physics::default();
+    let mut physics = untangle_engine::response::Physics::default();
     let decoded = decode_mesh(&h, &words, &limits, &mut mesh, &mut physics);
     let _ = decoded.as_ref().map_err(|e| (e.status(), e.to_string()));
     let held = match decoded {

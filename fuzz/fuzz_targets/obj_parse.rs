@@ -1,12 +1,12 @@
-//! The OBJ and PLY readers (`untangle::io::read_obj`, `read_ply`) on arbitrary bytes: no panic,
+//! The OBJ and PLY readers (`untangle_engine::io::read_obj`, `read_ply`) on arbitrary bytes: no panic,
 //! no hang, no allocation beyond libFuzzer's limit (`-rss_limit_mb`, `-malloc_limit_mb`). Every
 //! input goes through both readers. What a reader accepts is a valid mesh (it validates and its
 //! topology builds), and writing it as OBJ and reading that back gives the same mesh bit for bit.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use untangle::io::{read_obj, read_ply, write_obj};
-use untangle::mesh::{validate, Topology};
+use untangle_engine::io::{read_obj, read_ply, write_obj};
+use untangle_engine::mesh::{validate, Topology};
 
 fuzz_target!(|data: &[u8]| {
     let results = [read_obj(data, "fuzz.obj"), read_ply(data, "fuzz.ply")];

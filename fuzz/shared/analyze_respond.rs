@@ -1,5 +1,5 @@
 //! Shared by the `analyze_respond` fuzz target (`fuzz/fuzz_targets/analyze_respond.rs`) and the
-//! proptest `tests/analysis_response_no_panic.rs` (which includes this file with `#[path]`):
+//! proptest `tests/it/analysis_response_no_panic.rs` (which includes this file with `#[path]`):
 //! a small mesh built from arbitrary bytes, and the whole analysis + response run on it with
 //! the invariants a user relies on checked.
 //!
@@ -15,11 +15,11 @@
 //! - *soup*: a few vertices on a 4 × 4 × 4 grid and triangles with arbitrary indices and
 //!   arbitrary per-corner uvs: mostly rejected by validation, which must then say why.
 
-use untangle::gia::{
+use untangle_engine::gia::{
     intersect_triangles, Analysis, Analyzer, GiaError, PathKind, Segment, Timings,
 };
-use untangle::mesh::{validate, Mesh, Topology};
-use untangle::response::{
+use untangle_engine::mesh::{validate, Mesh, Topology};
+use untangle_engine::response::{
     respond, Masses, Physics, Responder, ResponseSettings, SelfContact, BOUNDARY_PUSH, INSIDE,
     NEAR_PATH, SETTLING,
 };
@@ -444,7 +444,7 @@ fn physics_from_bytes(r: &mut ByteReader, nv: usize) -> Physics {
 fn check_physical(
     mesh: &Mesh,
     topo: &Topology,
-    resp: &untangle::response::Response,
+    resp: &untangle_engine::response::Response,
     physics: &Physics,
     settings: &ResponseSettings,
 ) -> Result<(), String> {
@@ -495,7 +495,10 @@ fn check_physical(
 
 /// The response's promises: one entry per vertex, everything finite, forces summing to zero
 /// (momentum), flags only the documented bits.
-pub fn check_response(mesh: &Mesh, resp: &untangle::response::Response) -> Result<(), String> {
+pub fn check_response(
+    mesh: &Mesh,
+    resp: &untangle_engine::response::Response,
+) -> Result<(), String> {
     let nv = mesh.vertex_count();
     if resp.forces.len() != nv || resp.displacements.len() != nv || resp.flags.len() != nv {
         return Err("response vectors do not have one entry per vertex".into());

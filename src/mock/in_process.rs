@@ -3,7 +3,7 @@
 //! as they arrive, with the physics the mesh declared ([`FrameProcessor::set_physics`]) and each
 //! frame's time step ([`FrameProcessor::set_frame_dt`]), and answers its corrections and flags;
 //! this does the same, so its frames are the two-process run's frames
-//! (`tests/mock_convergence.rs` checks it), in a fraction of the time: for sweeping the
+//! (`tests/it/mock_convergence.rs` checks it), in a fraction of the time: for sweeping the
 //! response's settings (`examples/mock_sweep.rs`) and the convergence matrix.
 
 use super::cloth::External;

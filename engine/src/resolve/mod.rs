@@ -594,7 +594,7 @@ mod tests {
         assert_eq!(cur.positions[1], input.positions[1]);
         assert_eq!(cur.positions[2][2], 0.01, "a real move stays");
 
-        // (Separating touching vertices is checked on every scene by tests/resolve_scenes.rs:
+        // (Separating touching vertices is checked on every scene by tests/it/resolve_scenes.rs:
         // no two vertices are left on one point, `two_layers_same_grid` included.)
     }
 

@@ -37,7 +37,7 @@ pub struct ResponseSettings {
     /// does not carry momentum through stops at contact with the tangle left. The reaction at
     /// the target is still `-F` (forces sum to zero). Direct-separation displacements are not
     /// affected. Default 0.15: the bundled mock's demo (drape 24) and every cell
-    /// `tests/mock_convergence.rs` asserts hold, and the MuJoCo drape example still reaches 0;
+    /// `tests/it/mock_convergence.rs` asserts hold, and the MuJoCo drape example still reaches 0;
     /// from 0.25 on, that example has tangled steps among its last 100 (its vertices weigh
     /// 0.75 g, and the push throws them through other layers).
     pub overshoot: f64,

@@ -10,9 +10,9 @@
 //!   two; coordinates are first snapped to a dyadic grid so that translation is exact), uniform
 //!   scaling by powers of two, and renumbering of vertices and triangles (pairs mapped back).
 
+use crate::tangles;
 use std::collections::{BTreeMap, BTreeSet};
 use untangle::gia::{analyze, intersect_triangles, Analysis, Feature, PathKind, Segment};
-mod tangles;
 
 use tangles::{random_mesh, Rng};
 use untangle::mesh::{Mesh, Topology};

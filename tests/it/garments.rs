@@ -1,7 +1,7 @@
 //! Real garments (CLO exports from facebookresearch/DiffAvatar, see tests/fixtures/garments) and
 //! the seams they are sewn with: edges with three or more triangles are analysed, not refused.
 
-mod common;
+use crate::common;
 
 use common::fixture;
 use std::process::Command;

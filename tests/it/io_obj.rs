@@ -1,6 +1,6 @@
 //! OBJ reading and writing: what loads, what is refused (and how it is said), round trips.
 
-mod common;
+use crate::common;
 
 use common::{fixture, BAD_INPUTS};
 use proptest::prelude::*;

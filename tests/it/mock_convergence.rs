@@ -13,7 +13,7 @@
 //! collision; drape 32, offset 24 and 32 without: `untangle::mock::run_in_process_with` runs
 //! the same frames in one process), it is not asserted here.
 
-mod common;
+use crate::common;
 
 use common::ipc::{bin, session, Daemon};
 use std::process::{Command, Stdio};

@@ -4,7 +4,7 @@
 
 use iceoryx2::prelude::*;
 
-mod common;
+use crate::common;
 
 use common::ipc::{
     bin, grid, session, sigterm, status_name, vm_rss_kib, wait_exit, Daemon, RawPeer,

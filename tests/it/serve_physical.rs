@@ -5,7 +5,7 @@
 //! the cloth from passing through itself is declared, and the answer counts what the daemon kept
 //! apart.
 
-mod common;
+use crate::common;
 
 use common::ipc::{mesh_words, session, status_name, Daemon, RawPeer, TestMesh};
 use untangle_client::{ClientError, Mass, Physics, SelfContact};

@@ -5,7 +5,7 @@
 use untangle::gia::Analyzer;
 use untangle::mesh::{Mesh, MeshError, Topology};
 
-mod common;
+use crate::common;
 use common::without_timings as strip;
 
 /// The positions as a simulator would send them: f32, x, y, z per vertex.

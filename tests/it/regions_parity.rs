@@ -8,7 +8,7 @@
 //! vertices from one cut edge does not reach. Checked on random tangles; ties (equal sides) and
 //! paths that do not partition are skipped.
 
-mod tangles;
+use crate::tangles;
 
 use std::collections::{BTreeSet, VecDeque};
 use tangles::random_mesh;

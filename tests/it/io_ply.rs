@@ -1,6 +1,6 @@
 //! PLY reading: ASCII and binary, the uv property names, per-corner texcoords, bad input.
 
-mod common;
+use crate::common;
 
 use common::fixture;
 use proptest::prelude::*;

@@ -1,6 +1,6 @@
 //! The `untangle analyze` and `untangle scene` commands, run as a user runs them.
 
-mod common;
+use crate::common;
 
 use common::{fixture, BAD_INPUTS};
 use serde_json::Value;

@@ -1,7 +1,7 @@
 //! A session belongs to its daemon: `untangle serve` refuses a session whose services another
 //! live program created with other limits, or in which it holds a port that is the daemon's.
 
-mod common;
+use crate::common;
 
 use common::ipc::{bin, session, wait_exit};
 use iceoryx2::prelude::*;

@@ -4,7 +4,7 @@
 //! triangles than the daemon's limit over a short payload. Each gets an error status naming the
 //! reason, is counted, and the daemon answers the next good sample.
 
-mod common;
+use crate::common;
 
 use common::ipc::{grid, mesh_words, session, status_name, vm_rss_kib, Daemon, RawPeer};
 use untangle_proto::{uv_mode, MeshHeader, StateHeader};

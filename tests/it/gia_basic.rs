@@ -1,6 +1,6 @@
 //! Small hand-built tangles checked against their known paths.
 
-mod common;
+use crate::common;
 
 use untangle::gia::{analyze, PathKind};
 use untangle::mesh::Mesh;

@@ -5,7 +5,7 @@
 //! partners, indices in range, forces summing to zero, only documented flag bits, incremental
 //! analysis equal to a fresh one, a reused responder equal to a fresh one).
 
-#[path = "../fuzz/shared/analyze_respond.rs"]
+#[path = "../../fuzz/shared/analyze_respond.rs"]
 mod analyze_respond;
 
 use proptest::prelude::*;
