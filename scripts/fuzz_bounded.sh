@@ -30,6 +30,15 @@ if [ "$sanitizer" != none ]; then
     export RUSTC_BOOTSTRAP=1
 fi
 
+# clippy-driver compiles the fuzz crate itself (not its dependencies), so the build also runs
+# clippy on the targets with fuzz/Cargo.toml's lints (warnings are errors there).
+if command -v clippy-driver >/dev/null 2>&1; then
+    export RUSTC_WORKSPACE_WRAPPER
+    RUSTC_WORKSPACE_WRAPPER=$(command -v clippy-driver)
+else
+    echo "clippy-driver not found: the fuzz targets are built without clippy's lints"
+fi
+
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 start=$(date +%s)

@@ -19,7 +19,8 @@
 # MeshLib; the Python client's tests (scripts/test_clients.sh, pytest, in the venv);
 # `cargo clippy --workspace --all-targets -- -D warnings`, which also enforces a SAFETY comment
 # on every unsafe block and a `# Safety` section on every public unsafe fn (the workspace's
-# lints); and a bounded fuzzing run (scripts/fuzz_bounded.sh). It ends with one summary line "tests: N passed, N failed".
+# lints); and a bounded fuzzing run (scripts/fuzz_bounded.sh; its build runs clippy on the fuzz
+# targets, warnings as errors). It ends with one summary line "tests: N passed, N failed".
 set -uo pipefail
 cd "$(dirname "$0")/.."
 target="${CARGO_TARGET_DIR:-$PWD/target}"
