@@ -19,8 +19,9 @@
 # MeshLib; the Python client's tests (scripts/test_clients.sh, pytest, in the venv);
 # `cargo clippy --workspace --all-targets -- -D warnings`, which also enforces a SAFETY comment
 # on every unsafe block and a `# Safety` section on every public unsafe fn (the workspace's
-# lints); and a bounded fuzzing run (scripts/fuzz_bounded.sh; its build runs clippy on the fuzz
-# targets, warnings as errors). It ends with one summary line "tests: N passed, N failed".
+# lints); and a bounded fuzzing run (scripts/fuzz_bounded.sh, in the background beside the
+# tests; its build runs clippy on the fuzz targets, warnings as errors). It ends with one
+# summary line "tests: N passed, N failed".
 set -uo pipefail
 cd "$(dirname "$0")/.."
 target="${CARGO_TARGET_DIR:-$PWD/target}"
@@ -75,6 +76,14 @@ if ! cargo nextest run --release --workspace --no-run || [ ! -x "$bin" ]; then
     exit 1
 fi
 
+# The bounded fuzzing run (its own instrumented build, then FUZZ_SECONDS a target) goes on in the
+# background from here: the tests below leave a core idle much of the time (processes waiting on
+# each other, single-threaded oracles). Its report is printed, and counted, at the end.
+log "bounded fuzzing (cargo-fuzz), started in the background"
+fuzz_out=$(mktemp)
+bash scripts/fuzz_bounded.sh >"$fuzz_out" 2>&1 &
+fuzz_pid=$!
+
 log "rust tests (nextest, release)"
 out=$(mktemp)
 cargo nextest run --release --workspace --no-fail-fast --run-ignored all 2>&1 | tee "$out"
@@ -112,8 +121,16 @@ fi
 
 run_check "lints (cargo clippy --workspace --all-targets -- -D warnings)" \
     cargo clippy --workspace --all-targets -- -D warnings
-# A bounded cargo-fuzz run of each target (its own instrumented build; FUZZ_SECONDS a target).
-run_check "bounded fuzzing (cargo-fuzz)" bash scripts/fuzz_bounded.sh
+log "bounded fuzzing (cargo-fuzz): waiting for it"
+if wait "$fuzz_pid"; then
+    cat "$fuzz_out"
+    passed=$((passed + 1))
+else
+    cat "$fuzz_out"
+    echo "FAILED: bounded fuzzing (cargo-fuzz)"
+    failed=$((failed + 1))
+fi
+rm -f "$fuzz_out"
 
 echo
 echo "test.sh took $(($(date +%s) - start)) s"
