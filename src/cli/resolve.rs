@@ -1,9 +1,10 @@
 //! `untangle resolve IN.obj -o OUT.obj [--max-iters N] [--mode forces|displace] [--json]
-//! [--settings FILE]`: offline untangling (see [`crate::resolve`]).
+//! [--settings FILE] [--thickness H]`: offline untangling (see [`crate::resolve`]).
 //!
-//! Exit status: 0 when the written mesh is intersection-free, 1 when the iterations ran out
-//! (the best mesh found is still written), 2 on bad input (unreadable or invalid mesh, bad
-//! settings, unwritable output).
+//! Exit status: 0 when the written mesh is intersection-free (and, with `--thickness`, every
+//! pair of triangles sharing no vertex at least `H` apart), 1 when the iterations ran out or
+//! the thickness was not met (the best mesh found is still written), 2 on bad input
+//! (unreadable or invalid mesh, bad settings, a thickness not > 0, unwritable output).
 
 use crate::resolve::{resolve, Mode, ResolveOptions, ResolveSettings};
 use std::io::{IsTerminal, Write};
@@ -49,10 +50,15 @@ pub struct ResolveArgs {
     /// Settings (TOML; every key optional, unknown keys are errors): the resolve's own keys
     /// (`ResolveSettings`: relax_iterations, far_mobility, moved_mobility, stall_iterations,
     /// polish_rounds, relax_rings, depth_rings, min_step, max_step, force_step, contact_step,
-    /// snap_back) at the top level, the response's gains (`ResponseSettings`: stiffness,
+    /// snap_back, loose_piece_share) at the top level, the response's gains (`ResponseSettings`: stiffness,
     /// max_force, overshoot, ...) in a `[response]` table.
     #[arg(long, value_name = "FILE.toml")]
     pub settings: Option<PathBuf>,
+    /// Once intersection-free, push apart every pair of triangles that share no vertex to at
+    /// least this distance (world units of the mesh), for solvers that cannot start from
+    /// touching cloth (IPC and its family). Exit 1 if it cannot be met.
+    #[arg(long, value_name = "H")]
+    pub thickness: Option<f64>,
 }
 
 /// Runs `untangle resolve`.
@@ -65,11 +71,15 @@ pub fn run(args: &ResolveArgs) -> ExitCode {
 }
 
 fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
+    if let Some(h) = args.thickness.filter(|h| !(h.is_finite() && *h > 0.0)) {
+        return Err(format!("--thickness must be a finite number > 0, got {h}"));
+    }
     let settings = match &args.settings {
         Some(p) => ResolveSettings::load(p).map_err(|e| e.to_string())?,
         None => ResolveSettings::default(),
     };
-    let (mesh, _topo) = crate::io::load_mesh(&args.input).map_err(|e| e.to_string())?;
+    let (mesh, _topo, faces) =
+        crate::io::load_mesh_faces(&args.input).map_err(|e| e.to_string())?;
     // The output is opened before the work, so an unwritable path fails at once; an existing
     // file is truncated only when the result is written, and a file made here is removed again
     // if the work fails.
@@ -84,6 +94,7 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         max_iters: args.max_iters.max(1),
         mode: args.mode.into(),
         settings,
+        thickness: args.thickness,
     };
     let bar = progress_bar(args, opts.max_iters);
     let outcome = resolve(&mesh, &opts, |r| {
@@ -107,8 +118,16 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         b.finish_and_clear();
     }
     write_mesh(args, file, &outcome.mesh)?;
-    print_summary(args, &outcome.summary)?;
-    Ok(outcome.summary.clean)
+    print_summary(args, &outcome.summary, faces.as_deref())?;
+    let thick_ok = outcome.summary.thickness.as_ref().is_none_or(|t| t.met);
+    if let Some(t) = outcome.summary.thickness.as_ref().filter(|t| !t.met) {
+        eprintln!("untangle: {}", thickness_failure(t, faces.as_deref()));
+    } else if args.thickness.is_some() && outcome.summary.thickness.is_none() {
+        eprintln!("untangle: the thickness was not worked on: the mesh is still tangled");
+    }
+    Ok(outcome.summary.clean
+        && thick_ok
+        && (args.thickness.is_none() || outcome.summary.thickness.is_some()))
 }
 
 /// A progress bar on a terminal without `--json`.
@@ -153,7 +172,11 @@ fn write_mesh(
 }
 
 /// The summary line: JSON with `--json`, else text.
-fn print_summary(args: &ResolveArgs, s: &crate::resolve::ResolveSummary) -> Result<(), String> {
+fn print_summary(
+    args: &ResolveArgs,
+    s: &crate::resolve::ResolveSummary,
+    faces: Option<&[u32]>,
+) -> Result<(), String> {
     if args.json {
         let line = serde_json::json!({ "summary": s });
         super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
@@ -173,7 +196,76 @@ fn print_summary(args: &ResolveArgs, s: &crate::resolve::ResolveSummary) -> Resu
             Some(why) => format!("{line}; stopped early: {why}"),
             None => line,
         };
+        let line = match &s.thickness {
+            Some(t) if t.met => format!(
+                "{line}; thickness {} met: vertices and triangles, edges and edges at least {} apart ({} push rounds, {} vertices moved, RMS edge change {:.2}% of the clean mesh)",
+                t.target,
+                distance_text(t),
+                t.rounds,
+                t.moved_vertices,
+                100.0 * t.rms_edge_change
+            ),
+            Some(t) => format!("{line}; {}", thickness_failure(t, faces)),
+            None => line,
+        };
         super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
     }
     Ok(())
+}
+
+/// The smallest distance of a separation, in words.
+fn distance_text(t: &crate::resolve::ThicknessReport) -> String {
+    match t.min_distance {
+        Some(d) => format!("{d:.6}"),
+        None => format!("more than {}", 2.0 * t.target),
+    }
+}
+
+/// Triangle `t` of the analysed mesh as the file numbers it: an OBJ's face from 1 (a quad is
+/// one face), else the 0-based triangle.
+fn triangle_name(t: u32, faces: Option<&[u32]>) -> String {
+    match faces {
+        Some(f) => format!(
+            "face {} (from 1)",
+            f.get(t as usize).copied().unwrap_or(t).saturating_add(1)
+        ),
+        None => format!("triangle {t} (from 0)"),
+    }
+}
+
+/// What a separation that did not meet its thickness got to.
+fn thickness_failure(t: &crate::resolve::ThicknessReport, faces: Option<&[u32]>) -> String {
+    let pair = t
+        .closest_pair
+        .map(|[a, b]| {
+            format!(
+                " (between {} and {})",
+                triangle_name(a, faces),
+                triangle_name(b, faces)
+            )
+        })
+        .unwrap_or_default();
+    let fold = t
+        .tight_fold
+        .map(|f| {
+            let v = if faces.is_some() {
+                format!("vertex {} (from 1)", f.vertex + 1)
+            } else {
+                format!("vertex {} (from 0)", f.vertex)
+            };
+            format!(
+                " ({v}, beyond which lies {})",
+                triangle_name(f.triangle, faces)
+            )
+        })
+        .unwrap_or_default();
+    format!(
+        "thickness {} NOT met: got to {}{pair}, {} pairs of triangles still closer, after {} push rounds (RMS edge change {:.2}% of the clean mesh): {}{fold}",
+        t.target,
+        distance_text(t),
+        t.pairs_below,
+        t.rounds,
+        100.0 * t.rms_edge_change,
+        t.stopped.as_deref().unwrap_or("the pushes did not reach it")
+    )
 }

@@ -22,14 +22,21 @@
 //! intersection; a tolerance-based checker counts them), and last returns the vertices the
 //! relaxation moved only by vanishing amounts to their exact input positions.
 //!
+//! With [`ResolveOptions::thickness`], the clean mesh is last pushed apart until every pair of
+//! triangles sharing no vertex is at least that far apart (see [`ThicknessReport`]), each push
+//! checked by the exact analysis so that it makes no intersection.
+//!
 //! [`resolve`] runs it all; a [`Resolver`] runs it one iteration at a time. The parameters are
 //! [`ResolveSettings`] (with the response's gains in its `response` field).
 
 mod cleanup;
+pub mod distance;
 mod relax;
 mod settings;
+mod thickness;
 
 pub use settings::{ResolveSettings, ResolveSettingsError};
+pub use thickness::{ThicknessReport, THICKNESS_ROUNDS, THICKNESS_STALL};
 
 use crate::gia::{Analysis, Analyzer, GiaError};
 use crate::mesh::{validate, Mesh, MeshError, Topology};
@@ -57,6 +64,9 @@ pub struct ResolveOptions {
     pub mode: Mode,
     /// The resolve's parameters and the response's gains.
     pub settings: ResolveSettings,
+    /// Once clean, push apart triangles sharing no vertex to at least this distance (world
+    /// units); `None` leaves the clean mesh as it is.
+    pub thickness: Option<f64>,
 }
 
 impl Default for ResolveOptions {
@@ -65,6 +75,7 @@ impl Default for ResolveOptions {
             max_iters: 100,
             mode: Mode::Forces,
             settings: ResolveSettings::default(),
+            thickness: None,
         }
     }
 }
@@ -120,6 +131,10 @@ pub struct ResolveSummary {
     /// Why the iterations stopped before `max_iters` without a clean mesh, if they did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stopped: Option<String>,
+    /// The separation to a thickness, when one was asked for (`None` in `--json` when the mesh
+    /// did not come clean, so there was nothing to separate, or none was asked for).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thickness: Option<ThicknessReport>,
 }
 
 /// Iterations in a row whose intersecting pairs grew, above the best count seen, after which
@@ -143,6 +158,9 @@ pub enum ResolveError {
     /// The settings are out of range (the message names the field).
     #[error("{0}")]
     Settings(String),
+    /// The thickness asked for is not a finite number > 0.
+    #[error("the thickness must be a finite number > 0, got {0}")]
+    Thickness(f64),
 }
 
 /// Untangles `mesh`; `on_iteration` sees each iteration's report (progress bars, JSON lines).
@@ -188,6 +206,7 @@ pub struct Resolver<'a> {
     last_target: Vec<Option<Location>>,
     relax_passes: u32,
     progress: Progress,
+    thickness: Option<ThicknessReport>,
     /// The next iteration's number; `done` once the last has been reported.
     next: usize,
     done: bool,
@@ -216,6 +235,9 @@ impl<'a> Resolver<'a> {
         opts.settings
             .check()
             .map_err(|e| ResolveError::Settings(e.to_string()))?;
+        if let Some(h) = opts.thickness.filter(|h| !(h.is_finite() && *h > 0.0)) {
+            return Err(ResolveError::Thickness(h));
+        }
         let topo = Topology::build(mesh)?;
         let rest: Vec<f64> = topo
             .edges
@@ -259,6 +281,7 @@ impl<'a> Resolver<'a> {
                 previous_pairs: usize::MAX,
                 stopped: None,
             },
+            thickness: None,
             next: 0,
             done: false,
         })
@@ -294,6 +317,16 @@ impl<'a> Resolver<'a> {
             on_iteration(&report);
             if pairs == 0 && it > 0 {
                 self.polish()?;
+            }
+            if pairs == 0 {
+                if let Some(h) = self.opts.thickness {
+                    self.thickness = Some(thickness::separate(
+                        &mut self.cur,
+                        &self.topo,
+                        h,
+                        &mut self.analyzer,
+                    )?);
+                }
                 self.best.clone_from(&self.cur.positions);
             }
             self.done = true;
@@ -380,6 +413,7 @@ impl<'a> Resolver<'a> {
             ever_moved: &mut self.ever_moved,
             involved: &mut self.involved,
         };
+        self.trial.positions.clone_from(&self.cur.positions);
         report.max_move = apply_correction(
             &mut self.cur.positions,
             resp,
@@ -388,6 +422,17 @@ impl<'a> Resolver<'a> {
             limits,
             marks,
         );
+        let loose = relax::loose_pieces(&self.analysis, &self.topo);
+        if s.loose_piece_share > 0.0 && loose.iter().any(|&l| l) {
+            relax::move_loose_pieces(
+                &mut self.cur.positions,
+                &self.trial.positions,
+                &self.topo,
+                &loose,
+                s.loose_piece_share,
+                &mut self.ever_moved,
+            );
+        }
         for t in self.responder.targets() {
             self.last_target[t.vertex as usize] = Some(t.at);
         }
@@ -543,6 +588,7 @@ impl<'a> Resolver<'a> {
             max_displacement: dmax / diag,
             mode: self.opts.mode,
             stopped: p.stopped.clone().filter(|_| !clean),
+            thickness: self.thickness.clone(),
         }
     }
 }
