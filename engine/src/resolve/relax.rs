@@ -2,6 +2,7 @@
 //! choosing how freely each takes part in the relaxation, and the relaxation itself.
 
 use super::ResolveSettings;
+use crate::gia::{Analysis, PathKind};
 use crate::mesh::Topology;
 use crate::response::{Response, BOUNDARY_PUSH};
 use crate::vec3::Vec3;
@@ -97,6 +98,72 @@ pub(super) fn apply_correction(
         };
     }
     max_move
+}
+
+/// The loose pieces of an iteration, by component: a piece (connected component) whose every
+/// path is a BI whose partner lies on another piece. Two such pieces are slotted into each
+/// other and nothing else holds them: the cheapest way out, by far, moves each as a whole.
+pub(super) fn loose_pieces(analysis: &Analysis, topo: &Topology) -> Vec<bool> {
+    let nc = topo.component_count;
+    let (mut slotted, mut other) = (vec![false; nc], vec![false; nc]);
+    let piece = |p: &crate::gia::Path| {
+        p.segment_tris
+            .first()
+            .map(|&t| topo.tri_component[t as usize] as usize)
+    };
+    for p in &analysis.paths {
+        let Some(c) = piece(p) else { continue };
+        let partner = analysis.paths.get(p.partner).and_then(piece);
+        if p.kind == PathKind::BI && partner.is_some_and(|pc| pc != c) {
+            slotted[c] = true;
+        } else {
+            other[c] = true;
+        }
+    }
+    slotted.iter().zip(&other).map(|(&s, &o)| s && !o).collect()
+}
+
+/// Moves every loose piece (see [`loose_pieces`]) the share `share` of the correction as a
+/// whole (`x` corrected, `before` the positions before the correction): each of its vertices
+/// moves `share` times the mean of the correction's moves on the piece plus `1 - share` times
+/// its own. The boundary push then carries the piece out of the slot in part, instead of only
+/// bending the cloth near the slot (which stretches it in proportion to the slot's depth).
+pub(super) fn move_loose_pieces(
+    x: &mut [[f64; 3]],
+    before: &[[f64; 3]],
+    topo: &Topology,
+    loose: &[bool],
+    share: f64,
+    ever_moved: &mut [bool],
+) {
+    let nc = loose.len();
+    let mut sum = vec![[0.0f64; 3]; nc];
+    let mut count = vec![0usize; nc];
+    let piece_of = |v: usize| {
+        topo.vertex_tris(v as u32)
+            .first()
+            .map(|&t| topo.tri_component[t as usize] as usize)
+    };
+    for (v, (p, q)) in x.iter().zip(before).enumerate() {
+        let Some(c) = piece_of(v).filter(|&c| loose[c]) else {
+            continue;
+        };
+        if p != q {
+            for k in 0..3 {
+                sum[c][k] += p[k] - q[k];
+            }
+            count[c] += 1;
+        }
+    }
+    for (v, (p, q)) in x.iter_mut().zip(before).enumerate() {
+        let Some(c) = piece_of(v).filter(|&c| loose[c] && count[c] > 0) else {
+            continue;
+        };
+        for k in 0..3 {
+            p[k] = q[k] + share * sum[c][k] / count[c] as f64 + (1.0 - share) * (p[k] - q[k]);
+        }
+        ever_moved[v] = true;
+    }
 }
 
 fn norm(d: [f64; 3]) -> f64 {

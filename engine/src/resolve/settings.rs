@@ -78,6 +78,13 @@ pub struct ResolveSettings {
     /// cloth; they change nothing a user sees, but make exactly coplanar neighbours almost
     /// coplanar, which a tolerance-based checker (MeshLab) reports as self-intersections.
     pub snap_back: f64,
+    /// A loose piece (a connected component whose every path is a BI partnered on another
+    /// piece: two pieces slotted into each other, nothing else holding them) takes this share of
+    /// each correction as a move of the whole piece (the mean of the correction on it), the
+    /// rest as the usual local move; in [0, 1]. 0 bends the cloth at the slot only, which
+    /// stretches it in proportion to the slot's depth; 1 moves the pieces apart without
+    /// stretching them, by half the slot's depth each.
+    pub loose_piece_share: f64,
     /// The response's gains (the `[response]` table).
     pub response: ResponseSettings,
 }
@@ -97,6 +104,7 @@ impl Default for ResolveSettings {
             force_step: 0.6,
             contact_step: 0.05,
             snap_back: 1e-6,
+            loose_piece_share: 0.25,
             response: ResponseSettings::default(),
         }
     }
@@ -166,6 +174,12 @@ impl ResolveSettings {
                     why: "must be a finite number >= 0",
                 });
             }
+        }
+        if !(0.0..=1.0).contains(&self.loose_piece_share) {
+            return Err(ResolveSettingsError::Range {
+                field: "loose_piece_share",
+                why: "must be a number in [0, 1]",
+            });
         }
         self.response.check()?;
         Ok(())

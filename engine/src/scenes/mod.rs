@@ -174,6 +174,7 @@ pub fn build_detailed(name: &str, size: Option<usize>) -> Result<Scene, SceneErr
 }
 
 mod motion;
+pub use cards::{slotted_cards, SLOT_ACROSS, SLOT_DEPTH};
 pub use motion::drift;
 
 #[cfg(test)]
