@@ -5,7 +5,7 @@
 # What it installs, and where:
 # - Python packages: into a virtual environment of its own, target/test-venv (python3 -m venv;
 #   never the system's Python), by scripts/test_venv.sh: the pins of
-#   scripts/requirements-test.txt (pymeshlab, meshlib, numpy, pytest, mujoco) and the client
+#   scripts/requirements-test.txt (pymeshlab, meshlib, ipctk, numpy, pytest, mujoco) and the client
 #   ./clients/python with its dependencies (iceoryx2). It prints what it installs.
 # - cargo-nextest and cargo-fuzz, only when they are not on PATH: `cargo install --locked` puts
 #   them in ~/.cargo/bin (cargo's default; $CARGO_HOME/bin when that is set).

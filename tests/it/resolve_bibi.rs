@@ -2,7 +2,7 @@
 //! `slotted_cards`: slot depth and position across the card from a quarter to three quarters.
 //! Some cells of the matrix are asserted (clean, at most 5% RMS edge change, in both modes);
 //! the whole matrix is printed by the ignored test
-//! `cargo test --release --test resolve_bibi -- --ignored --nocapture`.
+//! `cargo test --release --test it resolve_bibi -- --ignored --nocapture`.
 
 use untangle::gia::analyze;
 use untangle::resolve::{resolve, Mode, ResolveOptions, ResolveSummary};
