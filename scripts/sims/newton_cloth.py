@@ -30,6 +30,15 @@ isotropic per-step cap ``0.5 * 0.85 * (margin + gap)`` that VBD applies to every
 self-contact is on (``apply_truncation_ts``), flagged or not; and cloth-vs-shape contact (ball,
 box, ground) stays on, as the daemon's flags are about the cloth's contact with itself.
 
+Every other pair stays in (PROTOCOL.md *Contact per pair*): VBD by default skips self-contact
+between a vertex and the triangles of its one-ring neighbours, and between edges whose ends are
+one ring apart (``particle_topological_contact_filter_threshold = 2``), so a sharp crease, two
+triangles sharing no vertex a ring apart, folds through itself unopposed (with self-contact on
+from the start and no daemon, the 16 x 16 ball-and-box cloth goes from 0 to 3-6 intersecting
+pairs at its border). The driver passes ``--contact-filter-rings 1`` (no topological filter:
+only a vertex's own triangles and edges sharing an end are skipped), so VBD's contact covers
+every pair the daemon counts.
+
 The step (collision with the shapes + the VBD solve) is recorded once as a Warp CPU graph
 (``wp.ScopedCapture``) per self-contact setting: Python launch overhead is otherwise 3-5x the
 compute. The first run compiles Warp's kernels (about a minute, cached in ~/.cache/warp).
@@ -223,6 +232,7 @@ def run(args: argparse.Namespace) -> dict:
         particle_enable_self_contact=use_sc,
         particle_self_contact_margin=args.thickness,
         particle_self_contact_gap=args.gap,
+        particle_topological_contact_filter_threshold=args.contact_filter_rings,
     )
     flags_wp = wp.zeros(nv, dtype=wp.int32, device="cpu")
     if use_sc:
@@ -313,6 +323,13 @@ def main(argv=None) -> int:
     p.add_argument("--iterations", type=int, default=5, help="VBD iterations per step")
     p.add_argument("--thickness", type=float, default=0.006, help="self-contact margin (m)")
     p.add_argument("--gap", type=float, default=0.014, help="extra self-contact detection (m)")
+    p.add_argument(
+        "--contact-filter-rings",
+        type=int,
+        default=1,
+        help="VBD skips self-contact pairs within this many edge rings (newton's default 2; "
+        "1 or 0: only a vertex's own triangles and edges sharing an end, as the daemon counts)",
+    )
     p.add_argument("--radius", type=float, default=0.006, help="particle radius (shape contact)")
     p.add_argument("--tri-ke", type=float, default=5.0e2, help="membrane stiffness")
     p.add_argument("--tri-kd", type=float, default=1.0e-2, help="membrane damping")
