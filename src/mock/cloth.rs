@@ -15,12 +15,18 @@
 //! the triangle during the substep is put back on its side, not pushed further through). A
 //! vertex that enters the triangle's prism from the side keeps the side it entered on. Standing
 //! in for CCD, an unflagged vertex moves at most `motion_limit` thicknesses per substep, and the
-//! hash searches as far as two such moves plus the thickness, so no crossing is missed. There is
-//! no edge-edge test (edges can slip through each other between vertices in grazing contact).
+//! hash searches as far as two such moves plus the thickness, so no crossing is missed.
+//!
+//! Edge-edge proximity the same way: two edges sharing no vertex whose closest points are inner
+//! points of both and within that reach are pushed apart to `thickness` along the normal of the
+//! two edges (their cross product), kept on the side they were on at the start of the substep.
+//! Without it, two edges in grazing contact could slip through each other between vertices (two
+//! creases crossing), where no vertex ever comes over a triangle.
 //!
 //! The daemon's mask is honoured per pair exactly as `proto/PROTOCOL.md` ("Contact per pair")
 //! says: a vertex-triangle pair is dropped for the frame when any of its four vertices has
-//! nonzero flags, and a flagged vertex is not held to the motion limit (its CCD is off).
+//! nonzero flags, an edge-edge pair when any of its four has, and a flagged vertex is not held to
+//! the motion limit (its CCD is off).
 //!
 //! # The drop, then collision
 //!
@@ -161,6 +167,16 @@ struct Contact {
     side: f32,
 }
 
+/// An edge-edge pair (two links) near each other this substep, and the side (along the cross
+/// product of the two edges, `a`'s direction first) `a` is kept on against `b` (0: not yet
+/// known).
+#[derive(Clone, Copy, Debug)]
+struct EdgeContact {
+    a: u32,
+    b: u32,
+    side: f32,
+}
+
 /// The cloth state.
 pub struct Cloth {
     pub settings: ClothSettings,
@@ -176,6 +192,10 @@ pub struct Cloth {
     time: f32,
     hash: FxHashMap<(i32, i32, i32), Vec<u32>>,
     contacts: Vec<Contact>,
+    edge_hash: FxHashMap<(i32, i32, i32), Vec<u32>>,
+    edge_contacts: Vec<EdgeContact>,
+    /// Scratch: link midpoints.
+    mids: Vec<[f32; 3]>,
 }
 
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
@@ -267,6 +287,9 @@ impl Cloth {
             time: 0.0,
             hash: FxHashMap::default(),
             contacts: Vec::new(),
+            edge_hash: FxHashMap::default(),
+            edge_contacts: Vec::new(),
+            mids: Vec::new(),
         }
     }
 
@@ -364,6 +387,7 @@ impl Cloth {
                 }
                 let reach = thickness + 2.0 * motion;
                 self.find_contacts(reach, flags);
+                self.find_edge_contacts(reach, flags);
                 reach
             } else {
                 0.0
@@ -383,6 +407,7 @@ impl Cloth {
                 self.collide_sphere();
                 if collide {
                     self.resolve_contacts(thickness, reach);
+                    self.resolve_edge_contacts(thickness, reach);
                 }
             }
             for i in 0..self.positions.len() {
@@ -520,6 +545,119 @@ impl Cloth {
         }
     }
 
+    /// The edge-edge pairs (links sharing no vertex, none of the four flagged) whose closest
+    /// points, inner points of both, are within `reach` (predicted positions); each pair's side
+    /// from the substep's start positions.
+    fn find_edge_contacts(&mut self, reach: f32, flags: Option<&[u32]>) {
+        let flagged = |i: u32| flags.is_some_and(|f| f.get(i as usize).is_some_and(|&x| x != 0));
+        self.edge_contacts.clear();
+        self.mids.clear();
+        let mut half = 0.0f32;
+        for l in &self.links {
+            let (p, q) = (self.predicted[l.a as usize], self.predicted[l.b as usize]);
+            self.mids.push([
+                0.5 * (p[0] + q[0]),
+                0.5 * (p[1] + q[1]),
+                0.5 * (p[2] + q[2]),
+            ]);
+            half = half.max(0.5 * len(sub(q, p)));
+        }
+        if !half.is_finite() {
+            return;
+        }
+        let cell = self.spacing + 2.0 * reach;
+        Self::fill_hash(&mut self.edge_hash, &self.mids, cell);
+        // A link whose closest point to another is within `reach` has its midpoint within
+        // `reach + 2 half` of that link's midpoint, per axis.
+        let r = reach + 2.0 * half;
+        for (i, la) in self.links.iter().enumerate() {
+            if flagged(la.a) || flagged(la.b) {
+                continue;
+            }
+            let m = self.mids[i];
+            let (l, u) = (
+                cell_of([m[0] - r, m[1] - r, m[2] - r], cell),
+                cell_of([m[0] + r, m[1] + r, m[2] + r], cell),
+            );
+            for x in l.0..=u.0 {
+                for y in l.1..=u.1 {
+                    for z in l.2..=u.2 {
+                        let Some(list) = self.edge_hash.get(&(x, y, z)) else {
+                            continue;
+                        };
+                        for &j in list {
+                            if j as usize <= i {
+                                continue;
+                            }
+                            let lb = self.links[j as usize];
+                            if lb.a == la.a || lb.a == la.b || lb.b == la.a || lb.b == la.b {
+                                continue;
+                            }
+                            if flagged(lb.a) || flagged(lb.b) {
+                                continue;
+                            }
+                            let p = &self.predicted;
+                            let Some((_, d, _, _)) = edge_gap(
+                                [p[la.a as usize], p[la.b as usize]],
+                                [p[lb.a as usize], p[lb.b as usize]],
+                            ) else {
+                                continue;
+                            };
+                            if d.abs() > reach {
+                                continue;
+                            }
+                            let p0 = &self.positions;
+                            let side = match edge_gap(
+                                [p0[la.a as usize], p0[la.b as usize]],
+                                [p0[lb.a as usize], p0[lb.b as usize]],
+                            ) {
+                                Some((_, d0, _, _)) if d0 != 0.0 => d0.signum(),
+                                _ => 0.0,
+                            };
+                            self.edge_contacts.push(EdgeContact {
+                                a: i as u32,
+                                b: j,
+                                side,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Pushes every edge-edge pair's closest points to `thickness` apart on its side (the four
+    /// vertices take their shares, equal masses).
+    fn resolve_edge_contacts(&mut self, thickness: f32, reach: f32) {
+        for c in &mut self.edge_contacts {
+            let (la, lb) = (self.links[c.a as usize], self.links[c.b as usize]);
+            let p = &self.predicted;
+            let Some((n, d, s, t)) = edge_gap(
+                [p[la.a as usize], p[la.b as usize]],
+                [p[lb.a as usize], p[lb.b as usize]],
+            ) else {
+                continue;
+            };
+            if d.abs() > reach {
+                continue;
+            }
+            if c.side == 0.0 {
+                c.side = if d >= 0.0 { 1.0 } else { -1.0 };
+            }
+            let gap = thickness - c.side * d;
+            if gap <= 0.0 {
+                continue;
+            }
+            let (wa, wb) = ([1.0 - s, s], [1.0 - t, t]);
+            let lambda = gap / (wa[0] * wa[0] + wa[1] * wa[1] + wb[0] * wb[0] + wb[1] * wb[1]);
+            let k = c.side * lambda;
+            add_scaled(&mut self.predicted[la.a as usize], k * wa[0], n);
+            add_scaled(&mut self.predicted[la.b as usize], k * wa[1], n);
+            add_scaled(&mut self.predicted[lb.a as usize], -k * wb[0], n);
+            add_scaled(&mut self.predicted[lb.b as usize], -k * wb[1], n);
+        }
+    }
+
     /// Weak vertex/vertex repulsion (positions only), skipped on flagged vertices.
     fn repel(&mut self, flags: Option<&[u32]>) {
         let r = self.settings.repulsion_radius * self.spacing;
@@ -561,6 +699,36 @@ impl Cloth {
             }
         }
     }
+}
+
+/// Two edges `a` and `b` against each other: the unit normal `n` of both (`a`'s direction
+/// crossed with `b`'s), the signed distance `(pa - pb) . n` of their closest points and those
+/// points' parameters `s` on `a` and `t` on `b`; `None` when the edges are (nearly) parallel or
+/// a closest point is an end (a vertex: the vertex-triangle test's case).
+fn edge_gap(a: [[f32; 3]; 2], b: [[f32; 3]; 2]) -> Option<([f32; 3], f32, f32, f32)> {
+    let (da, db) = (sub(a[1], a[0]), sub(b[1], b[0]));
+    let n = cross(da, db);
+    let nl = len(n);
+    let (la, lb) = (len(da), len(db));
+    // Below about 3 degrees apart the normal is ill-defined.
+    if !(nl > 0.05 * la * lb) {
+        return None;
+    }
+    let r = sub(a[0], b[0]);
+    let (aa, bb, ab) = (dot(da, da), dot(db, db), dot(da, db));
+    let (ar, br) = (dot(da, r), dot(db, r));
+    let den = aa * bb - ab * ab;
+    let s = (ab * br - bb * ar) / den;
+    let t = (aa * br - ab * ar) / den;
+    if !(s > 0.0 && s < 1.0 && t > 0.0 && t < 1.0) {
+        return None;
+    }
+    let n = [n[0] / nl, n[1] / nl, n[2] / nl];
+    let mut pa = a[0];
+    add_scaled(&mut pa, s, da);
+    let mut pb = b[0];
+    add_scaled(&mut pb, t, db);
+    Some((n, dot(sub(pa, pb), n), s, t))
 }
 
 fn cell_of(p: [f32; 3], cell: f32) -> (i32, i32, i32) {
@@ -676,6 +844,63 @@ mod tests {
         let mut c = falling(true);
         run(&mut c, &flags);
         assert!(height(&c) >= 0.9 * c.thickness_world(), "{}", height(&c));
+    }
+
+    /// Two vertical triangles crossed like an X seen from above: the lower's top edge along x,
+    /// the upper's bottom edge along y just above it, falling. No vertex ever comes over the
+    /// other triangle: only the edge-edge test holds them apart.
+    fn crossed(self_collision: bool) -> Cloth {
+        let settings = ClothSettings {
+            gravity: [0.0; 3],
+            sphere: ([0.0, 0.0, -100.0], 0.0),
+            damping: 1.0,
+            self_collision,
+            collision_after: 0.0,
+            ..ClothSettings::default()
+        };
+        let positions = vec![
+            [-1.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, -1.0],
+            [0.0, -1.0, 0.1],
+            [0.0, 1.0, 0.1],
+            [0.0, 0.0, 1.1],
+        ];
+        let grid = vec![[0, 0], [10, 0], [0, 10], [20, 20], [30, 30], [40, 40]];
+        Cloth::new(settings, positions, &[[0, 1, 2], [3, 4, 5]], grid, 0.1)
+    }
+
+    /// How far the upper triangle's bottom edge is above the lower's top edge where they cross.
+    fn edge_height(c: &Cloth) -> f32 {
+        let p = &c.positions;
+        // The upper edge's z where it passes x = 0 minus the lower edge's z at y = 0, which is
+        // what the edges' closest points measure while they stay crossed.
+        let z_up = p[3][2] + (p[4][2] - p[3][2]) * (0.0 - p[3][1]) / (p[4][1] - p[3][1]);
+        let z_lo = p[0][2] + (p[1][2] - p[0][2]) * (0.0 - p[0][0]) / (p[1][0] - p[0][0]);
+        z_up - z_lo
+    }
+
+    #[test]
+    fn an_edge_does_not_pass_through_an_edge() {
+        let mut c = crossed(true);
+        run(&mut c, &[0; 6]);
+        assert!(
+            edge_height(&c) >= 0.9 * c.thickness_world(),
+            "{} (thickness {})",
+            edge_height(&c),
+            c.thickness_world()
+        );
+        let mut c = crossed(false);
+        run(&mut c, &[0; 6]);
+        assert!(edge_height(&c) < -0.5, "{}", edge_height(&c));
+        // A flag on any of the four edge vertices drops the pair.
+        for v in [0, 1, 3, 4] {
+            let mut flags = [0u32; 6];
+            flags[v] = 2;
+            let mut c = crossed(true);
+            run(&mut c, &flags);
+            assert!(edge_height(&c) < -0.5, "flag on {v}: {}", edge_height(&c));
+        }
     }
 
     #[test]
