@@ -2,9 +2,9 @@
 //! `untangle mock --session S --scene X --size N --frames F --json` as two processes. The mock
 //! declares its vertex masses and time step (the corrections come in physical units; it adds
 //! their `velocity` as sent) and, after the drop that tangles it, handles its own
-//! self-collision (vertex-triangle, pairs with a flagged vertex dropped). With the daemon, the
-//! cloth's tangles reach zero and stay there (every one of the last `TAIL` frames clean); with
-//! `--no-untangle` they do not: with collision on, the tangle is locked in.
+//! self-collision (vertex-triangle and edge-edge, pairs with a flagged vertex dropped). With the
+//! daemon, the cloth's tangles reach zero and stay there (every one of the last `TAIL` frames
+//! clean); with `--no-untangle` they do not: with collision on, the tangle is locked in.
 //!
 //! The matrix is every mock scene at sizes where this holds with the daemon's default
 //! settings, the default demo (drape 24) among them, with collision (the default) and without

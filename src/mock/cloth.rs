@@ -710,8 +710,9 @@ fn edge_gap(a: [[f32; 3]; 2], b: [[f32; 3]; 2]) -> Option<([f32; 3], f32, f32, f
     let n = cross(da, db);
     let nl = len(n);
     let (la, lb) = (len(da), len(db));
-    // Below about 3 degrees apart the normal is ill-defined.
-    if !(nl > 0.05 * la * lb) {
+    // Below about 3 degrees apart the normal is ill-defined (and a NaN is no pair).
+    let apart = nl > 0.05 * la * lb;
+    if !apart {
         return None;
     }
     let r = sub(a[0], b[0]);
@@ -720,7 +721,8 @@ fn edge_gap(a: [[f32; 3]; 2], b: [[f32; 3]; 2]) -> Option<([f32; 3], f32, f32, f
     let den = aa * bb - ab * ab;
     let s = (ab * br - bb * ar) / den;
     let t = (aa * br - ab * ar) / den;
-    if !(s > 0.0 && s < 1.0 && t > 0.0 && t < 1.0) {
+    let inner = |x: f32| x > 0.0 && x < 1.0;
+    if !(inner(s) && inner(t)) {
         return None;
     }
     let n = [n[0] / nl, n[1] / nl, n[2] / nl];
@@ -746,6 +748,11 @@ mod tests {
     /// A flat triangle at z = 0 and, above its middle, the tip of a second one falling onto
     /// it at 3 m/s (no gravity, no sphere, collision on from the start).
     fn falling(self_collision: bool) -> Cloth {
+        falling_with(self_collision, [[2.0, 2.0, 0.1], [2.5, 2.0, 0.1]])
+    }
+
+    /// [`falling`] with the falling triangle's two other corners at `far`.
+    fn falling_with(self_collision: bool, far: [[f32; 3]; 2]) -> Cloth {
         let settings = ClothSettings {
             gravity: [0.0; 3],
             sphere: ([0.0, 0.0, -100.0], 0.0),
@@ -760,11 +767,18 @@ mod tests {
             [0.0, 1.0, 0.0],
             // The falling triangle: its tip over the first, its other corners well outside.
             [0.25, 0.25, 0.1],
-            [2.0, 2.0, 0.1],
-            [2.5, 2.0, 0.1],
+            far[0],
+            far[1],
         ];
         let grid = vec![[0, 0], [10, 0], [0, 10], [20, 20], [30, 30], [40, 40]];
         Cloth::new(settings, positions, &[[0, 1, 2], [3, 4, 5]], grid, 0.1)
+    }
+
+    /// As [`falling`], with collision, but the second triangle standing steeply on its tip, its
+    /// other corners high over the first: its edges cross the first triangle's face, never its
+    /// edges, so the tip's vertex-triangle pairs are the only pairs in play.
+    fn falling_steeply() -> Cloth {
+        falling_with(true, [[0.35, 0.2, 2.1], [0.2, 0.35, 2.1]])
     }
 
     /// The tip's signed distance above the first triangle's plane.
@@ -831,7 +845,7 @@ mod tests {
         for v in [0, 1, 2, 3] {
             let mut flags = [0u32; 6];
             flags[v] = 2;
-            let mut c = falling(true);
+            let mut c = falling_steeply();
             run(&mut c, &flags);
             assert!(height(&c) < -0.5, "flag on vertex {v}: {}", height(&c));
         }
@@ -875,8 +889,8 @@ mod tests {
         let p = &c.positions;
         // The upper edge's z where it passes x = 0 minus the lower edge's z at y = 0, which is
         // what the edges' closest points measure while they stay crossed.
-        let z_up = p[3][2] + (p[4][2] - p[3][2]) * (0.0 - p[3][1]) / (p[4][1] - p[3][1]);
-        let z_lo = p[0][2] + (p[1][2] - p[0][2]) * (0.0 - p[0][0]) / (p[1][0] - p[0][0]);
+        let z_up = p[3][2] + (p[4][2] - p[3][2]) * -p[3][1] / (p[4][1] - p[3][1]);
+        let z_lo = p[0][2] + (p[1][2] - p[0][2]) * -p[0][0] / (p[1][0] - p[0][0]);
         z_up - z_lo
     }
 
