@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 use untangle_client::{Client, ClientError, ClientOptions};
-use untangle_proto::{StateHeader, VertexCorrection, MAGIC, PROTOCOL_VERSION};
+use untangle_proto::{uv_mode, MeshHeader, StateHeader, VertexCorrection, MAGIC, PROTOCOL_VERSION};
 
 #[test]
 fn mock_frames_are_answered_across_processes() {
@@ -69,8 +69,14 @@ fn bad_frames_get_error_statuses_and_the_next_good_frame_is_answered() {
     let mut client = d.client();
     let (tris, uvs, pos) = grid();
     client.set_mesh(&tris, &uvs).unwrap();
-    let generation = client.generation().unwrap();
+    // A raw peer with a mesh of its own (each client has its own).
     let raw = RawPeer::open(&s);
+    let generation = 0x6e0d;
+    let (st, reason) = raw.send_mesh(
+        MeshHeader::new(generation, 9, 8, 9, uv_mode::PER_VERTEX),
+        &common::ipc::mesh_words(&tris, &uvs),
+    );
+    assert_eq!(status_name(st), "ok", "{reason}");
     let flat: Vec<f32> = pos.iter().flatten().copied().collect();
     let good = |frame| StateHeader::new(generation, frame, 9, 0, 0);
 
@@ -281,6 +287,12 @@ struct OneVertexProcessor {
 }
 
 impl untangle::serve::FrameProcessor for OneVertexProcessor {
+    fn new_client(&self) -> Box<dyn untangle::serve::FrameProcessor> {
+        Box::new(OneVertexProcessor {
+            out: Default::default(),
+            frame: 0,
+        })
+    }
     fn set_mesh(&mut self, _: &untangle::mesh::Mesh, _: &untangle::mesh::Topology) {}
     fn process(
         &mut self,

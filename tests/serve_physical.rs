@@ -9,9 +9,7 @@ mod common;
 
 use common::ipc::{mesh_words, session, status_name, Daemon, RawPeer, TestMesh};
 use untangle_client::{ClientError, Mass, Physics, SelfContact};
-use untangle_proto::{
-    self_contact, units, uv_mode, MeshHeader, StateHeader, Status, MESH_ACK_FRAME,
-};
+use untangle_proto::{self_contact, units, uv_mode, MeshHeader, Status, MESH_ACK_FRAME};
 
 /// The built-in default scene (two sheets tangled through each other), as a client sends it.
 fn tangled() -> TestMesh {
@@ -203,19 +201,16 @@ fn bad_physics_is_refused_by_name_and_the_next_good_frame_is_served() {
             },
         )
         .unwrap();
-    let generation = client.generation().unwrap();
-    let raw = RawPeer::open(&s);
-    let flat: Vec<f32> = pos.iter().flatten().copied().collect();
-    let mut h = StateHeader::new(generation, 5, nv as u32, 0, 0);
-    h.dt = -1.0;
-    let (st, reason) = raw.send_state(h, &flat);
-    assert_eq!(status_name(st), "bad_physics", "{reason}");
+    client.set_dt(-1.0);
+    let bad = client.step(5, &pos).unwrap();
+    let reason = bad.reason();
+    assert_eq!(status_name(bad.header().status), "bad_physics", "{reason}");
     assert!(reason.contains("time step"), "{reason}");
-    h.dt = 0.0;
-    h.frame = 6;
-    let (st, _) = raw.send_state(h, &flat);
-    assert_eq!(st, Status::Ok.code());
-    drop(raw);
+    drop(bad);
+    client.set_dt(0.0);
+    let ok = client.step(6, &pos).unwrap();
+    assert_eq!(ok.header().status, Status::Ok.code());
+    drop(ok);
     let answer = client.step(7, &pos).unwrap();
     assert!(answer.is_ok());
     assert_eq!(answer.header().dt, 0.004);

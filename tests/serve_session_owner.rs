@@ -40,21 +40,21 @@ fn name(s: &str) -> ServiceName {
     s.try_into().unwrap()
 }
 
-/// The attack: corrections created first with room for two publishers, one of them a squatter
-/// that would answer the client before the daemon does.
+/// The attack: the frames' service created first with room for a second reader, a squatter
+/// that would read every simulator's frames beside the daemon.
 #[test]
-fn corrections_created_with_room_for_a_second_publisher_are_refused() {
+fn state_created_with_room_for_a_second_reader_is_refused() {
     let s = session("squat-limits");
     let names = ServiceNames::new(&s).unwrap();
     let node = node();
-    let corr = services::corrections(node.service_builder(&name(&names.corrections)))
-        .max_publishers(2)
+    let state = services::state(node.service_builder(&name(&names.state)))
+        .max_subscribers(2)
         .create()
         .unwrap();
-    let _forger = corr.publisher_builder().create().unwrap();
+    let _reader = state.subscriber_builder().create().unwrap();
     let err = serve_must_refuse(&s);
-    assert!(err.contains(&names.corrections), "{err}");
-    assert!(err.contains("max_publishers 2, the protocol's 1"), "{err}");
+    assert!(err.contains(&names.state), "{err}");
+    assert!(err.contains("max_subscribers 2, the protocol's 1"), "{err}");
     assert!(err.contains("another program holds this session"), "{err}");
 }
 
@@ -73,30 +73,61 @@ fn a_live_foreign_port_in_the_daemons_place_is_refused() {
     assert!(err.contains(&names.state), "{err}");
     assert!(err.contains("1 live subscriber(s) read it"), "{err}");
 
-    // A publisher of answers, with the protocol's single publisher slot.
-    let s = session("squat-writer");
+    // A reader of the meshes, with the protocol's single subscriber slot.
+    let s = session("squat-mesh-reader");
     let names = ServiceNames::new(&s).unwrap();
-    let corr = services::corrections(node.service_builder(&name(&names.corrections)))
+    let mesh = services::mesh(node.service_builder(&name(&names.mesh)))
         .create()
+        .unwrap();
+    let _reader = mesh.subscriber_builder().create().unwrap();
+    let err = serve_must_refuse(&s);
+    assert!(err.contains(&names.mesh), "{err}");
+    assert!(err.contains("1 live subscriber(s) read it"), "{err}");
+
+    // A listener of the simulators' wake-ups.
+    let s = session("squat-listener");
+    let names = ServiceNames::new(&s).unwrap();
+    let ev = services::event(node.service_builder(&name(&names.state)))
+        .create()
+        .unwrap();
+    let _listener = ev.listener_builder().create().unwrap();
+    let err = serve_must_refuse(&s);
+    assert!(err.contains(&names.state), "{err}");
+    assert!(err.contains("1 live listener(s) use it"), "{err}");
+}
+
+/// A client's answer channel with a foreign publisher on it is not answered: the daemon
+/// refuses that client (the others are served).
+#[test]
+fn a_client_channel_with_a_foreign_publisher_is_not_answered() {
+    use untangle_client::{Client, ClientError, ClientOptions};
+    let s = session("squat-channel");
+    let _d = common::ipc::Daemon::start(&s, None);
+    let options = ClientOptions {
+        timeout: Duration::from_millis(500),
+        expected_vertices: 16,
+    };
+    let mut client = Client::connect(&s, options.clone()).unwrap();
+    let names = ServiceNames::new(&s).unwrap().client(client.client_id());
+    let node = node();
+    let corr = services::corrections(node.service_builder(&name(&names.corrections)))
+        .open()
         .unwrap();
     let _forger = corr.publisher_builder().create().unwrap();
-    let err = serve_must_refuse(&s);
-    assert!(err.contains(&names.corrections), "{err}");
-    assert!(err.contains("1 live publisher(s) write it"), "{err}");
-
-    // A notifier of the answers' wake-up.
-    let s = session("squat-notifier");
-    let names = ServiceNames::new(&s).unwrap();
-    let ev = services::event(node.service_builder(&name(&names.corrections)))
-        .create()
-        .unwrap();
-    let _notifier = ev.notifier_builder().create().unwrap();
-    let err = serve_must_refuse(&s);
-    assert!(err.contains("1 live notifier(s) use it"), "{err}");
+    let (tris, uvs, _) = common::ipc::grid();
+    let result = client.set_mesh(&tris, &uvs);
+    assert!(
+        matches!(result, Err(ClientError::Timeout { .. })),
+        "{result:?}"
+    );
+    let mut other = Client::connect(&s, options).unwrap();
+    other
+        .set_mesh(&tris, &uvs)
+        .expect("another client is served");
 }
 
 /// What a client leaves is not foreign: a session whose services a live client still holds (its
-/// publishers of mesh and frames, its subscriber of answers) is served.
+/// publishers of mesh and frames, its notifier of wake-ups) is served.
 #[test]
 fn a_session_a_client_holds_is_served() {
     let s = session("client-held");
@@ -106,16 +137,21 @@ fn a_session_a_client_holds_is_served() {
         .create()
         .unwrap();
     let _mesh_pub = mesh.publisher_builder().create().unwrap();
-    let corr = services::corrections(node.service_builder(&name(&names.corrections)))
+    let state = services::state(node.service_builder(&name(&names.state)))
         .create()
         .unwrap();
-    let _corr_sub = corr.subscriber_builder().create().unwrap();
+    let _state_pub = state.publisher_builder().create().unwrap();
+    let ev = services::event(node.service_builder(&name(&names.state)))
+        .create()
+        .unwrap();
+    let _notify = ev.notifier_builder().create().unwrap();
     let mut d = common::ipc::Daemon::start(&s, None);
     assert!(d.stop().expect("the daemon stops").success());
 }
 
 /// A program that sets a session up itself, with the protocol's exact limits, and acknowledges
-/// every mesh it reads, on a node named `node_name`. Returns how many answers it sent.
+/// every mesh it reads on the sender's answer channel, on a node named `node_name`. Returns how
+/// many answers it sent.
 fn forger(
     session: &str,
     node_name: &str,
@@ -137,12 +173,6 @@ fn forger(
         let _state = services::state(node.service_builder(&name(&names.state)))
             .create()
             .unwrap();
-        let corr = services::corrections(node.service_builder(&name(&names.corrections)))
-            .create()
-            .unwrap();
-        let _stats = services::stats(node.service_builder(&name(&names.stats)))
-            .create()
-            .unwrap();
         let ev = |s: &str| {
             services::event(node.service_builder(&name(s)))
                 .create()
@@ -151,21 +181,28 @@ fn forger(
         let mesh_ev = ev(&names.mesh);
         let _state_ev = ev(&names.state);
         let _control_ev = ev(&names.control);
-        let corr_ev = ev(&names.corrections);
-        let _stats_ev = ev(&names.stats);
         let mesh_sub = mesh.subscriber_builder().create().unwrap();
         let mesh_listen = mesh_ev.listener_builder().create().unwrap();
-        let corr_pub = corr
-            .publisher_builder()
-            .initial_max_slice_len(1)
-            .create()
-            .unwrap();
-        let corr_notify = corr_ev.notifier_builder().create().unwrap();
         ready_tx.send(()).unwrap();
         let mut sent = 0;
+        // The answer channels of the clients seen, kept open while the forger runs.
+        let mut channels = Vec::new();
         while !stop.load(std::sync::atomic::Ordering::SeqCst) {
             let _ = mesh_listen.timed_wait(|_| {}, Duration::from_millis(10));
             while let Some(m) = mesh_sub.receive().unwrap() {
+                let own = names.client(m.user_header().client_id);
+                let corr = services::corrections(node.service_builder(&name(&own.corrections)))
+                    .open()
+                    .unwrap();
+                let corr_ev = services::event(node.service_builder(&name(&own.corrections)))
+                    .open()
+                    .unwrap();
+                let corr_pub = corr
+                    .publisher_builder()
+                    .initial_max_slice_len(1)
+                    .create()
+                    .unwrap();
+                let corr_notify = corr_ev.notifier_builder().create().unwrap();
                 let mut s = corr_pub.loan_slice_uninit(0).unwrap();
                 *s.user_header_mut() = CorrectionsHeader {
                     generation: m.user_header().generation,
@@ -179,6 +216,7 @@ fn forger(
                     .notify_with_custom_event_id(EventId::new(event::CORRECTIONS_SENT))
                     .unwrap();
                 sent += 1;
+                channels.push((corr, corr_ev, corr_pub, corr_notify));
             }
         }
         sent
@@ -237,25 +275,19 @@ fn the_rust_client_refuses_a_session_with_other_limits() {
         .create()
         .unwrap();
     let _state = services::state(node.service_builder(&name(&names.state)))
-        .create()
-        .unwrap();
-    let _corr = services::corrections(node.service_builder(&name(&names.corrections)))
-        .max_publishers(2)
-        .create()
-        .unwrap();
-    let _stats = services::stats(node.service_builder(&name(&names.stats)))
+        .max_subscribers(2)
         .create()
         .unwrap();
     let err = Client::connect(&s, ClientOptions::default())
         .err()
         .expect("refused");
     assert!(
-        matches!(&err, ClientError::ForeignSession { service, .. } if *service == names.corrections),
+        matches!(&err, ClientError::ForeignSession { service, .. } if *service == names.state),
         "{err}"
     );
     assert!(
         err.to_string()
-            .contains("max_publishers 2, the protocol's 1"),
+            .contains("max_subscribers 2, the protocol's 1"),
         "{err}"
     );
 }

@@ -1,8 +1,9 @@
-//! The daemon's counters: logged periodically and published on request.
+//! The daemon's counters, per client and in total: logged periodically, published to each
+//! client on request.
 
 use untangle_proto::{Stats, MAGIC, PROTOCOL_VERSION};
 
-/// What the daemon has seen and done since it started.
+/// What the daemon has seen and done since it started (for one client, or for all).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Counters {
     /// State samples received.
@@ -22,6 +23,17 @@ pub struct Counters {
 }
 
 impl Counters {
+    /// Adds `other`'s counts to these.
+    pub fn add(&mut self, other: &Counters) {
+        self.frames_in += other.frames_in;
+        self.answered += other.answered;
+        self.skipped += other.skipped;
+        self.bad += other.bad;
+        self.meshes_in += other.meshes_in;
+        self.meshes_bad += other.meshes_bad;
+        self.dead_nodes_cleaned += other.dead_nodes_cleaned;
+    }
+
     /// The wire form, with the generation held, the last frame answered and the uptime.
     pub fn to_stats(&self, generation: u64, frame: u64, uptime_ms: u64) -> Stats {
         Stats {

@@ -1,8 +1,18 @@
 //! The daemon's loop: wait in a WaitSet on the mesh, state and control events and a housekeeping
-//! interval; answer meshes and the newest frame; publish counters on request; clean up dead nodes.
+//! interval; answer each client's meshes and its newest frame; publish counters on request;
+//! clean up dead nodes and the clients that went away.
+//!
+//! Many clients share the session. Each announces its id in its mesh and frames
+//! (`MeshHeader::client_id`) and has its own answer channel, its own mesh, processor, counters
+//! and motion bookkeeping (a [`Client`]), created when it first shows up and dropped when it no
+//! longer reads its answers (it closed its client, or its process died and its node was
+//! cleaned up). Every time the daemon wakes it takes every frame waiting, keeps each client's
+//! newest, and runs those frames, one per client, together on the rayon pool, publishing each
+//! answer as it is ready: every client with a frame waiting gets its newest frame answered in
+//! every round, so none starves.
 
 use crate::counters::Counters;
-use crate::ports::{ipc_err, DaemonPorts};
+use crate::ports::{ipc_err, ClientPorts, DaemonPorts};
 use crate::process::{FrameOutput, FrameProcessor};
 use crate::session::MeshState;
 use crate::settings::ServeSettings;
@@ -11,21 +21,39 @@ use crate::validate_frame::{check_state, FrameError};
 use crate::write_corrections::CorrectionsWriter;
 use crate::ServeError;
 use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
 use iceoryx2::waitset::WaitSetRunResult;
+use rustc_hash::FxHashMap;
 use std::time::{Duration, Instant};
 use tracing::{debug, info, info_span, warn};
 use untangle_proto::{
-    answer, event, timing, CorrectionsHeader, ServiceNames, StateHeader, Status, MESH_ACK_FRAME,
+    answer, event, qos, timing, CorrectionsHeader, ServiceNames, StateHeader, Status,
+    MESH_ACK_FRAME,
 };
 
-/// A running daemon's state (everything but the WaitSet and its listeners).
-struct Daemon<'p> {
-    settings: ServeSettings,
-    ports: DaemonPorts,
-    node: Node<ipc::Service>,
-    processor: &'p mut dyn FrameProcessor,
-    writer: CorrectionsWriter,
+/// How long a client whose answer channel could not be used is not looked at again (its frames
+/// are dropped meanwhile), and how long a client turned away (too many clients) keeps the
+/// channel its refusal was sent on.
+const RETRY_AFTER: Duration = Duration::from_secs(1);
+
+/// What of a client runs on a worker thread for one frame: its processor and mesh.
+struct Work {
+    processor: Box<dyn FrameProcessor>,
     held: Option<MeshState>,
+    /// The sequence number of the last frame processed without error (the closed loop measures
+    /// motion between consecutive frames only).
+    last_processed: Option<u32>,
+    /// The last frame's output, copied out of the processor.
+    out: FrameOutput,
+}
+
+/// One client of the session.
+struct Client {
+    id: u32,
+    ports: ClientPorts,
+    writer: CorrectionsWriter,
+    /// `None` only while a worker runs this client's frame.
+    work: Option<Box<Work>>,
     counters: Counters,
     last_frame: u64,
     /// The last sequence number received for the held generation, to count samples that were
@@ -34,9 +62,52 @@ struct Daemon<'p> {
     last_seen: u32,
     /// When the sample numbered `last_seen` was received (or the mesh accepted).
     last_seen_at: Instant,
-    /// The sequence number of the last frame processed without error (the closed loop measures
-    /// motion between consecutive frames only).
-    last_processed: Option<u32>,
+}
+
+impl Client {
+    fn generation(&self) -> Option<u64> {
+        self.work
+            .as_ref()
+            .and_then(|w| w.held.as_ref())
+            .map(|s| s.generation)
+    }
+}
+
+type StateSample = Sample<ipc::Service, [f32], StateHeader>;
+
+/// A client's newest frame, waiting to be processed.
+struct Pending {
+    client: usize,
+    sample: StateSample,
+    header: StateHeader,
+}
+
+/// Where a sample from client id `id` goes.
+enum Route {
+    Client(usize),
+    /// Over `max_clients`: answered `too_many_clients` on this channel.
+    TurnedAway(usize),
+    /// No usable answer channel: dropped.
+    Nowhere,
+}
+
+/// A running daemon's state (everything but the WaitSet and its listeners).
+struct Daemon<'p> {
+    settings: ServeSettings,
+    names: ServiceNames,
+    ports: DaemonPorts,
+    node: Node<ipc::Service>,
+    model: &'p mut dyn FrameProcessor,
+    clients: Vec<Client>,
+    /// Where the next round starts among the clients (round robin).
+    next_first: usize,
+    /// Clients whose channel could not be used, and when that was found.
+    unusable: FxHashMap<u32, Instant>,
+    /// Clients turned away, with the channel their refusals go to and when last used.
+    turned_away: Vec<(u32, ClientPorts, CorrectionsWriter, Instant)>,
+    /// The counters of clients that went away, and the daemon's own (`dead_nodes_cleaned`,
+    /// samples without a usable channel).
+    retired: Counters,
     started: Instant,
     last_log: Instant,
     logged: Counters,
@@ -52,7 +123,8 @@ struct Woken {
 }
 
 /// Serves session `session` until `shutdown` is triggered or SIGINT/SIGTERM arrives; returns the
-/// final counters.
+/// final counters, summed over all clients. `processor` is the model of every client's own
+/// processor ([`FrameProcessor::new_client`]).
 pub fn serve(
     session: &str,
     settings: &ServeSettings,
@@ -69,26 +141,34 @@ pub fn serve(
         .map_err(ipc_err("create node"))?;
     // Remove what dead daemons and clients left behind before creating our services.
     let cleaned = node.try_cleanup_dead_nodes();
-    let (listeners, ports) = DaemonPorts::create(&node, &names, settings.expected_vertices)?;
+    let (listeners, ports) = DaemonPorts::create(&node, &names)?;
     let waitset = WaitSetBuilder::new()
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<ipc::Service>()
         .map_err(ipc_err("create waitset"))?;
+    let mut settings = settings.clone();
+    if settings.max_clients > qos::MAX_CLIENTS {
+        warn!(
+            max_clients = settings.max_clients,
+            "max_clients is above the protocol's {}: serving at most that many",
+            qos::MAX_CLIENTS
+        );
+        settings.max_clients = qos::MAX_CLIENTS;
+    }
     let mut daemon = Daemon {
-        settings: settings.clone(),
+        settings,
+        names,
         ports,
         node,
-        processor,
-        writer: CorrectionsWriter::default(),
-        held: None,
-        counters: Counters {
+        model: processor,
+        clients: Vec::new(),
+        next_first: 0,
+        unusable: FxHashMap::default(),
+        turned_away: Vec::new(),
+        retired: Counters {
             dead_nodes_cleaned: cleaned.cleanups,
             ..Counters::default()
         },
-        last_frame: 0,
-        last_seen: 0,
-        last_seen_at: Instant::now(),
-        last_processed: None,
         started: Instant::now(),
         last_log: Instant::now(),
         logged: Counters::default(),
@@ -104,12 +184,13 @@ pub fn serve(
         .map_err(ipc_err("attach control listener"))?;
     let g_tick = waitset
         .attach_interval(Duration::from_millis(
-            settings.housekeeping_interval_ms.max(1),
+            daemon.settings.housekeeping_interval_ms.max(1),
         ))
         .map_err(ipc_err("attach interval"))?;
     info!(
         session,
-        "serving untangle/{session}/{{mesh,state,corrections,stats,control}}"
+        max_clients = daemon.settings.max_clients,
+        "serving untangle/{session}/{{mesh,state,control}}"
     );
 
     loop {
@@ -149,7 +230,7 @@ pub fn serve(
             });
         }
         daemon.serve_meshes();
-        daemon.serve_newest_state();
+        daemon.serve_newest_states();
         if stats_requested {
             daemon.publish_stats();
         }
@@ -159,7 +240,7 @@ pub fn serve(
     }
     drop((g_mesh, g_state, g_control, g_tick));
     daemon.publish_stats();
-    let c = daemon.counters;
+    let c = daemon.totals();
     info!(
         frames_in = c.frames_in,
         answered = c.answered,
@@ -172,11 +253,12 @@ pub fn serve(
     Ok(c)
 }
 
-/// Loans a corrections sample, writes `header` and (when given) one correction per vertex of
-/// `out`, stamps the header's "daemon total" (`timing::DAEMON_TOTAL`, from `t0` to the sample
-/// ready to send), sends it and wakes the clients. Failures are logged: the daemon keeps serving.
+/// Loans a corrections sample on a client's channel, writes `header` and (when given) one
+/// correction per vertex of `out`, stamps the header's "daemon total" (`timing::DAEMON_TOTAL`,
+/// from `t0` to the sample ready to send), sends it and wakes the client. Failures are logged:
+/// the daemon keeps serving.
 fn publish_corrections(
-    ports: &DaemonPorts,
+    ports: &ClientPorts,
     writer: &mut CorrectionsWriter,
     header: &CorrectionsHeader,
     out: Option<&FrameOutput>,
@@ -203,11 +285,131 @@ fn publish_corrections(
         .corr_notify
         .notify_with_custom_event_id(EventId::new(event::CORRECTIONS_SENT))
     {
-        warn!("waking the clients failed: {e:?}");
+        warn!("waking the client failed: {e:?}");
     }
 }
 
+/// Runs one frame of a client: header checks against its mesh, then its processor. Runs on a
+/// worker thread; the output is copied into `work.out`.
+fn run_frame(work: &mut Work, h: &StateHeader, payload: &[f32]) -> Result<(), FrameError> {
+    let Work {
+        processor,
+        held,
+        last_processed,
+        out,
+    } = work;
+    let held = held.as_mut();
+    let result = check_state(h, payload.len(), held.as_ref().map(|s| s.key())).and_then(|()| {
+        let state = held.ok_or(FrameError::UnknownGeneration {
+            got: h.generation,
+            have: None,
+        })?;
+        processor.set_frame_dt(h.dt as f64);
+        // Unnumbered frames (sequence 0) are taken as consecutive.
+        let consecutive = h.sequence == 0
+            || last_processed.is_some_and(|l| l.wrapping_add(1).max(1) == h.sequence);
+        if !consecutive {
+            processor.motion_unknown();
+        }
+        let o = processor.process(payload, &mut state.mesh, &state.topo)?;
+        out.copy_from(o);
+        Ok(())
+    });
+    *last_processed = match &result {
+        Ok(()) if h.sequence != 0 => Some(h.sequence),
+        _ => None,
+    };
+    result
+}
+
 impl Daemon<'_> {
+    fn totals(&self) -> Counters {
+        let mut c = self.retired;
+        for client in &self.clients {
+            c.add(&client.counters);
+        }
+        c
+    }
+
+    /// Finds the client of id `id`, or takes it on: opens its answer channel (once a
+    /// [`RETRY_AFTER`] if that fails) if there is room, else keeps a channel to turn it away.
+    fn route(&mut self, id: u32) -> Route {
+        if let Some(i) = self.clients.iter().position(|c| c.id == id) {
+            return Route::Client(i);
+        }
+        if let Some(i) = self.turned_away.iter().position(|t| t.0 == id) {
+            self.turned_away[i].3 = Instant::now();
+            return Route::TurnedAway(i);
+        }
+        if self
+            .unusable
+            .get(&id)
+            .is_some_and(|t| t.elapsed() < RETRY_AFTER)
+        {
+            return Route::Nowhere;
+        }
+        if id == 0 {
+            self.unusable.insert(id, Instant::now());
+            warn!("a client sent client_id 0: it has no answer channel, its samples are dropped");
+            return Route::Nowhere;
+        }
+        let names = self.names.client(id);
+        let ports = match ClientPorts::open(&self.node, &names, self.settings.expected_vertices) {
+            Ok(p) => p,
+            Err(why) => {
+                self.unusable.insert(id, Instant::now());
+                warn!(
+                    client = format!("{id:08x}"),
+                    "cannot answer this client: {why}"
+                );
+                return Route::Nowhere;
+            }
+        };
+        self.unusable.remove(&id);
+        if self.clients.len() >= self.settings.max_clients {
+            warn!(
+                client = format!("{id:08x}"),
+                max_clients = self.settings.max_clients,
+                "too many clients: this one is answered too_many_clients"
+            );
+            self.turned_away
+                .push((id, ports, CorrectionsWriter::default(), Instant::now()));
+            return Route::TurnedAway(self.turned_away.len() - 1);
+        }
+        info!(
+            client = format!("{id:08x}"),
+            clients = self.clients.len() + 1,
+            "client joined"
+        );
+        self.clients.push(Client {
+            id,
+            ports,
+            writer: CorrectionsWriter::default(),
+            work: Some(Box::new(Work {
+                processor: self.model.new_client(),
+                held: None,
+                last_processed: None,
+                out: FrameOutput::default(),
+            })),
+            counters: Counters::default(),
+            last_frame: 0,
+            last_seen: 0,
+            last_seen_at: Instant::now(),
+        });
+        Route::Client(self.clients.len() - 1)
+    }
+
+    /// Answers `too_many_clients` to a turned-away client.
+    fn turn_away(&mut self, i: usize, mut header: CorrectionsHeader, t0: Instant) {
+        header.status = Status::TooManyClients.code();
+        header.set_reason(&format!(
+            "the daemon serves its most clients ({}); close one or start a daemon on another session",
+            self.settings.max_clients
+        ));
+        let (_, ports, writer, _) = &mut self.turned_away[i];
+        publish_corrections(ports, writer, &header, None, t0);
+    }
+
     fn serve_meshes(&mut self) {
         loop {
             let sample = match self.ports.mesh_sub.receive() {
@@ -219,11 +421,40 @@ impl Daemon<'_> {
                 }
             };
             let t0 = Instant::now();
-            self.counters.meshes_in += 1;
             let h = *sample.user_header();
-            let _span = info_span!("mesh", generation = h.generation).entered();
+            let mut header = CorrectionsHeader {
+                generation: h.generation,
+                frame: MESH_ACK_FRAME,
+                answer: answer::MESH,
+                ..CorrectionsHeader::default()
+            };
+            let c = match self.route(h.client_id) {
+                Route::Client(c) => c,
+                Route::TurnedAway(i) => {
+                    drop(sample);
+                    self.turn_away(i, header, t0);
+                    continue;
+                }
+                Route::Nowhere => {
+                    self.retired.meshes_in += 1;
+                    self.retired.meshes_bad += 1;
+                    continue;
+                }
+            };
+            let _span = info_span!(
+                "mesh",
+                client = format!("{:08x}", h.client_id),
+                generation = h.generation
+            )
+            .entered();
+            let limits = &self.settings.limits;
+            let client = &mut self.clients[c];
+            client.counters.meshes_in += 1;
+            let Some(work) = client.work.as_mut() else {
+                continue;
+            };
             let result =
-                MeshState::from_sample(&h, sample.payload(), &self.settings.limits, self.processor);
+                MeshState::from_sample(&h, sample.payload(), limits, work.processor.as_mut());
             drop(sample);
             let (status, reason) = match result {
                 Ok(state) => {
@@ -240,156 +471,210 @@ impl Daemon<'_> {
                     if !state.physics.is_physical() {
                         info!("no masses or no time step declared: corrections in response units (stiffness x distance); declare them for physical units");
                     }
-                    self.held = Some(state);
+                    work.held = Some(state);
+                    work.last_processed = None;
                     // Frames before the first one received were lost since now.
-                    self.last_seen = 0;
-                    self.last_seen_at = Instant::now();
-                    self.last_processed = None;
+                    client.last_seen = 0;
+                    client.last_seen_at = Instant::now();
                     (Status::Ok, String::new())
                 }
                 Err(e) => {
-                    self.counters.meshes_bad += 1;
+                    client.counters.meshes_bad += 1;
                     warn!("mesh rejected: {e}");
                     // A rejected mesh replaces nothing, but frames of its generation are unknown.
                     (e.status(), e.to_string())
                 }
             };
-            let mut header = CorrectionsHeader {
-                generation: h.generation,
-                frame: MESH_ACK_FRAME,
-                answer: answer::MESH,
-                status: status.code(),
-                frames_skipped: self.counters.skipped,
-                ..CorrectionsHeader::default()
-            };
+            header.status = status.code();
+            header.frames_skipped = client.counters.skipped;
             header.set_reason(&reason);
-            publish_corrections(&self.ports, &mut self.writer, &header, None, t0);
+            publish_corrections(&client.ports, &mut client.writer, &header, None, t0);
         }
     }
 
-    fn serve_newest_state(&mut self) {
+    /// Takes every frame waiting, keeps each client's newest, and answers those.
+    fn serve_newest_states(&mut self) {
         // The daemon's time for a frame starts before it is received.
         let t0 = Instant::now();
-        let mut newest = None;
+        let mut pending: Vec<Pending> = Vec::new();
+        // Client index -> its entry in `pending`.
+        let mut slot_of: FxHashMap<usize, usize> = FxHashMap::default();
         loop {
-            match self.ports.state_sub.receive() {
-                Ok(Some(s)) => {
-                    self.counters.frames_in += 1;
-                    if newest.is_some() {
-                        self.counters.skipped += 1;
-                    }
-                    self.count_gap(s.user_header());
-                    newest = Some(s);
-                }
+            let s = match self.ports.state_sub.receive() {
+                Ok(Some(s)) => s,
                 Ok(None) => break,
                 Err(e) => {
                     warn!("receiving a frame failed: {e:?}");
                     break;
                 }
+            };
+            let h = *s.user_header();
+            let c = match self.route(h.client_id) {
+                Route::Client(c) => c,
+                Route::TurnedAway(i) => {
+                    drop(s);
+                    let header = CorrectionsHeader {
+                        generation: h.generation,
+                        frame: h.frame,
+                        answer: answer::FRAME,
+                        client_time_ns: h.client_time_ns,
+                        ..CorrectionsHeader::default()
+                    };
+                    self.turn_away(i, header, t0);
+                    continue;
+                }
+                Route::Nowhere => {
+                    self.retired.frames_in += 1;
+                    self.retired.bad += 1;
+                    continue;
+                }
+            };
+            let client = &mut self.clients[c];
+            client.counters.frames_in += 1;
+            count_gap(client, &h);
+            let entry = Pending {
+                client: c,
+                sample: s,
+                header: h,
+            };
+            match slot_of.get(&c) {
+                Some(&k) => {
+                    // A newer frame of this client: the older one is skipped.
+                    client.counters.skipped += 1;
+                    pending[k] = entry;
+                }
+                None => {
+                    slot_of.insert(c, pending.len());
+                    pending.push(entry);
+                }
             }
         }
-        let Some(sample) = newest else { return };
-        let h: StateHeader = *sample.user_header();
-        let _span = info_span!("frame", generation = h.generation, frame = h.frame).entered();
+        if pending.is_empty() {
+            return;
+        }
+        // Round robin: this round starts after where the last one started.
+        let n = self.clients.len().max(1);
+        let first = self.next_first % n;
+        pending.sort_by_key(|p| (p.client + n - first) % n);
+        self.next_first = (first + 1) % n;
+        self.run_round(&pending, t0);
+        drop(pending);
+        self.maybe_log();
+    }
+
+    /// Runs one frame per client of `pending` (one inline, several on the rayon pool) and
+    /// publishes each answer as soon as it is ready.
+    fn run_round(&mut self, pending: &[Pending], t0: Instant) {
+        if let [p] = pending {
+            let Some(mut work) = self.clients[p.client].work.take() else {
+                return;
+            };
+            let result = run_frame(&mut work, &p.header, p.sample.payload());
+            self.answer(p, work, result, t0);
+            return;
+        }
+        let (tx, rx) = std::sync::mpsc::channel::<(usize, Box<Work>, Result<(), FrameError>)>();
+        let mut started = 0;
+        rayon::in_place_scope(|scope| {
+            for (k, p) in pending.iter().enumerate() {
+                let Some(mut work) = self.clients[p.client].work.take() else {
+                    continue;
+                };
+                let header = p.header;
+                let payload: &[f32] = p.sample.payload();
+                let tx = tx.clone();
+                started += 1;
+                scope.spawn(move |_| {
+                    let result = run_frame(&mut work, &header, payload);
+                    let _ = tx.send((k, work, result));
+                });
+            }
+            for _ in 0..started {
+                let Ok((k, work, result)) = rx.recv() else {
+                    break;
+                };
+                self.answer(&pending[k], work, result, t0);
+            }
+        });
+    }
+
+    /// Publishes the answer to a client's frame and gives the client its work back.
+    fn answer(
+        &mut self,
+        p: &Pending,
+        work: Box<Work>,
+        result: Result<(), FrameError>,
+        t0: Instant,
+    ) {
+        let h = p.header;
+        let client = &mut self.clients[p.client];
+        let _span = info_span!(
+            "frame",
+            client = format!("{:08x}", client.id),
+            generation = h.generation,
+            frame = h.frame
+        )
+        .entered();
         let mut header = CorrectionsHeader {
             generation: h.generation,
             frame: h.frame,
             client_time_ns: h.client_time_ns,
             ..CorrectionsHeader::default()
         };
-        let held = self.held.as_mut();
-        let result = check_state(&h, sample.payload().len(), held.as_ref().map(|s| s.key()))
-            .and_then(|()| {
-                let state = held.ok_or(FrameError::UnknownGeneration {
-                    got: h.generation,
-                    have: None,
-                })?;
-                self.processor.set_frame_dt(h.dt as f64);
-                // Unnumbered frames (sequence 0) are taken as consecutive.
-                let consecutive = h.sequence == 0
-                    || self
-                        .last_processed
-                        .is_some_and(|l| l.wrapping_add(1).max(1) == h.sequence);
-                if !consecutive {
-                    self.processor.motion_unknown();
-                }
-                self.processor
-                    .process(sample.payload(), &mut state.mesh, &state.topo)
-            });
-        self.last_processed = match &result {
-            Ok(_) if h.sequence != 0 => Some(h.sequence),
-            _ => None,
-        };
         match result {
-            Ok(out) => {
-                drop(sample);
+            Ok(()) => {
                 header.status = Status::Ok.code();
-                out.write_header(&mut header);
-                self.counters.answered += 1;
-                self.last_frame = h.frame;
-                header.frames_skipped = self.counters.skipped;
-                let pairs = out.intersecting_pairs;
-                publish_corrections(&self.ports, &mut self.writer, &header, Some(out), t0);
-                // Receive to notified: everything the daemon did for this frame, the processor's
-                // time included (the overhead benchmark reads it from this event; the processor's
-                // own times are in the header).
+                work.out.write_header(&mut header);
+                client.counters.answered += 1;
+                client.last_frame = h.frame;
+                header.frames_skipped = client.counters.skipped;
+                let pairs = work.out.intersecting_pairs;
+                publish_corrections(
+                    &client.ports,
+                    &mut client.writer,
+                    &header,
+                    Some(&work.out),
+                    t0,
+                );
+                // Receive to notified: everything the daemon did for this frame, the
+                // processor's time included (the processor's own times are in the header).
                 let daemon_ns = t0.elapsed().as_nanos() as u64;
                 debug!(pairs, daemon_ns, "answered");
             }
             Err(e) => {
-                drop(sample);
-                self.counters.bad += 1;
+                client.counters.bad += 1;
                 header.status = e.status().code();
                 header.set_reason(&e.to_string());
-                header.frames_skipped = self.counters.skipped;
+                header.frames_skipped = client.counters.skipped;
                 warn!("bad frame: {e}");
-                publish_corrections(&self.ports, &mut self.writer, &header, None, t0);
+                publish_corrections(&client.ports, &mut client.writer, &header, None, t0);
             }
         }
-        self.maybe_log();
+        client.work = Some(work);
     }
 
-    /// Samples whose sequence numbers lie between the last one received and this one never
-    /// reached the daemon (overwritten in its buffer while it was busy): they count as skipped.
-    /// No client publishes more than one frame a microsecond, so a jump larger than the
-    /// microseconds since the last sample (or a step back) is the client renumbering, not frames
-    /// lost: the count starts again from it, and one client cannot inflate the counter.
-    fn count_gap(&mut self, h: &StateHeader) {
-        let held = self.held.as_ref().map(|s| s.generation);
-        let numbered =
-            h.magic == untangle_proto::MAGIC && h.sequence != 0 && held == Some(h.generation);
-        if !numbered {
-            return;
-        }
-        let now = Instant::now();
-        let last = self.last_seen;
-        let gap = u64::from(h.sequence.wrapping_sub(last)).saturating_sub(1);
-        let plausible = (now - self.last_seen_at).as_micros();
-        if h.sequence > last && u128::from(gap) <= plausible {
-            self.counters.skipped += gap;
-        }
-        self.last_seen = h.sequence;
-        self.last_seen_at = now;
-    }
-
+    /// Publishes each client's counters on its own channel.
     fn publish_stats(&mut self) {
-        let generation = self.held.as_ref().map_or(0, |s| s.generation);
-        let stats = self.counters.to_stats(
-            generation,
-            self.last_frame,
-            self.started.elapsed().as_millis() as u64,
-        );
-        match self.ports.stats_pub.send_copy(stats) {
-            Ok(_) => {
-                let _ = self
-                    .ports
-                    .stats_notify
-                    .notify_with_custom_event_id(EventId::new(event::STATS_SENT));
+        let uptime = self.started.elapsed().as_millis() as u64;
+        let cleaned = self.retired.dead_nodes_cleaned;
+        for client in &self.clients {
+            let mut c = client.counters;
+            c.dead_nodes_cleaned = cleaned;
+            let stats = c.to_stats(client.generation().unwrap_or(0), client.last_frame, uptime);
+            match client.ports.stats_pub.send_copy(stats) {
+                Ok(_) => {
+                    let _ = client
+                        .ports
+                        .stats_notify
+                        .notify_with_custom_event_id(EventId::new(event::STATS_SENT));
+                }
+                Err(e) => warn!("publishing the counters failed: {e:?}"),
             }
-            Err(e) => warn!("publishing the counters failed: {e:?}"),
         }
     }
 
+    /// Cleans up dead nodes, then drops the clients that no longer read their answers (their
+    /// mesh, processor and channel with them).
     fn housekeeping(&mut self) {
         let c = self.node.try_cleanup_dead_nodes();
         if c.cleanups > 0 || c.failed_cleanups > 0 {
@@ -399,7 +684,25 @@ impl Daemon<'_> {
                 "dead nodes cleaned up"
             );
         }
-        self.counters.dead_nodes_cleaned += c.cleanups;
+        self.retired.dead_nodes_cleaned += c.cleanups;
+        let mut i = 0;
+        while i < self.clients.len() {
+            if self.clients[i].ports.client_attached() {
+                i += 1;
+                continue;
+            }
+            let gone = self.clients.remove(i);
+            self.retired.add(&gone.counters);
+            info!(
+                client = format!("{:08x}", gone.id),
+                clients = self.clients.len(),
+                answered = gone.counters.answered,
+                "client left: its state is freed"
+            );
+        }
+        self.turned_away
+            .retain(|t| t.1.client_attached() && t.3.elapsed() < RETRY_AFTER * 5);
+        self.unusable.retain(|_, t| t.elapsed() < RETRY_AFTER);
         self.maybe_log();
     }
 
@@ -408,9 +711,10 @@ impl Daemon<'_> {
             return;
         }
         self.last_log = Instant::now();
-        let c = self.counters;
+        let c = self.totals();
         if c != self.logged {
             info!(
+                clients = self.clients.len(),
                 frames_in = c.frames_in,
                 answered = c.answered,
                 skipped = c.skipped,
@@ -423,4 +727,27 @@ impl Daemon<'_> {
             self.logged = c;
         }
     }
+}
+
+/// Samples whose sequence numbers lie between the last one received and this one never reached
+/// the daemon (overwritten in the client's buffer while the daemon was busy): they count as
+/// skipped. No client publishes more than one frame a microsecond, so a jump larger than the
+/// microseconds since the last sample (or a step back) is the client renumbering, not frames
+/// lost: the count starts again from it, and a client cannot inflate its counter.
+fn count_gap(client: &mut Client, h: &StateHeader) {
+    let held = client.generation();
+    let numbered =
+        h.magic == untangle_proto::MAGIC && h.sequence != 0 && held == Some(h.generation);
+    if !numbered {
+        return;
+    }
+    let now = Instant::now();
+    let last = client.last_seen;
+    let gap = u64::from(h.sequence.wrapping_sub(last)).saturating_sub(1);
+    let plausible = (now - client.last_seen_at).as_micros();
+    if h.sequence > last && u128::from(gap) <= plausible {
+        client.counters.skipped += gap;
+    }
+    client.last_seen = h.sequence;
+    client.last_seen_at = now;
 }

@@ -1,13 +1,16 @@
 //! `untangle-daemon`: the sidecar daemon behind `untangle serve`, over iceoryx2.
 //!
-//! A simulator (any language; see `proto/PROTOCOL.md`) sends its mesh once per generation and its
-//! positions every frame; the daemon checks each frame's header and hands its positions, where
-//! they lie in shared memory, to a [`FrameProcessor`] (the analysis loads, checks and compares
-//! them with the last frame itself, then the response runs), which keeps per-mesh state between
-//! frames; the daemon publishes the per-vertex corrections back. One file a part:
+//! Simulators (any language; see `proto/PROTOCOL.md`), many at once on one session, send their
+//! mesh once per generation and their positions every frame; the daemon checks each frame's
+//! header and hands its positions, where they lie in shared memory, to that client's own
+//! [`FrameProcessor`] (the analysis loads, checks and compares them with the last frame itself,
+//! then the response runs), which keeps per-mesh state between frames; the daemon publishes the
+//! per-vertex corrections back on the client's own answer channel. One file a part:
 //! - [`settings`]: limits and intervals, loadable from TOML.
-//! - `ports`: the services the daemon creates and its ports on them.
-//! - `frame_loop`: the WaitSet loop (mesh, state, control events and a housekeeping interval).
+//! - `ports`: the shared services the daemon creates, its ports on them, and its ports on each
+//!   client's answer channel.
+//! - `frame_loop`: the WaitSet loop (mesh, state, control events and a housekeeping interval),
+//!   the clients, and the rounds that answer each client's newest frame on the rayon pool.
 //! - `session`: the mesh generation held, its topology and reused buffers.
 //! - `validate_frame`: header, limit, payload and finiteness checks, each mapped to a status
 //!   (re-exported, so the fuzz targets in `fuzz/` can drive them directly).

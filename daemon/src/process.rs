@@ -89,6 +89,21 @@ impl FrameOutput {
         self.coupling = CouplingReport::default();
     }
 
+    /// Makes this a copy of `other`, reusing this one's buffer.
+    pub fn copy_from(&mut self, other: &FrameOutput) {
+        self.vertex_count = other.vertex_count;
+        self.corrections.clear();
+        self.corrections.extend_from_slice(&other.corrections);
+        self.flagged_vertices = other.flagged_vertices;
+        self.intersecting_pairs = other.intersecting_pairs;
+        self.segments = other.segments;
+        self.path_counts = other.path_counts;
+        self.timings = other.timings;
+        self.physical = other.physical;
+        self.dt = other.dt;
+        self.coupling = other.coupling.clone();
+    }
+
     /// Adds vertex `vertex`'s correction (a vertex not listed yet).
     pub fn push(&mut self, vertex: u32, value: VertexCorrection) {
         self.flagged_vertices += u32::from(value.flags != 0);
@@ -135,7 +150,13 @@ impl FrameOutput {
 }
 
 /// Analysis and response of one frame, with state kept across the frames of one mesh generation.
-pub trait FrameProcessor {
+///
+/// The daemon keeps one processor per client: the one given to `serve` is the model, and each
+/// client gets its own from [`FrameProcessor::new_client`]. Clients' frames run on the rayon
+/// pool, so a processor is `Send`.
+pub trait FrameProcessor: Send {
+    /// A fresh processor with this one's settings, for a new client.
+    fn new_client(&self) -> Box<dyn FrameProcessor>;
     /// A new mesh generation begins: drop per-mesh state (the BVH, caches).
     fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology);
     /// The simulator's masses, time step and thickness for this mesh generation (call after
@@ -166,6 +187,9 @@ pub struct NullProcessor {
 }
 
 impl FrameProcessor for NullProcessor {
+    fn new_client(&self) -> Box<dyn FrameProcessor> {
+        Box::new(NullProcessor::default())
+    }
     fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {}
     fn process(
         &mut self,
@@ -223,6 +247,12 @@ impl GiaProcessor {
 }
 
 impl FrameProcessor for GiaProcessor {
+    fn new_client(&self) -> Box<dyn FrameProcessor> {
+        Box::new(
+            GiaProcessor::with_settings(self.settings.clone())
+                .with_parallel_load(self.parallel_load),
+        )
+    }
     fn set_mesh(&mut self, mesh: &Mesh, _topo: &Topology) {
         self.analyzer.reset();
         self.responder.set_mesh(mesh);

@@ -35,8 +35,12 @@ pub struct ServeSettings {
     pub housekeeping_interval_ms: u64,
     /// How often the counters are logged (at `info`), while frames arrive.
     pub log_interval_ms: u64,
-    /// Vertices expected, to size the corrections segment up front (it grows as needed).
+    /// Vertices expected, to size each client's corrections segment up front (it grows as
+    /// needed).
     pub expected_vertices: usize,
+    /// Most clients served at a time (at most the protocol's `untangle_proto::qos::MAX_CLIENTS`,
+    /// 128). A client beyond it has its mesh and frames answered `too_many_clients`.
+    pub max_clients: usize,
     /// Run the analysis' load of large frames (the positions widened, checked and compared with
     /// the last frame; 32k vertices or more) on the rayon pool instead of the daemon's thread.
     /// The pass is bound by one core's memory bandwidth, so with a core to spare this can speed
@@ -56,6 +60,7 @@ impl Default for ServeSettings {
             housekeeping_interval_ms: 200,
             log_interval_ms: 5000,
             expected_vertices: 1024,
+            max_clients: 64,
             parallel_load: false,
             response: Default::default(),
         }

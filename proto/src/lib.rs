@@ -8,15 +8,17 @@
 //! # Services of a session `S`
 //! | name | pattern | payload | user header | direction |
 //! |---|---|---|---|---|
-//! | `untangle/S/mesh` | pub/sub | `[u32]` | [`MeshHeader`] | client -> daemon |
-//! | `untangle/S/state` | pub/sub | `[f32]` | [`StateHeader`] | client -> daemon |
-//! | `untangle/S/corrections` | pub/sub | `[VertexCorrection]` | [`CorrectionsHeader`] | daemon -> clients |
-//! | `untangle/S/stats` | pub/sub | [`Stats`] | none | daemon -> clients |
+//! | `untangle/S/mesh` | pub/sub | `[u32]` | [`MeshHeader`] | clients -> daemon |
+//! | `untangle/S/state` | pub/sub | `[f32]` | [`StateHeader`] | clients -> daemon |
+//! | `untangle/S/client/C/corrections` | pub/sub | `[VertexCorrection]` | [`CorrectionsHeader`] | daemon -> client `C` |
+//! | `untangle/S/client/C/stats` | pub/sub | [`Stats`] | none | daemon -> client `C` |
 //! | same four names | event | - | - | wake-ups, ids in [`event`] |
-//! | `untangle/S/control` | event | - | - | client -> daemon ([`event::STATS_REQUEST`]) |
+//! | `untangle/S/control` | event | - | - | clients -> daemon ([`event::STATS_REQUEST`]) |
 //!
-//! The daemon creates every service; clients open them, both through the builders of
-//! `services` (one QoS for both sides).
+//! One daemon serves many clients. The daemon creates the session's shared services (`mesh`,
+//! `state`, `control`); each client creates its own answer channel, `untangle/S/client/C/...`
+//! with `C` its client id ([`ClientNames`]), which its mesh and frames carry
+//! ([`MeshHeader::client_id`]). Both sides build the services through `services` (one QoS).
 //!
 //! The default feature `ipc` brings iceoryx2 (the `ZeroCopySend` derives, `qos` and `services`);
 //! without it the crate is the bare layouts and constants, with no dependency, for the engine.
@@ -32,7 +34,7 @@ pub mod services;
 /// `b"UNTG"` read as a little-endian `u32`: the first four bytes of every header.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"UNTG");
 /// The protocol version this crate speaks. A header with another version is rejected.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 /// `frame` of the corrections sample that answers a mesh (its acknowledgement or rejection).
 pub const MESH_ACK_FRAME: u64 = u64::MAX;
 /// Length of [`CorrectionsHeader::reason`].
@@ -91,11 +93,11 @@ pub mod event {
     pub const MESH_SENT: usize = 1;
     /// On `untangle/S/state`: a client published a state frame.
     pub const STATE_SENT: usize = 2;
-    /// On `untangle/S/corrections`: the daemon published a corrections sample.
+    /// On `untangle/S/client/C/corrections`: the daemon published a corrections sample.
     pub const CORRECTIONS_SENT: usize = 3;
     /// On `untangle/S/control`: a client asks for the counters.
     pub const STATS_REQUEST: usize = 4;
-    /// On `untangle/S/stats`: the daemon published the counters.
+    /// On `untangle/S/client/C/stats`: the daemon published the counters.
     pub const STATS_SENT: usize = 5;
     /// The largest id (the event services' `event_id_max_value`).
     pub const MAX: usize = 7;
@@ -196,11 +198,13 @@ pub enum Status {
     BadPhysics = 12,
     /// The mesh's `generation` is 0, which stands for "none held": pick a nonzero one.
     BadGeneration = 13,
+    /// The daemon serves as many clients as its `max_clients` setting allows.
+    TooManyClients = 14,
 }
 
 impl Status {
     /// Every status, by code.
-    pub const ALL: [Status; 14] = [
+    pub const ALL: [Status; 15] = [
         Status::Ok,
         Status::BadMagic,
         Status::BadVersion,
@@ -215,6 +219,7 @@ impl Status {
         Status::BadUvMode,
         Status::BadPhysics,
         Status::BadGeneration,
+        Status::TooManyClients,
     ];
 
     /// The status of wire code `code`, if known.
@@ -244,6 +249,7 @@ impl Status {
             Status::BadUvMode => "bad_uv_mode",
             Status::BadPhysics => "bad_physics",
             Status::BadGeneration => "bad_generation",
+            Status::TooManyClients => "too_many_clients",
         }
     }
 }
@@ -283,8 +289,8 @@ pub struct MeshHeader {
     pub thickness: f32,
     /// [`self_contact::SIMULATOR`] or [`self_contact::DAEMON`].
     pub self_contact: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// The sending client's id (nonzero): its answers go to [`ClientNames`] of this id.
+    pub client_id: u32,
 }
 
 impl MeshHeader {
@@ -311,7 +317,7 @@ impl MeshHeader {
             dt: 0.0,
             thickness: 0.0,
             self_contact: self_contact::SIMULATOR,
-            reserved: 0,
+            client_id: 0,
         }
     }
 
@@ -363,8 +369,8 @@ pub struct StateHeader {
     /// The time step in seconds that follows these positions (0: the mesh's
     /// [`MeshHeader::dt`]).
     pub dt: f32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// The sending client's id, as in its [`MeshHeader::client_id`].
+    pub client_id: u32,
 }
 
 impl StateHeader {
@@ -385,7 +391,7 @@ impl StateHeader {
             sequence,
             client_time_ns,
             dt: 0.0,
-            reserved: 0,
+            client_id: 0,
         }
     }
 }
@@ -411,7 +417,7 @@ pub struct VertexCorrection {
     pub flags: u32,
 }
 
-/// Header of a corrections sample on `untangle/S/corrections` (352 bytes).
+/// Header of a corrections sample on `untangle/S/client/C/corrections` (352 bytes).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
     feature = "ipc",
@@ -554,7 +560,7 @@ impl CorrectionsHeader {
     }
 }
 
-/// The daemon's counters, on `untangle/S/stats` (96 bytes), published on
+/// A client's counters, on `untangle/S/client/C/stats` (96 bytes), published on
 /// [`event::STATS_REQUEST`] and when the daemon shuts down.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("untangle::Stats"))]
@@ -586,14 +592,22 @@ pub struct Stats {
     pub reserved: u64,
 }
 
-/// Service names of a session.
+/// Names of a session's shared services (the daemon creates them).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ServiceNames {
     pub mesh: String,
     pub state: String,
+    pub control: String,
+    session: String,
+}
+
+/// Names of one client's answer channel in a session (the client creates them):
+/// `untangle/S/client/C/corrections` and `.../stats`, `C` the client id as 8 lowercase hex
+/// digits.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ClientNames {
     pub corrections: String,
     pub stats: String,
-    pub control: String,
 }
 
 /// Why a session name is not usable.
@@ -627,10 +641,23 @@ impl ServiceNames {
         Ok(ServiceNames {
             mesh: n("mesh"),
             state: n("state"),
+            control: n("control"),
+            session: session.to_string(),
+        })
+    }
+
+    /// The session name.
+    pub fn session(&self) -> &str {
+        &self.session
+    }
+
+    /// The answer channel of client `client_id`.
+    pub fn client(&self, client_id: u32) -> ClientNames {
+        let n = |s: &str| format!("untangle/{}/client/{client_id:08x}/{s}", self.session);
+        ClientNames {
             corrections: n("corrections"),
             stats: n("stats"),
-            control: n("control"),
-        })
+        }
     }
 }
 
@@ -645,7 +672,8 @@ mod tests {
         assert_eq!(std::mem::offset_of!(MeshHeader, mass_mode), 40);
         assert_eq!(std::mem::offset_of!(MeshHeader, thickness), 52);
         assert_eq!(std::mem::offset_of!(MeshHeader, self_contact), 56);
-        assert_eq!(std::mem::offset_of!(MeshHeader, reserved), 60);
+        assert_eq!(std::mem::offset_of!(MeshHeader, client_id), 60);
+        assert_eq!(std::mem::offset_of!(StateHeader, client_id), 44);
         assert_eq!(size_of::<StateHeader>(), 48);
         assert_eq!(std::mem::offset_of!(StateHeader, dt), 40);
         assert_eq!(size_of::<VertexCorrection>(), 40);
@@ -693,6 +721,10 @@ mod tests {
         assert!(ServiceNames::new("").is_err());
         assert!(ServiceNames::new("a/b").is_err());
         assert_eq!(ServiceNames::new("s").unwrap().state, "untangle/s/state");
+        assert_eq!(
+            ServiceNames::new("s").unwrap().client(0xab).corrections,
+            "untangle/s/client/000000ab/corrections"
+        );
     }
 
     #[test]

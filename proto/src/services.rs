@@ -1,19 +1,22 @@
 //! The session's services configured with their QoS ([`crate::qos`]), written once for both
-//! sides: the daemon calls `open_or_create()` on these builders, clients call `open()`, so the two
-//! can never ask for different settings.
+//! sides, so the two can never ask for different settings: the daemon calls `open_or_create()`
+//! on the shared ones (`mesh`, `state`, `control`) and clients `open()`; a client calls
+//! `create()` on its own answer channel (`corrections`, `stats` and their events) and the daemon
+//! `open()`.
 //!
 //! Each function takes the builder of `node.service_builder(&name)` for the service's name (see
-//! [`crate::ServiceNames`]).
+//! [`crate::ServiceNames`] and [`crate::ClientNames`]).
 
 use crate::{
-    qos, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats, VertexCorrection,
+    qos, ClientNames, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats,
+    VertexCorrection,
 };
 use iceoryx2::service::builder::{event, publish_subscribe, Builder};
 use iceoryx2::service::static_config;
 use iceoryx2::service::Service;
 
 /// Name of the daemon's node. A client accepts an answer only from a publisher on a node of this
-/// name attached to the corrections service, the one publisher that service admits.
+/// name attached to its corrections service, the one publisher that service admits.
 pub const DAEMON_NODE_NAME: &str = "untangle-daemon";
 
 /// The limits of a publish-subscribe service of the protocol, as [`crate::qos`] sets them.
@@ -21,6 +24,7 @@ pub const DAEMON_NODE_NAME: &str = "untangle-daemon";
 pub struct PubSubLimits {
     pub max_publishers: usize,
     pub max_subscribers: usize,
+    pub max_nodes: usize,
     pub history_size: usize,
     pub subscriber_max_buffer_size: usize,
     pub subscriber_max_borrowed_samples: usize,
@@ -32,6 +36,7 @@ macro_rules! limits_of {
         PubSubLimits {
             max_publishers: qos::$m::MAX_PUBLISHERS,
             max_subscribers: qos::$m::MAX_SUBSCRIBERS,
+            max_nodes: qos::$m::MAX_NODES,
             history_size: qos::$m::HISTORY_SIZE,
             subscriber_max_buffer_size: qos::$m::SUBSCRIBER_MAX_BUFFER_SIZE,
             subscriber_max_borrowed_samples: qos::$m::SUBSCRIBER_MAX_BORROWED_SAMPLES,
@@ -45,9 +50,9 @@ impl PubSubLimits {
     pub const MESH: PubSubLimits = limits_of!(mesh);
     /// `untangle/S/state`.
     pub const STATE: PubSubLimits = limits_of!(state);
-    /// `untangle/S/corrections`.
+    /// `untangle/S/client/C/corrections`.
     pub const CORRECTIONS: PubSubLimits = limits_of!(corrections);
-    /// `untangle/S/stats`.
+    /// `untangle/S/client/C/stats`.
     pub const STATS: PubSubLimits = limits_of!(stats);
 
     /// The limits an existing service was created with.
@@ -55,6 +60,7 @@ impl PubSubLimits {
         PubSubLimits {
             max_publishers: cfg.max_publishers(),
             max_subscribers: cfg.max_subscribers(),
+            max_nodes: cfg.max_nodes(),
             history_size: cfg.history_size(),
             subscriber_max_buffer_size: cfg.subscriber_max_buffer_size(),
             subscriber_max_borrowed_samples: cfg.subscriber_max_borrowed_samples(),
@@ -70,6 +76,7 @@ impl PubSubLimits {
         let pairs = [
             ("max_publishers", got.max_publishers, self.max_publishers),
             ("max_subscribers", got.max_subscribers, self.max_subscribers),
+            ("max_nodes", got.max_nodes, self.max_nodes),
             ("history_size", got.history_size, self.history_size),
             (
                 "subscriber_max_buffer_size",
@@ -96,12 +103,10 @@ impl PubSubLimits {
     }
 }
 
-/// The static configurations of a session's four publish-subscribe services.
+/// The static configurations of a session's two shared publish-subscribe services.
 pub struct SessionConfigs<'a> {
     pub mesh: &'a static_config::publish_subscribe::StaticConfig,
     pub state: &'a static_config::publish_subscribe::StaticConfig,
-    pub corrections: &'a static_config::publish_subscribe::StaticConfig,
-    pub stats: &'a static_config::publish_subscribe::StaticConfig,
 }
 
 impl SessionConfigs<'_> {
@@ -111,6 +116,23 @@ impl SessionConfigs<'_> {
         [
             (&names.mesh, PubSubLimits::MESH.mismatch(self.mesh)),
             (&names.state, PubSubLimits::STATE.mismatch(self.state)),
+        ]
+        .into_iter()
+        .find_map(|(name, m)| m.map(|m| (name.clone(), m)))
+    }
+}
+
+/// The static configurations of one client's answer channel.
+pub struct ClientConfigs<'a> {
+    pub corrections: &'a static_config::publish_subscribe::StaticConfig,
+    pub stats: &'a static_config::publish_subscribe::StaticConfig,
+}
+
+impl ClientConfigs<'_> {
+    /// The first service whose limits differ from the protocol's: its name and what differs.
+    /// The daemon checks a client's channel so before it answers there.
+    pub fn mismatch(&self, names: &ClientNames) -> Option<(String, String)> {
+        [
             (
                 &names.corrections,
                 PubSubLimits::CORRECTIONS.mismatch(self.corrections),
@@ -136,6 +158,7 @@ pub fn event_mismatch(cfg: &static_config::event::StaticConfig) -> Option<String
             cfg.max_listeners(),
             qos::event::MAX_LISTENERS,
         ),
+        ("max_nodes", cfg.max_nodes(), qos::event::MAX_NODES),
         (
             "event_id_max_value",
             cfg.event_id_max_value(),
@@ -150,31 +173,33 @@ pub fn event_mismatch(cfg: &static_config::event::StaticConfig) -> Option<String
     (!diff.is_empty()).then(|| diff.join("; "))
 }
 
-/// `untangle/S/mesh`: triangles and uvs, once a generation.
+/// `untangle/S/mesh`: triangles and uvs, once a generation per client.
 pub fn mesh<S: Service>(b: Builder<S>) -> publish_subscribe::Builder<[u32], MeshHeader, S> {
     b.publish_subscribe::<[u32]>()
         .user_header::<MeshHeader>()
         .max_publishers(qos::mesh::MAX_PUBLISHERS)
         .max_subscribers(qos::mesh::MAX_SUBSCRIBERS)
+        .max_nodes(qos::mesh::MAX_NODES)
         .history_size(qos::mesh::HISTORY_SIZE)
         .subscriber_max_buffer_size(qos::mesh::SUBSCRIBER_MAX_BUFFER_SIZE)
         .subscriber_max_borrowed_samples(qos::mesh::SUBSCRIBER_MAX_BORROWED_SAMPLES)
         .enable_safe_overflow(qos::mesh::ENABLE_SAFE_OVERFLOW)
 }
 
-/// `untangle/S/state`: positions, every frame.
+/// `untangle/S/state`: positions, every frame of every client.
 pub fn state<S: Service>(b: Builder<S>) -> publish_subscribe::Builder<[f32], StateHeader, S> {
     b.publish_subscribe::<[f32]>()
         .user_header::<StateHeader>()
         .max_publishers(qos::state::MAX_PUBLISHERS)
         .max_subscribers(qos::state::MAX_SUBSCRIBERS)
+        .max_nodes(qos::state::MAX_NODES)
         .history_size(qos::state::HISTORY_SIZE)
         .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
         .subscriber_max_borrowed_samples(qos::state::SUBSCRIBER_MAX_BORROWED_SAMPLES)
         .enable_safe_overflow(qos::state::ENABLE_SAFE_OVERFLOW)
 }
 
-/// `untangle/S/corrections`: the daemon's answers.
+/// `untangle/S/client/C/corrections`: the daemon's answers to client `C`.
 pub fn corrections<S: Service>(
     b: Builder<S>,
 ) -> publish_subscribe::Builder<[VertexCorrection], CorrectionsHeader, S> {
@@ -182,17 +207,19 @@ pub fn corrections<S: Service>(
         .user_header::<CorrectionsHeader>()
         .max_publishers(qos::corrections::MAX_PUBLISHERS)
         .max_subscribers(qos::corrections::MAX_SUBSCRIBERS)
+        .max_nodes(qos::corrections::MAX_NODES)
         .history_size(qos::corrections::HISTORY_SIZE)
         .subscriber_max_buffer_size(qos::corrections::SUBSCRIBER_MAX_BUFFER_SIZE)
         .subscriber_max_borrowed_samples(qos::corrections::SUBSCRIBER_MAX_BORROWED_SAMPLES)
         .enable_safe_overflow(qos::corrections::ENABLE_SAFE_OVERFLOW)
 }
 
-/// `untangle/S/stats`: the daemon's counters, on request.
+/// `untangle/S/client/C/stats`: client `C`'s counters, on request.
 pub fn stats<S: Service>(b: Builder<S>) -> publish_subscribe::Builder<Stats, (), S> {
     b.publish_subscribe::<Stats>()
         .max_publishers(qos::stats::MAX_PUBLISHERS)
         .max_subscribers(qos::stats::MAX_SUBSCRIBERS)
+        .max_nodes(qos::stats::MAX_NODES)
         .history_size(qos::stats::HISTORY_SIZE)
         .subscriber_max_buffer_size(qos::stats::SUBSCRIBER_MAX_BUFFER_SIZE)
         .subscriber_max_borrowed_samples(qos::stats::SUBSCRIBER_MAX_BORROWED_SAMPLES)
@@ -204,5 +231,6 @@ pub fn event<S: Service>(b: Builder<S>) -> event::Builder<S> {
     b.event()
         .max_notifiers(qos::event::MAX_NOTIFIERS)
         .max_listeners(qos::event::MAX_LISTENERS)
+        .max_nodes(qos::event::MAX_NODES)
         .event_id_max_value(qos::event::EVENT_ID_MAX_VALUE)
 }

@@ -166,18 +166,33 @@ pub fn vm_rss_kib(pid: u32) -> u64 {
 }
 
 /// A raw peer that writes mesh and state samples with any header and payload, and reads the
-/// corrections (answers) of the session.
+/// corrections (answers) on an answer channel of its own (client id [`RawPeer::CLIENT_ID`]
+/// plus a counter; a header's `client_id` of 0 is replaced by it).
 pub struct RawPeer {
+    id: u32,
     mesh_pub: Publisher<ipc::Service, [u32], MeshHeader>,
     mesh_notify: Notifier<ipc::Service>,
     state_pub: Publisher<ipc::Service, [f32], StateHeader>,
     state_notify: Notifier<ipc::Service>,
     corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
     corr_listen: Listener<ipc::Service>,
+    _channel: (
+        Subscriber<ipc::Service, untangle_proto::Stats, ()>,
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+            ipc::Service,
+            untangle_proto::Stats,
+            (),
+        >,
+        iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+        iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    ),
     _node: Node<ipc::Service>,
 }
 
 impl RawPeer {
+    /// The first raw peer's client id.
+    pub const CLIENT_ID: u32 = 0x5241_5700;
+
     /// Opens the session's services (the daemon must be up).
     pub fn open(session: &str) -> RawPeer {
         let names = ServiceNames::new(session).unwrap();
@@ -193,11 +208,24 @@ impl RawPeer {
         let state = services::state(node.service_builder(&n(&names.state)))
             .open()
             .unwrap();
-        let corr = services::corrections(node.service_builder(&n(&names.corrections)))
-            .open()
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let id = Self::CLIENT_ID + N.fetch_add(1, Ordering::SeqCst) as u32;
+        let own = names.client(id);
+        let corr = services::corrections(node.service_builder(&n(&own.corrections)))
+            .create()
+            .unwrap();
+        let stats = services::stats(node.service_builder(&n(&own.stats)))
+            .create()
+            .unwrap();
+        let corr_ev = services::event(node.service_builder(&n(&own.corrections)))
+            .create()
+            .unwrap();
+        let stats_ev = services::event(node.service_builder(&n(&own.stats)))
+            .create()
             .unwrap();
         let ev = |s: &str| services::event(node.service_builder(&n(s))).open().unwrap();
         RawPeer {
+            id,
             mesh_pub: mesh
                 .publisher_builder()
                 .initial_max_slice_len(64)
@@ -213,7 +241,13 @@ impl RawPeer {
                 .unwrap(),
             state_notify: ev(&names.state).notifier_builder().create().unwrap(),
             corr_sub: corr.subscriber_builder().create().unwrap(),
-            corr_listen: ev(&names.corrections).listener_builder().create().unwrap(),
+            corr_listen: corr_ev.listener_builder().create().unwrap(),
+            _channel: (
+                stats.subscriber_builder().create().unwrap(),
+                stats,
+                corr_ev,
+                stats_ev,
+            ),
             _node: node,
         }
     }
@@ -248,7 +282,10 @@ impl RawPeer {
     }
 
     /// Publishes a state sample without waiting for its answer.
-    pub fn publish_state(&self, header: StateHeader, payload: &[f32]) {
+    pub fn publish_state(&self, mut header: StateHeader, payload: &[f32]) {
+        if header.client_id == 0 {
+            header.client_id = self.id;
+        }
         let mut s = self.state_pub.loan_slice_uninit(payload.len()).unwrap();
         *s.user_header_mut() = header;
         s.write_from_slice(payload).send().unwrap();
@@ -264,7 +301,10 @@ impl RawPeer {
     }
 
     /// Publishes a mesh sample without waiting for its answer.
-    pub fn publish_mesh(&self, header: MeshHeader, payload: &[u32]) {
+    pub fn publish_mesh(&self, mut header: MeshHeader, payload: &[u32]) {
+        if header.client_id == 0 {
+            header.client_id = self.id;
+        }
         let mut s = self.mesh_pub.loan_slice_uninit(payload.len()).unwrap();
         *s.user_header_mut() = header;
         s.write_from_slice(payload).send().unwrap();

@@ -40,6 +40,10 @@
 // message names the service and what differs): stop that program or pick another session.
 #define UNTANGLE_ERR_FOREIGN_SESSION 9
 
+// The session holds as many clients as the protocol allows: free a client, or use another
+// session.
+#define UNTANGLE_ERR_SESSION_FULL 10
+
 // A bug in the library: it panicked (the message says where). The client should be freed.
 #define UNTANGLE_ERR_PANIC 99
 

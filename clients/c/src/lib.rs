@@ -52,6 +52,9 @@ pub const UNTANGLE_ERR_NO_ANSWER: i32 = 8;
 /// The session's services were set up by another program than an untangle daemon (the
 /// message names the service and what differs): stop that program or pick another session.
 pub const UNTANGLE_ERR_FOREIGN_SESSION: i32 = 9;
+/// The session holds as many clients as the protocol allows: free a client, or use another
+/// session.
+pub const UNTANGLE_ERR_SESSION_FULL: i32 = 10;
 /// A bug in the library: it panicked (the message says where). The client should be freed.
 pub const UNTANGLE_ERR_PANIC: i32 = 99;
 
@@ -239,6 +242,7 @@ impl From<ClientError> for FfiError {
             ClientError::BadSession(_) | ClientError::BadInput(_) => UNTANGLE_ERR_BAD_ARGUMENT,
             ClientError::NoDaemon { .. } => UNTANGLE_ERR_NO_DAEMON,
             ClientError::ForeignSession { .. } => UNTANGLE_ERR_FOREIGN_SESSION,
+            ClientError::SessionFull { .. } => UNTANGLE_ERR_SESSION_FULL,
             ClientError::Timeout { .. } => UNTANGLE_ERR_TIMEOUT,
             ClientError::MeshRejected { .. } => UNTANGLE_ERR_MESH_REJECTED,
             ClientError::NoMesh => UNTANGLE_ERR_NO_MESH,
@@ -883,7 +887,7 @@ pub unsafe extern "C" fn untangle_result_reason(c: *const UntangleClient) -> *co
 /// from a newer daemon. A static string.
 #[no_mangle]
 pub extern "C" fn untangle_status_name(code: u32) -> *const c_char {
-    const NAMES: [&CStr; 14] = [
+    const NAMES: [&CStr; 15] = [
         c"ok",
         c"bad_magic",
         c"bad_version",
@@ -898,6 +902,7 @@ pub extern "C" fn untangle_status_name(code: u32) -> *const c_char {
         c"bad_uv_mode",
         c"bad_physics",
         c"bad_generation",
+        c"too_many_clients",
     ];
     NAMES
         .get(code as usize)

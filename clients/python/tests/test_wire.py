@@ -83,12 +83,14 @@ def test_qos_matches_the_protocol_crate() -> None:
                 "HISTORY_SIZE",
                 "SUBSCRIBER_MAX_BUFFER_SIZE",
                 "SUBSCRIBER_MAX_BORROWED_SAMPLES",
+                "MAX_NODES",
             )
         )
         assert ours == theirs, name
         assert r["ENABLE_SAFE_OVERFLOW"] is wire.QoS.SAFE_OVERFLOW
     assert int(q["event"]["MAX_NOTIFIERS"]) == wire.QoS.EVENT_MAX_NOTIFIERS
     assert int(q["event"]["MAX_LISTENERS"]) == wire.QoS.EVENT_MAX_LISTENERS
+    assert int(q["event"]["MAX_NODES"]) == wire.QoS.EVENT_MAX_NODES
 
 
 needs_crate = pytest.mark.skipif(not (PROTO / "lib.rs").exists(), reason="needs the repository's proto/src")
@@ -225,8 +227,8 @@ def test_layouts() -> None:
     assert wire.MeshHeader.dt.offset == 48
     assert wire.MeshHeader.thickness.offset == 52
     assert wire.MeshHeader.self_contact.offset == 56
-    assert wire.MeshHeader.reserved.offset == 60
-    assert wire.StateHeader.dt.offset == 40 and wire.StateHeader.reserved.offset == 44
+    assert wire.MeshHeader.client_id.offset == 60
+    assert wire.StateHeader.dt.offset == 40 and wire.StateHeader.client_id.offset == 44
     assert wire.VertexCorrection.velocity.offset == 12
     assert wire.VertexCorrection.displacement.offset == 24
     assert wire.VertexCorrection.flags.offset == 36
@@ -242,7 +244,7 @@ def test_layouts() -> None:
     assert wire.CorrectionsHeader.answer.offset == 292
     assert wire.CorrectionsHeader.reserved.offset == 296
     assert wire.MAGIC.to_bytes(4, "little") == b"UNTG"
-    assert wire.PROTOCOL_VERSION == 3
+    assert wire.PROTOCOL_VERSION == 4
     assert (wire.SELF_CONTACT_SIMULATOR, wire.SELF_CONTACT_DAEMON) == (0, 1)
     assert wire.status_name(12) == "bad_physics"
     assert wire.status_name(99) == "99"

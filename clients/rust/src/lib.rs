@@ -31,10 +31,15 @@
 //! [`Client::step_with`] lets the simulator write its positions straight into the loaned shared
 //! memory instead of copying them from a slice.
 //!
+//! # Many clients, one daemon
+//! Any number of clients (up to the daemon's `max_clients`) connect to one session: each creates
+//! its own answer channel under a random client id, which its mesh and frames carry, and gets
+//! its own mesh, state and answers.
+//!
 //! # Whose answers
-//! The client takes answers only from the session's daemon: at connect every service must have
-//! exactly the protocol's limits (the corrections service admits one publisher), and an answer
-//! counts only when its publisher is on a node named
+//! The client takes answers only from the session's daemon: at connect the session's services
+//! must have exactly the protocol's limits, its answer channel admits one publisher, and an
+//! answer counts only when its publisher is on a node named
 //! [`untangle_proto::services::DAEMON_NODE_NAME`]. Anything else is dropped unread.
 
 use iceoryx2::identifiers::UniquePublisherId;
@@ -45,13 +50,17 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::service::builder::event::{EventCreateError, EventOpenError};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeCreateError, PublishSubscribeOpenError,
+};
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use iceoryx2::service::port_factory::PortFactory;
 use std::time::{Duration, Instant};
 use untangle_proto::services::{SessionConfigs, DAEMON_NODE_NAME};
 use untangle_proto::{
-    answer, event, mass_mode, self_contact, services, uv_mode, CorrectionsHeader, MeshHeader,
-    ServiceNames, StateHeader, Stats, Status, VertexCorrection,
+    answer, event, mass_mode, self_contact, services, uv_mode, ClientNames, CorrectionsHeader,
+    MeshHeader, ServiceNames, StateHeader, Stats, Status, VertexCorrection,
 };
 
 pub use untangle_proto as proto;
@@ -66,6 +75,9 @@ pub enum ClientError {
     /// No daemon has created the session's services.
     #[error("no daemon serves session `{session}` (start `untangle serve --session {session}`): {detail}")]
     NoDaemon { session: String, detail: String },
+    /// The session holds as many clients as the protocol allows.
+    #[error("session `{session}` is full ({detail}): close a client, or use another session")]
+    SessionFull { session: String, detail: String },
     /// The session's services were set up by another program than an untangle daemon.
     #[error("session `{session}` is not an untangle daemon's: service {service} {detail} (stop the program that holds it, or pick another session)")]
     ForeignSession {
@@ -218,6 +230,135 @@ impl Answer {
     }
 }
 
+/// The stats service and the two event services of a client's answer channel.
+struct ChannelServices {
+    _stats: PubSubFactory<ipc::Service, Stats, ()>,
+    _corr_event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    _stats_event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+}
+
+/// A client's own answer channel: the services it creates under a fresh client id, and its
+/// ports on them.
+struct AnswerChannel {
+    id: u32,
+    corr_svc: PubSubFactory<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    corr_listen: Listener<ipc::Service>,
+    stats_sub: Subscriber<ipc::Service, Stats, ()>,
+    stats_listen: Listener<ipc::Service>,
+    services: ChannelServices,
+}
+
+impl AnswerChannel {
+    /// Creates the channel under a random nonzero id; an id whose services exist (another
+    /// client's) is passed over for another.
+    fn create(
+        node: &Node<ipc::Service>,
+        names: &ServiceNames,
+    ) -> Result<AnswerChannel, ClientError> {
+        use std::hash::{BuildHasher, Hasher};
+        let mut last = String::new();
+        for attempt in 0..16u64 {
+            let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+            h.write_u64(attempt);
+            h.write_u32(std::process::id());
+            let id = (h.finish() as u32).max(1);
+            match Self::create_as(node, &names.client(id), id) {
+                Ok(Some(c)) => return Ok(c),
+                Ok(None) => last = format!("client id {id:08x} is taken"),
+                Err(e) => return Err(e),
+            }
+        }
+        Err(ClientError::Ipc(format!(
+            "no free client id for an answer channel ({last})"
+        )))
+    }
+
+    /// `None` when a service of this id exists already.
+    fn create_as(
+        node: &Node<ipc::Service>,
+        names: &ClientNames,
+        id: u32,
+    ) -> Result<Option<AnswerChannel>, ClientError> {
+        let sname = |s: &str| -> Result<ServiceName, ClientError> {
+            s.try_into().map_err(ipc("service name"))
+        };
+        let pubsub_taken = |e: &PublishSubscribeCreateError| {
+            matches!(
+                e,
+                PublishSubscribeCreateError::AlreadyExists
+                    | PublishSubscribeCreateError::IsBeingCreatedByAnotherInstance
+            )
+        };
+        let event_taken = |e: &EventCreateError| {
+            matches!(
+                e,
+                EventCreateError::AlreadyExists | EventCreateError::IsBeingCreatedByAnotherInstance
+            )
+        };
+        let corr_svc =
+            match services::corrections(node.service_builder(&sname(&names.corrections)?)).create()
+            {
+                Ok(s) => s,
+                Err(e) if pubsub_taken(&e) => return Ok(None),
+                Err(e) => {
+                    return Err(ClientError::Ipc(format!(
+                        "create {}: {e:?}",
+                        names.corrections
+                    )))
+                }
+            };
+        let stats_svc = match services::stats(node.service_builder(&sname(&names.stats)?)).create()
+        {
+            Ok(s) => s,
+            Err(e) if pubsub_taken(&e) => return Ok(None),
+            Err(e) => return Err(ClientError::Ipc(format!("create {}: {e:?}", names.stats))),
+        };
+        let event = |name: &str| -> Result<Option<_>, ClientError> {
+            match services::event(node.service_builder(&sname(name)?)).create() {
+                Ok(s) => Ok(Some(s)),
+                Err(e) if event_taken(&e) => Ok(None),
+                Err(e) => Err(ClientError::Ipc(format!("create {name} (event): {e:?}"))),
+            }
+        };
+        let Some(corr_event) = event(&names.corrections)? else {
+            return Ok(None);
+        };
+        let Some(stats_event) = event(&names.stats)? else {
+            return Ok(None);
+        };
+        let corr_sub = corr_svc
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("corrections subscriber"))?;
+        let stats_sub = stats_svc
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("stats subscriber"))?;
+        let corr_listen = corr_event
+            .listener_builder()
+            .create()
+            .map_err(ipc("corrections listener"))?;
+        let stats_listen = stats_event
+            .listener_builder()
+            .create()
+            .map_err(ipc("stats listener"))?;
+        Ok(Some(AnswerChannel {
+            id,
+            corr_svc,
+            corr_sub,
+            corr_listen,
+            stats_sub,
+            stats_listen,
+            services: ChannelServices {
+                _stats: stats_svc,
+                _corr_event: corr_event,
+                _stats_event: stats_event,
+            },
+        }))
+    }
+}
+
 struct MeshInfo {
     generation: u64,
     vertices: usize,
@@ -240,6 +381,9 @@ pub struct Client {
     stats_listen: Listener<ipc::Service>,
     control_notify: Notifier<ipc::Service>,
     corr_svc: PubSubFactory<ipc::Service, [VertexCorrection], CorrectionsHeader>,
+    /// The other services of the answer channel, held so they live as long as the client.
+    _channel_services: ChannelServices,
+    client_id: u32,
     /// The corrections publisher last found to be the daemon's.
     daemon: Option<UniquePublisherId>,
     mesh: Option<MeshInfo>,
@@ -263,31 +407,40 @@ impl Client {
             session: session.to_string(),
             detail: e,
         };
+        let full = |what: &str, e: String| ClientError::SessionFull {
+            session: session.to_string(),
+            detail: format!("{what}: {e}"),
+        };
         let sname = |s: &str| -> Result<ServiceName, ClientError> {
             s.try_into().map_err(ipc("service name"))
         };
         let event = |name: &str| -> Result<_, ClientError> {
             services::event(node.service_builder(&sname(name)?))
                 .open()
-                .map_err(|e| no_daemon(format!("{name}: {e:?}")))
+                .map_err(|e| match e {
+                    EventOpenError::ExceedsMaxNumberOfNodes => full(name, format!("{e:?}")),
+                    e => no_daemon(format!("{name}: {e:?}")),
+                })
         };
         let mesh_svc = services::mesh(node.service_builder(&sname(&names.mesh)?))
             .open()
-            .map_err(|e| no_daemon(format!("mesh: {e:?}")))?;
+            .map_err(|e| match e {
+                PublishSubscribeOpenError::ExceedsMaxNumberOfNodes => {
+                    full(&names.mesh, format!("{e:?}"))
+                }
+                e => no_daemon(format!("mesh: {e:?}")),
+            })?;
         let state_svc = services::state(node.service_builder(&sname(&names.state)?))
             .open()
-            .map_err(|e| no_daemon(format!("state: {e:?}")))?;
-        let corr_svc = services::corrections(node.service_builder(&sname(&names.corrections)?))
-            .open()
-            .map_err(|e| no_daemon(format!("corrections: {e:?}")))?;
-        let stats_svc = services::stats(node.service_builder(&sname(&names.stats)?))
-            .open()
-            .map_err(|e| no_daemon(format!("stats: {e:?}")))?;
+            .map_err(|e| match e {
+                PublishSubscribeOpenError::ExceedsMaxNumberOfNodes => {
+                    full(&names.state, format!("{e:?}"))
+                }
+                e => no_daemon(format!("state: {e:?}")),
+            })?;
         let configs = SessionConfigs {
             mesh: mesh_svc.static_config(),
             state: state_svc.static_config(),
-            corrections: corr_svc.static_config(),
-            stats: stats_svc.static_config(),
         };
         if let Some((service, detail)) = configs.mismatch(&names) {
             return Err(ClientError::ForeignSession {
@@ -304,22 +457,14 @@ impl Client {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .max_loaned_samples(1)
             .create()
-            .map_err(ipc("mesh publisher"))?;
+            .map_err(|e| full(&names.mesh, format!("publisher: {e:?}")))?;
         let state_pub = state_svc
             .publisher_builder()
             .initial_max_slice_len(hint * 3)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .max_loaned_samples(1)
             .create()
-            .map_err(ipc("state publisher"))?;
-        let corr_sub = corr_svc
-            .subscriber_builder()
-            .create()
-            .map_err(ipc("corrections subscriber"))?;
-        let stats_sub = stats_svc
-            .subscriber_builder()
-            .create()
-            .map_err(ipc("stats subscriber"))?;
+            .map_err(|e| full(&names.state, format!("publisher: {e:?}")))?;
         let mesh_notify = event(&names.mesh)?
             .notifier_builder()
             .create()
@@ -332,14 +477,7 @@ impl Client {
             .notifier_builder()
             .create()
             .map_err(ipc("control notifier"))?;
-        let corr_listen = event(&names.corrections)?
-            .listener_builder()
-            .create()
-            .map_err(ipc("corrections listener"))?;
-        let stats_listen = event(&names.stats)?
-            .listener_builder()
-            .create()
-            .map_err(ipc("stats listener"))?;
+        let channel = AnswerChannel::create(&node, &names)?;
         // A generation unlikely to repeat across client restarts.
         let next_generation = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -353,12 +491,14 @@ impl Client {
             mesh_notify,
             state_pub,
             state_notify,
-            corr_sub,
-            corr_listen,
-            stats_sub,
-            stats_listen,
+            corr_sub: channel.corr_sub,
+            corr_listen: channel.corr_listen,
+            stats_sub: channel.stats_sub,
+            stats_listen: channel.stats_listen,
             control_notify,
-            corr_svc,
+            corr_svc: channel.corr_svc,
+            _channel_services: channel.services,
+            client_id: channel.id,
             daemon: None,
             mesh: None,
             next_generation,
@@ -366,6 +506,12 @@ impl Client {
             epoch: Instant::now(),
             _node: node,
         })
+    }
+
+    /// This client's id in the session (its answer channel is
+    /// `untangle_proto::ServiceNames::client` of it).
+    pub fn client_id(&self) -> u32 {
+        self.client_id
     }
 
     /// The session name.
@@ -478,6 +624,7 @@ impl Client {
         header.dt = physics.dt;
         header.thickness = physics.thickness;
         header.self_contact = physics.self_contact.code();
+        header.client_id = self.client_id;
         let words = header
             .payload_words()
             .ok_or_else(|| too_big("mesh size", triangles.len()))?;
@@ -547,6 +694,7 @@ impl Client {
             .map_err(ipc("loan state sample"))?;
         let mut header = StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
         header.dt = self.frame_dt;
+        header.client_id = self.client_id;
         *sample.user_header_mut() = header;
         let mut sample = sample.write_from_fn(|_| 0.0);
         let flat: &mut [f32] = sample.payload_mut();
@@ -570,6 +718,7 @@ impl Client {
             .map_err(ipc("loan state sample"))?;
         let mut header = StateHeader::new(generation, frame, nv as u32, seq, self.now_ns());
         header.dt = self.frame_dt;
+        header.client_id = self.client_id;
         *sample.user_header_mut() = header;
         let flat = positions.as_flattened();
         let sample = sample.write_from_slice(flat);

@@ -156,53 +156,71 @@ class _Ports:
         self.node = node
         base = f"untangle/{session}/"
 
-        def pubsub(name: str, payload: Any, header: Any, qos: Tuple[int, ...]) -> Any:
+        def pubsub(
+            name: str, payload: Any, header: Any, qos: Tuple[int, ...], create: bool = False
+        ) -> Any:
             b = node.service_builder(iox2.ServiceName.new(base + name)).publish_subscribe(payload)
             if header is not None:
                 b = b.user_header(header)
-            pubs, subs, history, buffer, borrowed = qos
-            return (
+            pubs, subs, history, buffer, borrowed, nodes = qos
+            b = (
                 b.max_publishers(pubs)
                 .max_subscribers(subs)
+                .max_nodes(nodes)
                 .history_size(history)
                 .subscriber_max_buffer_size(buffer)
                 .subscriber_max_borrowed_samples(borrowed)
                 .enable_safe_overflow(wire.QoS.SAFE_OVERFLOW)
-                .open()
             )
+            return b.create() if create else b.open()
 
-        def event(name: str) -> Any:
-            return (
+        def event(name: str, create: bool = False) -> Any:
+            b = (
                 node.service_builder(iox2.ServiceName.new(base + name))
                 .event()
                 .max_notifiers(wire.QoS.EVENT_MAX_NOTIFIERS)
                 .max_listeners(wire.QoS.EVENT_MAX_LISTENERS)
+                .max_nodes(wire.QoS.EVENT_MAX_NODES)
                 .event_id_max_value(wire.QoS.EVENT_ID_MAX_VALUE)
-                .open()
             )
+            return b.create() if create else b.open()
 
         mesh = pubsub("mesh", iox2.Slice[ctypes.c_uint32], wire.MeshHeader, wire.QoS.MESH)
         state = pubsub("state", iox2.Slice[ctypes.c_float], wire.StateHeader, wire.QoS.STATE)
-        corr = pubsub(
-            "corrections",
-            iox2.Slice[wire.VertexCorrection],
-            wire.CorrectionsHeader,
-            wire.QoS.CORRECTIONS,
-        )
-        stats = pubsub("stats", wire.Stats, None, wire.QoS.STATS)
         for name, svc, qos in (
             ("mesh", mesh, wire.QoS.MESH),
             ("state", state, wire.QoS.STATE),
-            ("corrections", corr, wire.QoS.CORRECTIONS),
-            ("stats", stats, wire.QoS.STATS),
         ):
             _check_limits(session, name, svc.static_config, qos)
+        ev_mesh, ev_state, ev_control = (event(n) for n in ("mesh", "state", "control"))
+        # The client's own answer channel, under a random client id that no live client uses
+        # (creating a service that exists fails: another id is tried).
+        last: Optional[Exception] = None
+        for _ in range(16):
+            client_id = secrets.randbits(32) or 1
+            own = f"client/{client_id:08x}/"
+            try:
+                corr = pubsub(
+                    own + "corrections",
+                    iox2.Slice[wire.VertexCorrection],
+                    wire.CorrectionsHeader,
+                    wire.QoS.CORRECTIONS,
+                    create=True,
+                )
+                stats = pubsub(own + "stats", wire.Stats, None, wire.QoS.STATS, create=True)
+                ev_corr = event(own + "corrections", create=True)
+                ev_stats = event(own + "stats", create=True)
+            except (iox2.PublishSubscribeCreateError, iox2.EventCreateError) as e:
+                last = e
+                corr = stats = ev_corr = ev_stats = None
+                continue
+            break
+        else:
+            raise UntangleError(f"no free client id for an answer channel: {last}")
+        self.client_id = client_id
         self.corr_service = corr
         # The node id of the publisher last found to be the daemon's.
         self.daemon_node: Optional[int] = None
-        ev_mesh, ev_state, ev_corr, ev_stats, ev_control = (
-            event(n) for n in ("mesh", "state", "corrections", "stats", "control")
-        )
         hint = max(1, int(expected_vertices))
         self.mesh_pub = (
             mesh.publisher_builder()
@@ -229,7 +247,8 @@ class _Ports:
 
     def is_daemons(self, node_id: int) -> bool:
         """Whether an answer from the node ``node_id`` is the daemon's: a live node attached to
-        the corrections service (which admits one publisher) named ``wire.DAEMON_NODE_NAME``.
+        this client's corrections service (which admits one publisher) named
+        ``wire.DAEMON_NODE_NAME``.
         Looked up once per node; a restarted daemon is found again."""
         if node_id == self.daemon_node:
             return True
@@ -469,7 +488,7 @@ class Client:
         h.magic, h.version, h.generation, h.frame = wire.MAGIC, wire.PROTOCOL_VERSION, generation, 0
         h.vertex_count, h.triangle_count, h.uv_count, h.uv_mode = nv, nt, nu, mode
         h.mass_mode, h.mass, h.dt, h.thickness = mass_mode, uniform_mass, dt32, thickness32
-        h.self_contact, h.reserved = contact, 0
+        h.self_contact, h.client_id = contact, ports.client_id
         payload = _view(sample.payload_ptr, "<u4", (max(words, 1),), writable=True)
         payload[:t3] = tri.reshape(-1)
         if corners is not None:
@@ -547,7 +566,7 @@ class Client:
             frame,
         )
         hdr.vertex_count, hdr.sequence, hdr.client_time_ns = nv, self._sequence, sent_ns
-        hdr.dt, hdr.reserved = dt32, 0
+        hdr.dt, hdr.client_id = dt32, ports.client_id
         ctypes.memmove(sample.user_header_ptr, ctypes.addressof(hdr), ctypes.sizeof(hdr))
         view = _view(sample.payload_ptr, "<f4", (nv, 3), writable=True)
         np.copyto(view, pos, casting="same_kind")
@@ -666,10 +685,11 @@ class Client:
 def _check_limits(session: str, name: str, cfg: Any, qos: Tuple[int, ...]) -> None:
     """Raises ForeignSessionError unless an opened service has exactly the protocol's limits
     (iceoryx2 opens a service whose limits are at least those asked for)."""
-    pubs, subs, history, buffer, borrowed = qos
+    pubs, subs, history, buffer, borrowed, nodes = qos
     pairs = (
         ("max_publishers", cfg.max_publishers, pubs),
         ("max_subscribers", cfg.max_subscribers, subs),
+        ("max_nodes", cfg.max_nodes, nodes),
         ("history_size", cfg.history_size, history),
         ("subscriber_max_buffer_size", cfg.subscriber_max_buffer_size, buffer),
         ("subscriber_max_borrowed_samples", cfg.subscriber_max_borrowed_samples, borrowed),

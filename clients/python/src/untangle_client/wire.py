@@ -14,7 +14,7 @@ import numpy as np
 
 MAGIC: int = 0x47544E55
 """``b"UNTG"`` read as a little-endian u32: the first four bytes of every header."""
-PROTOCOL_VERSION: int = 3
+PROTOCOL_VERSION: int = 4
 MESH_ACK_FRAME: int = 0xFFFF_FFFF_FFFF_FFFF
 """``frame`` of the corrections sample that answers a mesh."""
 REASON_LEN: int = 128
@@ -79,6 +79,7 @@ STATUS_NAMES: Dict[int, str] = {
     11: "bad_uv_mode",
     12: "bad_physics",
     13: "bad_generation",
+    14: "too_many_clients",
 }
 
 # What a corrections sample answers (``CorrectionsHeader.answer``, ``untangle_proto::answer``).
@@ -113,7 +114,7 @@ class MeshHeader(ctypes.Structure):
         ("dt", ctypes.c_float),
         ("thickness", ctypes.c_float),
         ("self_contact", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("client_id", ctypes.c_uint32),
     ]
 
     @staticmethod
@@ -134,7 +135,7 @@ class StateHeader(ctypes.Structure):
         ("sequence", ctypes.c_uint32),
         ("client_time_ns", ctypes.c_uint64),
         ("dt", ctypes.c_float),
-        ("reserved", ctypes.c_uint32),
+        ("client_id", ctypes.c_uint32),
     ]
 
     @staticmethod
@@ -244,21 +245,23 @@ CORRECTION_DTYPE = np.dtype(
 
 
 # The daemon's node name (``proto/src/services.rs``): answers count only from a publisher on a
-# live node of this name attached to the corrections service.
+# live node of this name attached to the client's own corrections service.
 DAEMON_NODE_NAME: str = "untangle-daemon"
 
 
 class QoS:
     """Quality of service of each service (``proto/src/qos.rs``); opening requires exactly these."""
 
-    # (max_publishers, max_subscribers, history, subscriber buffer, borrowed per subscriber)
-    MESH = (2, 2, 0, 2, 1)
-    STATE = (2, 2, 0, 2, 2)
-    CORRECTIONS = (1, 4, 0, 4, 2)
-    STATS = (1, 4, 1, 2, 1)
+    # (max_publishers, max_subscribers, history, subscriber buffer, borrowed per subscriber,
+    # max_nodes)
+    MESH = (128, 1, 0, 2, 1, 136)
+    STATE = (128, 1, 0, 2, 2, 136)
+    CORRECTIONS = (1, 1, 0, 4, 2, 4)
+    STATS = (1, 1, 1, 2, 1, 4)
     SAFE_OVERFLOW = True
-    EVENT_MAX_NOTIFIERS = 8
+    EVENT_MAX_NOTIFIERS = 136
     EVENT_MAX_LISTENERS = 8
+    EVENT_MAX_NODES = 136
     EVENT_ID_MAX_VALUE = EVENT_ID_MAX
 
 
@@ -278,7 +281,8 @@ def _check_layouts() -> None:
         (MeshHeader.mass_mode, 40),
         (MeshHeader.thickness, 52),
         (MeshHeader.self_contact, 56),
-        (MeshHeader.reserved, 60),
+        (MeshHeader.client_id, 60),
+        (StateHeader.client_id, 44),
         (StateHeader.dt, 40),
         (VertexCorrection.velocity, 12),
         (VertexCorrection.flags, 36),
