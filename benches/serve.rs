@@ -23,6 +23,12 @@
 //!
 //! Arguments: `--quick` (fewer frames); any other word keeps only the rows whose name contains it
 //! (`no-analysis`, `with-analysis`).
+//!
+//! `-- many` prints the many-simulators table instead: 1, 8, 32 and 64 clients of a 1,024-vertex
+//! drape each, and 4 of 100,489 vertices, on one daemon with the analysis, in lockstep (every
+//! client publishes a frame and waits for its answer, then all go on together, as a vectorised
+//! environment steps); per client the round trip p50 and p99 and the share of its frames
+//! answered (the answer to that very frame, status ok), fastest and slowest client.
 
 use iceoryx2::prelude::*;
 use std::sync::Mutex;
@@ -253,12 +259,120 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
     }
 }
 
+/// What one client of the many-clients table saw.
+struct ClientRun {
+    rtt_us: (f64, f64),
+    answered: usize,
+}
+
+/// `clients` simulators of a `side` x `side` drape each on one daemon (with the analysis), in
+/// lockstep for `frames` frames.
+fn run_many(clients: usize, side: usize, frames: usize) -> Vec<ClientRun> {
+    let session = format!("bench-many-{}-{clients}-{side}", std::process::id());
+    let shutdown = Shutdown::new();
+    let flag = shutdown.clone();
+    let name = session.clone();
+    let n = side * side;
+    let daemon = std::thread::spawn(move || {
+        let settings = ServeSettings {
+            expected_vertices: n,
+            ..ServeSettings::default()
+        };
+        serve(&name, &settings, &mut GiaProcessor::default(), &flag).unwrap()
+    });
+    let barrier = std::sync::Arc::new(std::sync::Barrier::new(clients));
+    let threads: Vec<_> = (0..clients)
+        .map(|_| {
+            let session = session.clone();
+            let barrier = barrier.clone();
+            std::thread::spawn(move || {
+                let mut scene = build_scene("drape", side).unwrap();
+                let deadline = Instant::now() + Duration::from_secs(20);
+                let opts = ClientOptions {
+                    timeout: Duration::from_secs(5),
+                    expected_vertices: n,
+                };
+                let mut client = loop {
+                    match Client::connect(&session, opts.clone()) {
+                        Ok(c) => break c,
+                        Err(_) if Instant::now() < deadline => {
+                            std::thread::sleep(Duration::from_millis(20))
+                        }
+                        Err(e) => panic!("{e}"),
+                    }
+                };
+                client.set_mesh(&scene.triangles, &scene.uvs).unwrap();
+                let (mut rtt, mut answered) = (Vec::with_capacity(frames), 0);
+                barrier.wait();
+                for f in 0..frames as u64 {
+                    let t0 = Instant::now();
+                    if let Ok(a) = client.step(f, &scene.cloth.positions) {
+                        if a.is_ok() && a.header().frame == f {
+                            answered += 1;
+                            rtt.push((a.received_at() - t0).as_secs_f64() * 1e6);
+                        }
+                    }
+                    if f % 10 == 0 {
+                        scene.cloth.step(None);
+                    }
+                    barrier.wait();
+                }
+                ClientRun {
+                    rtt_us: pct(rtt),
+                    answered,
+                }
+            })
+        })
+        .collect();
+    let runs = threads.into_iter().map(|t| t.join().unwrap()).collect();
+    shutdown.trigger();
+    daemon.join().unwrap();
+    runs
+}
+
+/// The many-clients table.
+fn many(quick: bool) {
+    println!("| clients | vertices each | frames each | answered per client, fewest / most | round trip p50, fastest / slowest client (ms) | round trip p99, fastest / slowest client (ms) | slowest p99 / fastest p99 |");
+    println!("|---|---|---|---|---|---|---|");
+    for (clients, side, frames) in [
+        (1, 32, 300),
+        (8, 32, 300),
+        (32, 32, 300),
+        (64, 32, 300),
+        (4, 317, 100),
+    ] {
+        let frames = if quick { frames / 5 } else { frames };
+        let runs = run_many(clients, side, frames);
+        let fold = |f: &dyn Fn(&ClientRun) -> f64| {
+            runs.iter()
+                .map(f)
+                .fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+                    (lo.min(v), hi.max(v))
+                })
+        };
+        let (a_lo, a_hi) = fold(&|r| r.answered as f64);
+        let (p50_lo, p50_hi) = fold(&|r| r.rtt_us.0 / 1e3);
+        let (p99_lo, p99_hi) = fold(&|r| r.rtt_us.1 / 1e3);
+        println!(
+            "| {clients} | {} | {frames} | {a_lo:.0} ({:.0}%) / {a_hi:.0} | {p50_lo:.2} / {p50_hi:.2} | {p99_lo:.2} / {p99_hi:.2} | {:.2} |",
+            side * side,
+            100.0 * a_lo / frames as f64,
+            p99_hi / p99_lo
+        );
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| a != "--bench")
         .collect();
     let quick = args.iter().any(|a| a == "--quick");
+    if args.iter().any(|a| a == "many") {
+        init_tracing();
+        many(quick);
+        return;
+    }
     let move_every: u64 = args
         .iter()
         .position(|a| a == "--move-every")

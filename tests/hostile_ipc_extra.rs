@@ -63,7 +63,7 @@ fn zero_area_triangles_get_an_error_status_naming_the_triangle_and_are_counted()
     // The daemon kept serving: the next good frame is answered.
     assert_eq!(status_name(raw.send_state(frame(5), &flat).0), "ok");
 
-    let stats = client.stats().unwrap();
+    let stats = raw.stats();
     assert_eq!((stats.meshes_in, stats.meshes_bad), (2, 1), "{stats:?}");
     assert_eq!(
         (stats.frames_in, stats.bad, stats.answered),
@@ -84,7 +84,6 @@ fn headers_claiming_more_than_the_limit_over_a_short_payload_are_refused_before_
         &s,
         Some("[limits]\nmax_vertices = 1000\nmax_triangles = 2000\n"),
     );
-    let mut client = d.client();
     let raw = RawPeer::open(&s);
     let (tris, uvs, pos) = grid();
     let good = mesh_words(&tris, &uvs);
@@ -130,7 +129,7 @@ fn headers_claiming_more_than_the_limit_over_a_short_payload_are_refused_before_
         rss1 < rss0 + 64 * 1024,
         "the daemon grew from {rss0} KiB to {rss1} KiB"
     );
-    let stats = client.stats().unwrap();
+    let stats = raw.stats();
     assert_eq!((stats.meshes_in, stats.meshes_bad), (5, 4), "{stats:?}");
     assert_eq!(
         (stats.frames_in, stats.bad, stats.answered),
@@ -147,8 +146,7 @@ fn headers_claiming_more_than_the_limit_over_a_short_payload_are_refused_before_
 fn generation_zero_sequence_jumps_and_the_last_frame_number_are_handled() {
     use untangle_proto::answer;
     let s = session("small-ones");
-    let d = Daemon::start(&s, None);
-    let mut client = d.client();
+    let _d = Daemon::start(&s, None);
     let raw = RawPeer::open(&s);
     let (tris, uvs, pos) = grid();
     let words = mesh_words(&tris, &uvs);
@@ -181,7 +179,7 @@ fn generation_zero_sequence_jumps_and_the_last_frame_number_are_handled() {
         ),
         "ok"
     );
-    let stats = client.stats().unwrap();
+    let stats = raw.stats();
     assert!(stats.skipped < 1000, "skipped {}", stats.skipped);
 
     raw.publish_state(StateHeader::new(7, u64::MAX, 9, 1, 0), &flat);

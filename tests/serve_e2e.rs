@@ -126,11 +126,14 @@ fn bad_frames_get_error_statuses_and_the_next_good_frame_is_answered() {
     assert_eq!(answer.corrections().len(), 9);
     drop(answer);
 
-    let stats = client.stats().unwrap();
+    // Each client's counters are its own: the raw peer's bad frames are not the client's.
+    let stats = raw.stats();
     assert_eq!(stats.magic, MAGIC);
     assert_eq!(stats.bad, 7);
-    assert_eq!(stats.answered, 2);
+    assert_eq!(stats.answered, 1);
     assert_eq!(stats.frames_in, stats.answered + stats.bad + stats.skipped);
+    let stats = client.stats().unwrap();
+    assert_eq!((stats.bad, stats.answered, stats.frames_in), (0, 1, 1));
 }
 
 #[test]
@@ -414,8 +417,18 @@ fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
     let summary: serde_json::Value = serde_json::from_str(text.lines().last().unwrap()).unwrap();
     assert_eq!(summary["frames"], 20);
     assert_eq!(summary["bad"], 0);
-    let stats = d.client().stats().unwrap();
-    assert_eq!((stats.meshes_in, stats.bad), (4, 0), "{stats:?}");
+    // A new simulator is served, with counters of its own.
+    let mut fresh = d.client();
+    let (tris, uvs, pos) = grid();
+    fresh.set_mesh(&tris, &uvs).unwrap();
+    assert!(fresh.step(0, &pos).unwrap().is_ok());
+    let stats = fresh.stats().unwrap();
+    assert_eq!(
+        (stats.meshes_in, stats.answered, stats.bad),
+        (1, 1, 0),
+        "{stats:?}"
+    );
+    drop(fresh);
     // A last simulator killed: the daemon's periodic cleanup (every 50 ms here) removes its dead
     // node. Any node being created cleans up dead nodes too, and other tests run alongside, so
     // what is checked is that no dead node is left, not who removed it.

@@ -176,6 +176,8 @@ pub struct RawPeer {
     state_notify: Notifier<ipc::Service>,
     corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
     corr_listen: Listener<ipc::Service>,
+    control_notify: Notifier<ipc::Service>,
+    stats_listen: Listener<ipc::Service>,
     _channel: (
         Subscriber<ipc::Service, untangle_proto::Stats, ()>,
         iceoryx2::service::port_factory::publish_subscribe::PortFactory<
@@ -242,6 +244,8 @@ impl RawPeer {
             state_notify: ev(&names.state).notifier_builder().create().unwrap(),
             corr_sub: corr.subscriber_builder().create().unwrap(),
             corr_listen: corr_ev.listener_builder().create().unwrap(),
+            control_notify: ev(&names.control).notifier_builder().create().unwrap(),
+            stats_listen: stats_ev.listener_builder().create().unwrap(),
             _channel: (
                 stats.subscriber_builder().create().unwrap(),
                 stats,
@@ -273,6 +277,24 @@ impl RawPeer {
                 "no answer to generation {generation} frame {frame:?}"
             );
             let _ = self.corr_listen.timed_wait(|_| {}, deadline - now);
+        }
+    }
+
+    /// This peer's counters, as the daemon keeps them for it.
+    pub fn stats(&self) -> untangle_proto::Stats {
+        let sub = &self._channel.0;
+        while let Ok(Some(_)) = sub.receive() {}
+        self.control_notify
+            .notify_with_custom_event_id(EventId::new(event::STATS_REQUEST))
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            if let Some(s) = sub.receive().unwrap() {
+                return *s.payload();
+            }
+            let now = Instant::now();
+            assert!(now < deadline, "no counters from the daemon");
+            let _ = self.stats_listen.timed_wait(|_| {}, deadline - now);
         }
     }
 

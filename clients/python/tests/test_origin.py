@@ -21,35 +21,39 @@ from conftest import unique_session
 from meshes import grid
 
 
-def _pubsub(node: Any, name: str, payload: Any, header: Any, qos: Any, **override: int) -> Any:
+def _pubsub(
+    node: Any, name: str, payload: Any, header: Any, qos: Any, create: bool = True, **override: int
+) -> Any:
     b = node.service_builder(iox2.ServiceName.new(name)).publish_subscribe(payload)
     if header is not None:
         b = b.user_header(header)
-    pubs, subs, history, buffer, borrowed = qos
-    return (
-        b.max_publishers(override.get("max_publishers", pubs))
-        .max_subscribers(subs)
+    pubs, subs, history, buffer, borrowed, nodes = qos
+    b = (
+        b.max_publishers(pubs)
+        .max_subscribers(override.get("max_subscribers", subs))
+        .max_nodes(nodes)
         .history_size(history)
         .subscriber_max_buffer_size(buffer)
         .subscriber_max_borrowed_samples(borrowed)
         .enable_safe_overflow(wire.QoS.SAFE_OVERFLOW)
-        .create()
     )
+    return b.create() if create else b.open()
 
 
-def _event(node: Any, name: str) -> Any:
-    return (
+def _event(node: Any, name: str, create: bool = True) -> Any:
+    b = (
         node.service_builder(iox2.ServiceName.new(name))
         .event()
         .max_notifiers(wire.QoS.EVENT_MAX_NOTIFIERS)
         .max_listeners(wire.QoS.EVENT_MAX_LISTENERS)
+        .max_nodes(wire.QoS.EVENT_MAX_NODES)
         .event_id_max_value(wire.QoS.EVENT_ID_MAX_VALUE)
-        .create()
     )
+    return b.create() if create else b.open()
 
 
-def _set_up(session: str, node_name: str, corrections_publishers: Optional[int] = None) -> Dict:
-    """Creates every service of `session` on a node named `node_name`, as a daemon would."""
+def _set_up(session: str, node_name: str, state_subscribers: Optional[int] = None) -> Dict:
+    """Creates the shared services of `session` on a node named `node_name`, as a daemon would."""
     node = (
         iox2.NodeBuilder.new()
         .name(iox2.NodeName.new(node_name))
@@ -57,42 +61,37 @@ def _set_up(session: str, node_name: str, corrections_publishers: Optional[int] 
         .create(iox2.ServiceType.Ipc)
     )
     base = f"untangle/{session}/"
-    extra = {} if corrections_publishers is None else {"max_publishers": corrections_publishers}
+    extra = {} if state_subscribers is None else {"max_subscribers": state_subscribers}
     s = {
         "node": node,
+        "base": base,
         "mesh": _pubsub(node, base + "mesh", iox2.Slice[ctypes.c_uint32], wire.MeshHeader, wire.QoS.MESH),
-        "state": _pubsub(node, base + "state", iox2.Slice[ctypes.c_float], wire.StateHeader, wire.QoS.STATE),
-        "corrections": _pubsub(
-            node,
-            base + "corrections",
-            iox2.Slice[wire.VertexCorrection],
-            wire.CorrectionsHeader,
-            wire.QoS.CORRECTIONS,
-            **extra,
+        "state": _pubsub(
+            node, base + "state", iox2.Slice[ctypes.c_float], wire.StateHeader, wire.QoS.STATE, **extra
         ),
-        "stats": _pubsub(node, base + "stats", wire.Stats, None, wire.QoS.STATS),
     }
-    for ev in ("mesh", "state", "corrections", "stats", "control"):
+    for ev in ("mesh", "state", "control"):
         s["ev_" + ev] = _event(node, base + ev)
     return s
 
 
-def test_a_session_with_room_for_a_second_answer_publisher_is_refused() -> None:
+def test_a_session_with_room_for_a_second_frame_reader_is_refused() -> None:
     session = unique_session("limits")
-    _services = _set_up(session, "squatter", corrections_publishers=2)
+    _services = _set_up(session, "squatter", state_subscribers=2)
     tri, uv = grid(3)
     with pytest.raises(uc.ForeignSessionError) as e:
         with uc.Client(session=session, timeout=1.0) as c:
             c.set_mesh(tri, uv)
-    assert f"untangle/{session}/corrections" in str(e.value)
-    assert "max_publishers 2, the protocol's 1" in str(e.value)
+    assert f"untangle/{session}/state" in str(e.value)
+    assert "max_subscribers 2, the protocol's 1" in str(e.value)
 
 
 def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
-    """Acknowledges every mesh it reads with status ok, as the daemon would."""
+    """Acknowledges every mesh it reads with status ok on the sender's answer channel, as the
+    daemon would."""
     mesh_sub = services["mesh"].subscriber_builder().create()
-    corr_pub = services["corrections"].publisher_builder().initial_max_slice_len(1).create()
-    notify = services["ev_corrections"].notifier_builder().create()
+    node, base = services["node"], services["base"]
+    channels = []
     while not stop.is_set():
         m = mesh_sub.receive()
         if m is None:
@@ -102,6 +101,14 @@ def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
             ctypes.string_at(m.user_header_ptr, ctypes.sizeof(wire.MeshHeader))
         )
         del m
+        own = f"{base}client/{got.client_id:08x}/corrections"
+        corr = _pubsub(
+            node, own, iox2.Slice[wire.VertexCorrection], wire.CorrectionsHeader, wire.QoS.CORRECTIONS, create=False
+        )
+        ev = _event(node, own, create=False)
+        corr_pub = corr.publisher_builder().initial_max_slice_len(1).create()
+        notify = ev.notifier_builder().create()
+
         h = wire.CorrectionsHeader()
         h.magic = wire.MAGIC
         h.version = wire.PROTOCOL_VERSION
@@ -114,7 +121,9 @@ def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
         sample.assume_init().send()
         notify.notify_with_custom_event_id(iox2.EventId.new(wire.CORRECTIONS_SENT))
         sent.append(got.generation)
-    del corr_pub, mesh_sub, notify
+        channels.append((corr, ev, corr_pub, notify))
+        del corr_pub, notify
+    del mesh_sub, channels
 
 
 @pytest.mark.parametrize("node_name,believed", [("forger", False), (wire.DAEMON_NODE_NAME, True)])
