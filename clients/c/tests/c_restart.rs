@@ -75,7 +75,8 @@ fn a_c_client_times_out_when_the_daemon_is_killed_and_resumes_after_a_restart() 
     std::io::Read::read_to_string(client.stderr.as_mut().unwrap(), &mut err).unwrap();
     assert!(status.success(), "the C client failed ({status}): {err}");
 
-    // The new daemon counted the resumed client's mesh and frames.
+    // The C client checked each of its 20 answers after the restart was its own frame, status
+    // ok. The new daemon serves another client beside it, with counters of its own.
     let mut rust = untangle_client::Client::connect(
         &session,
         untangle_client::ClientOptions {
@@ -84,9 +85,20 @@ fn a_c_client_times_out_when_the_daemon_is_killed_and_resumes_after_a_restart() 
         },
     )
     .unwrap();
+    let tris = [[0u32, 1, 2]];
+    let uvs = [[0.0f32, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    rust.set_mesh(&tris, &uvs).unwrap();
+    let answer = rust
+        .step(0, &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+        .unwrap();
+    assert!(answer.is_ok(), "{}", answer.reason());
+    drop(answer);
     let stats = rust.stats().unwrap();
-    assert!(stats.meshes_in >= 1, "{stats:?}");
-    assert_eq!((stats.answered, stats.bad), (20, 0), "{stats:?}");
+    assert_eq!(
+        (stats.meshes_in, stats.answered, stats.bad),
+        (1, 1, 0),
+        "{stats:?}"
+    );
     drop(rust);
     stop(second);
     let _ = std::fs::remove_file(&exe);
