@@ -101,7 +101,7 @@ impl FrameOutput {
         self.timings = other.timings;
         self.physical = other.physical;
         self.dt = other.dt;
-        self.coupling = other.coupling.clone();
+        self.coupling = other.coupling;
     }
 
     /// Adds vertex `vertex`'s correction (a vertex not listed yet).

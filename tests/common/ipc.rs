@@ -165,6 +165,18 @@ pub fn vm_rss_kib(pid: u32) -> u64 {
         .expect("VmRSS in /proc/PID/status")
 }
 
+/// A raw peer's stats subscriber and the services of its answer channel it holds.
+type Channel = (
+    Subscriber<ipc::Service, untangle_proto::Stats, ()>,
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        untangle_proto::Stats,
+        (),
+    >,
+    iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+);
+
 /// A raw peer that writes mesh and state samples with any header and payload, and reads the
 /// corrections (answers) on an answer channel of its own (client id [`RawPeer::CLIENT_ID`]
 /// plus a counter; a header's `client_id` of 0 is replaced by it).
@@ -178,16 +190,7 @@ pub struct RawPeer {
     corr_listen: Listener<ipc::Service>,
     control_notify: Notifier<ipc::Service>,
     stats_listen: Listener<ipc::Service>,
-    _channel: (
-        Subscriber<ipc::Service, untangle_proto::Stats, ()>,
-        iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-            ipc::Service,
-            untangle_proto::Stats,
-            (),
-        >,
-        iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
-        iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
-    ),
+    _channel: Channel,
     _node: Node<ipc::Service>,
 }
 
