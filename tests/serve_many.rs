@@ -246,3 +246,41 @@ fn a_client_killed_among_sixty_four_disturbs_no_other_and_is_freed() {
         std::thread::sleep(Duration::from_millis(100));
     }
 }
+
+#[test]
+fn a_client_beyond_max_clients_is_answered_too_many_clients() {
+    use untangle_client::ClientError;
+    let s = session("full");
+    let d = common::ipc::Daemon::start(&s, Some("max_clients = 2\n"));
+    let (tris, uvs, pos) = strip(4);
+    let mut served: Vec<Client> = (0..2).map(|_| d.client()).collect();
+    for c in &mut served {
+        c.set_mesh(&tris, &uvs).unwrap();
+    }
+    let mut third = d.client();
+    match third.set_mesh(&tris, &uvs) {
+        Err(ClientError::MeshRejected { status, reason }) => {
+            assert_eq!(status, "too_many_clients", "{reason}");
+            assert!(reason.contains("most clients (2)"), "{reason}");
+        }
+        other => panic!("the third client was not turned away: {other:?}"),
+    }
+    // The two served are undisturbed; once one leaves, the third is served.
+    assert!(served[0].step(0, &pos).unwrap().is_ok());
+    drop(served.remove(1));
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        match third.set_mesh(&tris, &uvs) {
+            Ok(()) => break,
+            Err(ClientError::MeshRejected { status, .. }) if status == "too_many_clients" => {
+                assert!(
+                    Instant::now() < deadline,
+                    "the left client's place was not freed"
+                );
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            Err(e) => panic!("{e}"),
+        }
+    }
+    assert!(third.step(0, &pos).unwrap().is_ok());
+}

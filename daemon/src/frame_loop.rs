@@ -338,8 +338,13 @@ impl Daemon<'_> {
             return Route::Client(i);
         }
         if let Some(i) = self.turned_away.iter().position(|t| t.0 == id) {
-            self.turned_away[i].3 = Instant::now();
-            return Route::TurnedAway(i);
+            if self.clients.len() >= self.settings.max_clients {
+                self.turned_away[i].3 = Instant::now();
+                return Route::TurnedAway(i);
+            }
+            // A place was freed: the client turned away is served now.
+            let (_, ports, writer, _) = self.turned_away.swap_remove(i);
+            return Route::Client(self.join(id, ports, writer));
         }
         if self
             .unusable
@@ -376,6 +381,11 @@ impl Daemon<'_> {
                 .push((id, ports, CorrectionsWriter::default(), Instant::now()));
             return Route::TurnedAway(self.turned_away.len() - 1);
         }
+        Route::Client(self.join(id, ports, CorrectionsWriter::default()))
+    }
+
+    /// Takes client `id` on, with its channel open: its own processor, no mesh yet.
+    fn join(&mut self, id: u32, ports: ClientPorts, writer: CorrectionsWriter) -> usize {
         info!(
             client = format!("{id:08x}"),
             clients = self.clients.len() + 1,
@@ -384,7 +394,7 @@ impl Daemon<'_> {
         self.clients.push(Client {
             id,
             ports,
-            writer: CorrectionsWriter::default(),
+            writer,
             work: Some(Box::new(Work {
                 processor: self.model.new_client(),
                 held: None,
@@ -396,7 +406,7 @@ impl Daemon<'_> {
             last_seen: 0,
             last_seen_at: Instant::now(),
         });
-        Route::Client(self.clients.len() - 1)
+        self.clients.len() - 1
     }
 
     /// Answers `too_many_clients` to a turned-away client.
