@@ -165,19 +165,39 @@ pub fn vm_rss_kib(pid: u32) -> u64 {
         .expect("VmRSS in /proc/PID/status")
 }
 
+/// A raw peer's stats subscriber and the services of its answer channel it holds.
+type Channel = (
+    Subscriber<ipc::Service, untangle_proto::Stats, ()>,
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        untangle_proto::Stats,
+        (),
+    >,
+    iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+);
+
 /// A raw peer that writes mesh and state samples with any header and payload, and reads the
-/// corrections (answers) of the session.
+/// corrections (answers) on an answer channel of its own (client id [`RawPeer::CLIENT_ID`]
+/// plus a counter; a header's `client_id` of 0 is replaced by it).
 pub struct RawPeer {
+    id: u32,
     mesh_pub: Publisher<ipc::Service, [u32], MeshHeader>,
     mesh_notify: Notifier<ipc::Service>,
     state_pub: Publisher<ipc::Service, [f32], StateHeader>,
     state_notify: Notifier<ipc::Service>,
     corr_sub: Subscriber<ipc::Service, [VertexCorrection], CorrectionsHeader>,
     corr_listen: Listener<ipc::Service>,
+    control_notify: Notifier<ipc::Service>,
+    stats_listen: Listener<ipc::Service>,
+    _channel: Channel,
     _node: Node<ipc::Service>,
 }
 
 impl RawPeer {
+    /// The first raw peer's client id.
+    pub const CLIENT_ID: u32 = 0x5241_5700;
+
     /// Opens the session's services (the daemon must be up).
     pub fn open(session: &str) -> RawPeer {
         let names = ServiceNames::new(session).unwrap();
@@ -193,11 +213,24 @@ impl RawPeer {
         let state = services::state(node.service_builder(&n(&names.state)))
             .open()
             .unwrap();
-        let corr = services::corrections(node.service_builder(&n(&names.corrections)))
-            .open()
+        static N: AtomicUsize = AtomicUsize::new(0);
+        let id = Self::CLIENT_ID + N.fetch_add(1, Ordering::SeqCst) as u32;
+        let own = names.client(id);
+        let corr = services::corrections(node.service_builder(&n(&own.corrections)))
+            .create()
+            .unwrap();
+        let stats = services::stats(node.service_builder(&n(&own.stats)))
+            .create()
+            .unwrap();
+        let corr_ev = services::event(node.service_builder(&n(&own.corrections)))
+            .create()
+            .unwrap();
+        let stats_ev = services::event(node.service_builder(&n(&own.stats)))
+            .create()
             .unwrap();
         let ev = |s: &str| services::event(node.service_builder(&n(s))).open().unwrap();
         RawPeer {
+            id,
             mesh_pub: mesh
                 .publisher_builder()
                 .initial_max_slice_len(64)
@@ -213,7 +246,15 @@ impl RawPeer {
                 .unwrap(),
             state_notify: ev(&names.state).notifier_builder().create().unwrap(),
             corr_sub: corr.subscriber_builder().create().unwrap(),
-            corr_listen: ev(&names.corrections).listener_builder().create().unwrap(),
+            corr_listen: corr_ev.listener_builder().create().unwrap(),
+            control_notify: ev(&names.control).notifier_builder().create().unwrap(),
+            stats_listen: stats_ev.listener_builder().create().unwrap(),
+            _channel: (
+                stats.subscriber_builder().create().unwrap(),
+                stats,
+                corr_ev,
+                stats_ev,
+            ),
             _node: node,
         }
     }
@@ -242,13 +283,34 @@ impl RawPeer {
         }
     }
 
+    /// This peer's counters, as the daemon keeps them for it.
+    pub fn stats(&self) -> untangle_proto::Stats {
+        let sub = &self._channel.0;
+        while let Ok(Some(_)) = sub.receive() {}
+        self.control_notify
+            .notify_with_custom_event_id(EventId::new(event::STATS_REQUEST))
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        loop {
+            if let Some(s) = sub.receive().unwrap() {
+                return *s.payload();
+            }
+            let now = Instant::now();
+            assert!(now < deadline, "no counters from the daemon");
+            let _ = self.stats_listen.timed_wait(|_| {}, deadline - now);
+        }
+    }
+
     fn answer(&self, generation: u64, frame: Option<u64>) -> (u32, String) {
         let h = self.answer_header(generation, frame);
         (h.status, h.reason())
     }
 
     /// Publishes a state sample without waiting for its answer.
-    pub fn publish_state(&self, header: StateHeader, payload: &[f32]) {
+    pub fn publish_state(&self, mut header: StateHeader, payload: &[f32]) {
+        if header.client_id == 0 {
+            header.client_id = self.id;
+        }
         let mut s = self.state_pub.loan_slice_uninit(payload.len()).unwrap();
         *s.user_header_mut() = header;
         s.write_from_slice(payload).send().unwrap();
@@ -264,7 +326,10 @@ impl RawPeer {
     }
 
     /// Publishes a mesh sample without waiting for its answer.
-    pub fn publish_mesh(&self, header: MeshHeader, payload: &[u32]) {
+    pub fn publish_mesh(&self, mut header: MeshHeader, payload: &[u32]) {
+        if header.client_id == 0 {
+            header.client_id = self.id;
+        }
         let mut s = self.mesh_pub.loan_slice_uninit(payload.len()).unwrap();
         *s.user_header_mut() = header;
         s.write_from_slice(payload).send().unwrap();
