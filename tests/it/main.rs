@@ -24,5 +24,6 @@ mod resolve_thickness;
 mod scenes_kinds;
 mod serve_e2e;
 mod serve_incremental;
+mod serve_many;
 mod serve_physical;
 mod serve_session_owner;

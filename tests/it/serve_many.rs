@@ -1,7 +1,7 @@
 //! One daemon, many simulators: 64 clients on one session each get their own answers, and a
 //! client killed among them disturbs no other and has its state freed.
 
-mod common;
+use crate::common;
 
 use common::ipc::{bin, session, sigterm, wait_exit};
 use std::io::{BufRead, BufReader, Read};
