@@ -178,7 +178,7 @@ fn a_client_killed_among_sixty_four_disturbs_no_other_and_is_freed() {
     let mut child = Command::new(std::env::current_exe().unwrap())
         .args([
             "--exact",
-            "child_client_that_runs_until_killed",
+            "serve_many::child_client_that_runs_until_killed",
             "--nocapture",
             "--test-threads",
             "1",

@@ -264,6 +264,51 @@ fn a_forged_answer_is_ignored_by_the_rust_client() {
     }
 }
 
+/// The same through the C library: a forger's answer is dropped, so `untangle_set_mesh` times out
+/// (`UNTANGLE_ERR_TIMEOUT`); on a node with the daemon's name it is believed (`UNTANGLE_OK`).
+#[test]
+fn a_forged_answer_is_ignored_by_the_c_client() {
+    use std::ffi::CString;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    use untangle_c::{
+        untangle_connect, untangle_free, untangle_set_mesh, UntangleClient, UNTANGLE_ERR_TIMEOUT,
+        UNTANGLE_OK,
+    };
+    let (tris, uvs, _) = common::ipc::grid();
+    let flat_tris: Vec<u32> = tris.iter().flatten().copied().collect();
+    let flat_uvs: Vec<f32> = uvs.iter().flatten().copied().collect();
+    for (node_name, expected) in [
+        ("forger", UNTANGLE_ERR_TIMEOUT),
+        (untangle_proto::services::DAEMON_NODE_NAME, UNTANGLE_OK),
+    ] {
+        let s = session("forged-c");
+        let stop = Arc::new(AtomicBool::new(false));
+        let f = forger(&s, node_name, stop.clone());
+        let c_session = CString::new(s.clone()).unwrap();
+        let mut client: *mut UntangleClient = std::ptr::null_mut();
+        // SAFETY: a NUL-terminated session name and a valid place for the client pointer.
+        let rc = unsafe { untangle_connect(c_session.as_ptr(), 0.5, 16, &mut client) };
+        assert_eq!(rc, UNTANGLE_OK, "{node_name}: connect");
+        // SAFETY: a client from untangle_connect; 3 indices a triangle and 2 floats a vertex.
+        let rc = unsafe {
+            untangle_set_mesh(
+                client,
+                flat_tris.as_ptr(),
+                tris.len(),
+                flat_uvs.as_ptr(),
+                uvs.len(),
+            )
+        };
+        // SAFETY: the client from untangle_connect, freed once.
+        unsafe { untangle_free(client) };
+        stop.store(true, Ordering::SeqCst);
+        let sent = f.join().unwrap();
+        assert!(sent >= 1, "the forger answered nothing");
+        assert_eq!(rc, expected, "{node_name}: set_mesh");
+    }
+}
+
 /// Services set up with more room than the protocol's are refused at connect.
 #[test]
 fn the_rust_client_refuses_a_session_with_other_limits() {
