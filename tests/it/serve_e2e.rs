@@ -366,33 +366,41 @@ fn sparse_corrections_in_recycled_samples_hold_exactly_this_frames_values() {
     daemon.join().unwrap().unwrap();
 }
 
+/// Starts `untangle mock` on session `s` and returns it with its first line, once written (its
+/// mesh was accepted and a frame answered).
+fn start_mock(s: &str) -> (std::process::Child, String) {
+    let mut mock = Command::new(bin())
+        .args([
+            "mock",
+            "--session",
+            s,
+            "--frames",
+            "100000",
+            "--size",
+            "8",
+            "--json",
+        ])
+        .env("RUST_LOG", "error")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
+    let mut first = String::new();
+    std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+    // The pipe stays open until the mock is killed.
+    mock.stdout = Some(out.into_inner());
+    (mock, first)
+}
+
 #[test]
 fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
     let s = session("sigkill");
     let d = Daemon::start(&s, Some("housekeeping_interval_ms = 50\n"));
-    // Three simulators killed mid-stream: more than the state service's publisher slots (2), so
-    // the third and fourth can only connect if the dead ones were cleaned up.
+    // Three simulators killed mid-stream, each after its mesh was accepted and a frame answered;
+    // the simulators after them are served all the same.
     for _ in 0..3 {
-        let mut mock = Command::new(bin())
-            .args([
-                "mock",
-                "--session",
-                &s,
-                "--frames",
-                "100000",
-                "--size",
-                "8",
-                "--json",
-            ])
-            .env("RUST_LOG", "error")
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        // Let it get going (its first line means its mesh was accepted and a frame answered).
-        let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
-        let mut first = String::new();
-        std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+        let (mut mock, first) = start_mock(&s);
         assert!(first.contains("\"status\":\"ok\""), "{first}");
         mock.kill().unwrap();
         mock.wait().unwrap();
@@ -432,25 +440,7 @@ fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
     // A last simulator killed: the daemon's periodic cleanup (every 50 ms here) removes its dead
     // node. Any node being created cleans up dead nodes too, and other tests run alongside, so
     // what is checked is that no dead node is left, not who removed it.
-    let mut mock = Command::new(bin())
-        .args([
-            "mock",
-            "--session",
-            &s,
-            "--frames",
-            "100000",
-            "--size",
-            "8",
-            "--json",
-        ])
-        .env("RUST_LOG", "error")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let mut out = std::io::BufReader::new(mock.stdout.take().unwrap());
-    let mut first = String::new();
-    std::io::BufRead::read_line(&mut out, &mut first).unwrap();
+    let (mut mock, _) = start_mock(&s);
     mock.kill().unwrap();
     mock.wait().unwrap();
     let deadline = Instant::now() + Duration::from_secs(5);
