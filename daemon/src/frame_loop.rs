@@ -141,11 +141,6 @@ pub fn serve(
         .map_err(ipc_err("create node"))?;
     // Remove what dead daemons and clients left behind before creating our services.
     let cleaned = node.try_cleanup_dead_nodes();
-    let (listeners, ports) = DaemonPorts::create(&node, &names)?;
-    let waitset = WaitSetBuilder::new()
-        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-        .create::<ipc::Service>()
-        .map_err(ipc_err("create waitset"))?;
     let mut settings = settings.clone();
     if settings.max_clients > qos::MAX_CLIENTS {
         warn!(
@@ -155,6 +150,11 @@ pub fn serve(
         );
         settings.max_clients = qos::MAX_CLIENTS;
     }
+    let (listeners, ports) = DaemonPorts::create(&node, &names, settings.max_clients)?;
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<ipc::Service>()
+        .map_err(ipc_err("create waitset"))?;
     let mut daemon = Daemon {
         settings,
         names,
@@ -371,6 +371,11 @@ impl Daemon<'_> {
             }
         };
         self.unusable.remove(&id);
+        // The client may have subscribed to the announcement after the last one was sent: send
+        // it again, so it is there before the client's first answer.
+        if let Err(e) = self.ports.announce() {
+            warn!("could not announce the daemon: {e}");
+        }
         if self.clients.len() >= self.settings.max_clients {
             warn!(
                 client = format!("{id:08x}"),

@@ -13,7 +13,7 @@
 //! A session another program prepared is refused: every service must have exactly the
 //! protocol's limits (iceoryx2 would open one that allows more), and no live port may hold a
 //! place that is the daemon's (a subscriber of the mesh or the frames, a listener of the
-//! simulators' wake-ups). A client's answer channel is used only when it has the protocol's
+//! simulators' wake-ups, the publisher of the daemon's announcement). A client's answer channel is used only when it has the protocol's
 //! limits and no live publisher or notifier (those places are the daemon's).
 
 use crate::ServeError;
@@ -25,8 +25,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use untangle_proto::services::{ClientConfigs, SessionConfigs};
 use untangle_proto::{
-    services, ClientNames, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats,
-    VertexCorrection,
+    services, ClientNames, CorrectionsHeader, DaemonInfo, MeshHeader, ServiceNames, StateHeader,
+    Stats, VertexCorrection,
 };
 
 /// A session whose services another program created or holds: the daemon refuses it.
@@ -48,19 +48,23 @@ pub struct DaemonListeners {
     pub control: Listener<ipc::Service>,
 }
 
-/// The daemon's readers of the shared services.
+/// The daemon's ports on the shared services: its readers of meshes and frames, and the one
+/// publisher of its announcement.
 pub struct DaemonPorts {
     pub mesh_sub: Subscriber<ipc::Service, [u32], MeshHeader>,
     pub state_sub: Subscriber<ipc::Service, [f32], StateHeader>,
+    announce: Publisher<ipc::Service, DaemonInfo, ()>,
+    info: DaemonInfo,
 }
 
 impl DaemonPorts {
     /// Creates the session's shared services, or opens them when a client still holds them
-    /// after the previous daemon died. Fails if another daemon is alive or another program
-    /// holds the session.
+    /// after the previous daemon died, and announces this daemon (serving up to `max_clients`).
+    /// Fails if another daemon is alive or another program holds the session.
     pub fn create(
         node: &Node<ipc::Service>,
         names: &ServiceNames,
+        max_clients: usize,
     ) -> Result<(DaemonListeners, Self), ServeError> {
         let sname = |s: &str| -> Result<ServiceName, ServeError> {
             s.try_into().map_err(ipc_err("service name"))
@@ -103,9 +107,13 @@ impl DaemonPorts {
         let state_svc = services::state(node.service_builder(&sname(&names.state)?))
             .open_or_create()
             .map_err(exists(&names.state))?;
+        let daemon_svc = services::daemon(node.service_builder(&sname(&names.daemon)?))
+            .open_or_create()
+            .map_err(exists(&names.daemon))?;
         let configs = SessionConfigs {
             mesh: mesh_svc.static_config(),
             state: state_svc.static_config(),
+            daemon: daemon_svc.static_config(),
         };
         if let Some((name, m)) = configs.mismatch(names) {
             return Err(foreign(&name, format!("it exists with other limits ({m})")));
@@ -128,6 +136,14 @@ impl DaemonPorts {
                     format!("{readers} live subscriber(s) read it"),
                 ));
             }
+        }
+        // Only the daemon announces itself.
+        let announcers = daemon_svc.dynamic_config().number_of_publishers();
+        if announcers > 0 {
+            return Err(foreign(
+                &names.daemon,
+                format!("{announcers} live publisher(s) announce on it"),
+            ));
         }
         let taken = |name: &str| {
             let name = name.to_string();
@@ -156,18 +172,36 @@ impl DaemonPorts {
             .listener_builder()
             .create()
             .map_err(ipc_err("control listener"))?;
+        let announce = daemon_svc
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| ServeError::Create {
+                service: names.daemon.clone(),
+                detail: format!("publisher: {e:?} (another daemon holds it)"),
+            })?;
         let listeners = DaemonListeners {
             mesh: mesh_listen,
             state: state_listen,
             control: control_listen,
         };
-        Ok((
-            listeners,
-            DaemonPorts {
-                mesh_sub,
-                state_sub,
-            },
-        ))
+        let ports = DaemonPorts {
+            mesh_sub,
+            state_sub,
+            announce,
+            info: DaemonInfo::new(u32::try_from(max_clients).unwrap_or(u32::MAX)),
+        };
+        ports.announce()?;
+        Ok((listeners, ports))
+    }
+
+    /// Sends the announcement again, to every client subscribed since (the daemon calls this
+    /// when it takes a client's answer channel, before the client's first answer).
+    pub fn announce(&self) -> Result<(), ServeError> {
+        self.announce
+            .send_copy(self.info)
+            .map(|_| ())
+            .map_err(ipc_err("announce"))
     }
 }
 

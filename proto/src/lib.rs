@@ -14,9 +14,10 @@
 //! | `untangle/S/client/C/stats` | pub/sub | [`Stats`] | none | daemon -> client `C` |
 //! | same four names | event | - | - | wake-ups, ids in [`event`] |
 //! | `untangle/S/control` | event | - | - | clients -> daemon ([`event::STATS_REQUEST`]) |
+//! | `untangle/S/daemon` | pub/sub | [`DaemonInfo`] | none | daemon -> clients: who answers |
 //!
 //! One daemon serves many clients. The daemon creates the session's shared services (`mesh`,
-//! `state`, `control`); each client creates its own answer channel, `untangle/S/client/C/...`
+//! `state`, `control`, `daemon`); each client creates its own answer channel, `untangle/S/client/C/...`
 //! with `C` its client id ([`ClientNames`]), which its mesh and frames carry
 //! ([`MeshHeader::client_id`]). Both sides build the services through `services` (one QoS).
 //!
@@ -34,7 +35,7 @@ pub mod services;
 /// `b"UNTG"` read as a little-endian `u32`: the first four bytes of every header.
 pub const MAGIC: u32 = u32::from_le_bytes(*b"UNTG");
 /// The protocol version this crate speaks. A header with another version is rejected.
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
 /// `frame` of the corrections sample that answers a mesh (its acknowledgement or rejection).
 pub const MESH_ACK_FRAME: u64 = u64::MAX;
 /// Length of [`CorrectionsHeader::reason`].
@@ -592,12 +593,51 @@ pub struct Stats {
     pub reserved: u64,
 }
 
+/// The daemon's announcement on `untangle/S/daemon` (16 bytes): the service admits one
+/// publisher, the daemon's, so the node that sent this sample is the node whose answers a client
+/// believes. Sent when the daemon starts and each time it takes a client's answer channel (history
+/// 1, so a late subscriber gets the last one too).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("untangle::DaemonInfo")
+)]
+#[repr(C)]
+pub struct DaemonInfo {
+    pub magic: u32,
+    pub version: u32,
+    /// The most clients the daemon serves at a time (its `max_clients` setting).
+    pub max_clients: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+}
+
+impl DaemonInfo {
+    /// The announcement of a daemon of this protocol version serving up to `max_clients`.
+    pub fn new(max_clients: u32) -> Self {
+        DaemonInfo {
+            magic: MAGIC,
+            version: PROTOCOL_VERSION,
+            max_clients,
+            reserved: 0,
+        }
+    }
+
+    /// Whether the magic and version are this crate's.
+    pub fn is_current(&self) -> bool {
+        self.magic == MAGIC && self.version == PROTOCOL_VERSION
+    }
+}
+
 /// Names of a session's shared services (the daemon creates them).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ServiceNames {
     pub mesh: String,
     pub state: String,
     pub control: String,
+    /// `untangle/S/daemon`: the daemon's announcement ([`DaemonInfo`]).
+    pub daemon: String,
     session: String,
 }
 
@@ -642,6 +682,7 @@ impl ServiceNames {
             mesh: n("mesh"),
             state: n("state"),
             control: n("control"),
+            daemon: n("daemon"),
             session: session.to_string(),
         })
     }
@@ -687,6 +728,8 @@ mod tests {
         assert_eq!(align_of::<VertexCorrection>(), 4);
         assert_eq!(size_of::<CorrectionsHeader>(), 352);
         assert_eq!(size_of::<Stats>(), 96);
+        assert_eq!(size_of::<DaemonInfo>(), 16);
+        assert_eq!(std::mem::offset_of!(DaemonInfo, max_clients), 8);
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, timings_ms), 96);
         assert_eq!(std::mem::offset_of!(CorrectionsHeader, reason), 128);
         assert_eq!(MAGIC.to_le_bytes(), *b"UNTG");

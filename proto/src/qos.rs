@@ -68,6 +68,18 @@ pub mod stats {
     pub const ENABLE_SAFE_OVERFLOW: bool = true;
 }
 
+/// `untangle/S/daemon`: the daemon's announcement. One publisher, the daemon's, so its node is
+/// the one clients take answers from; a subscriber for every client and a few dead ones.
+pub mod daemon {
+    pub const MAX_PUBLISHERS: usize = 1;
+    pub const MAX_SUBSCRIBERS: usize = 136;
+    pub const MAX_NODES: usize = 136;
+    pub const HISTORY_SIZE: usize = 1;
+    pub const SUBSCRIBER_MAX_BUFFER_SIZE: usize = 1;
+    pub const SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
+    pub const ENABLE_SAFE_OVERFLOW: bool = true;
+}
+
 /// Every event service (`mesh`, `state`, `control`, and each client's `corrections` and
 /// `stats`).
 pub mod event {
@@ -90,6 +102,8 @@ mod tests {
             assert_eq!(publishers, super::MAX_CLIENTS);
             assert_eq!(nodes, super::SHARED_MAX_NODES);
         }
+        assert_eq!(super::daemon::MAX_SUBSCRIBERS, super::SHARED_MAX_NODES);
+        assert_eq!(super::daemon::MAX_NODES, super::SHARED_MAX_NODES);
         assert_eq!(super::corrections::MAX_NODES, super::CLIENT_MAX_NODES);
         assert_eq!(super::stats::MAX_NODES, super::CLIENT_MAX_NODES);
         assert_eq!(super::event::MAX_NOTIFIERS, super::MAX_CLIENTS + 8);

@@ -1,6 +1,6 @@
 //! The session's services configured with their QoS ([`crate::qos`]), written once for both
 //! sides, so the two can never ask for different settings: the daemon calls `open_or_create()`
-//! on the shared ones (`mesh`, `state`, `control`) and clients `open()`; a client calls
+//! on the shared ones (`mesh`, `state`, `control`, `daemon`) and clients `open()`; a client calls
 //! `create()` on its own answer channel (`corrections`, `stats` and their events) and the daemon
 //! `open()`.
 //!
@@ -8,15 +8,16 @@
 //! [`crate::ServiceNames`] and [`crate::ClientNames`]).
 
 use crate::{
-    qos, ClientNames, CorrectionsHeader, MeshHeader, ServiceNames, StateHeader, Stats,
+    qos, ClientNames, CorrectionsHeader, DaemonInfo, MeshHeader, ServiceNames, StateHeader, Stats,
     VertexCorrection,
 };
 use iceoryx2::service::builder::{event, publish_subscribe, Builder};
 use iceoryx2::service::static_config;
 use iceoryx2::service::Service;
 
-/// Name of the daemon's node. A client accepts an answer only from a publisher on a node of this
-/// name attached to its corrections service, the one publisher that service admits.
+/// Name of the daemon's node, for people listing a session's nodes (`iox2 node list`). A client
+/// does not trust a name: it takes answers only from the node that publishes on
+/// `untangle/S/daemon` ([`DaemonInfo`]).
 pub const DAEMON_NODE_NAME: &str = "untangle-daemon";
 
 /// The limits of a publish-subscribe service of the protocol, as [`crate::qos`] sets them.
@@ -54,6 +55,8 @@ impl PubSubLimits {
     pub const CORRECTIONS: PubSubLimits = limits_of!(corrections);
     /// `untangle/S/client/C/stats`.
     pub const STATS: PubSubLimits = limits_of!(stats);
+    /// `untangle/S/daemon`.
+    pub const DAEMON: PubSubLimits = limits_of!(daemon);
 
     /// The limits an existing service was created with.
     pub fn of(cfg: &static_config::publish_subscribe::StaticConfig) -> PubSubLimits {
@@ -103,10 +106,11 @@ impl PubSubLimits {
     }
 }
 
-/// The static configurations of a session's two shared publish-subscribe services.
+/// The static configurations of a session's three shared publish-subscribe services.
 pub struct SessionConfigs<'a> {
     pub mesh: &'a static_config::publish_subscribe::StaticConfig,
     pub state: &'a static_config::publish_subscribe::StaticConfig,
+    pub daemon: &'a static_config::publish_subscribe::StaticConfig,
 }
 
 impl SessionConfigs<'_> {
@@ -116,6 +120,7 @@ impl SessionConfigs<'_> {
         [
             (&names.mesh, PubSubLimits::MESH.mismatch(self.mesh)),
             (&names.state, PubSubLimits::STATE.mismatch(self.state)),
+            (&names.daemon, PubSubLimits::DAEMON.mismatch(self.daemon)),
         ]
         .into_iter()
         .find_map(|(name, m)| m.map(|m| (name.clone(), m)))
@@ -197,6 +202,18 @@ pub fn state<S: Service>(b: Builder<S>) -> publish_subscribe::Builder<[f32], Sta
         .subscriber_max_buffer_size(qos::state::SUBSCRIBER_MAX_BUFFER_SIZE)
         .subscriber_max_borrowed_samples(qos::state::SUBSCRIBER_MAX_BORROWED_SAMPLES)
         .enable_safe_overflow(qos::state::ENABLE_SAFE_OVERFLOW)
+}
+
+/// `untangle/S/daemon`: the daemon's announcement, whose one publisher is the daemon's.
+pub fn daemon<S: Service>(b: Builder<S>) -> publish_subscribe::Builder<DaemonInfo, (), S> {
+    b.publish_subscribe::<DaemonInfo>()
+        .max_publishers(qos::daemon::MAX_PUBLISHERS)
+        .max_subscribers(qos::daemon::MAX_SUBSCRIBERS)
+        .max_nodes(qos::daemon::MAX_NODES)
+        .history_size(qos::daemon::HISTORY_SIZE)
+        .subscriber_max_buffer_size(qos::daemon::SUBSCRIBER_MAX_BUFFER_SIZE)
+        .subscriber_max_borrowed_samples(qos::daemon::SUBSCRIBER_MAX_BORROWED_SAMPLES)
+        .enable_safe_overflow(qos::daemon::ENABLE_SAFE_OVERFLOW)
 }
 
 /// `untangle/S/client/C/corrections`: the daemon's answers to client `C`.

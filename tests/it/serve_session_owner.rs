@@ -94,6 +94,17 @@ fn a_live_foreign_port_in_the_daemons_place_is_refused() {
     let err = serve_must_refuse(&s);
     assert!(err.contains(&names.state), "{err}");
     assert!(err.contains("1 live listener(s) use it"), "{err}");
+
+    // A publisher on the daemon's announcement, which would make its node the daemon to clients.
+    let s = session("squat-announcer");
+    let names = ServiceNames::new(&s).unwrap();
+    let daemon = services::daemon(node.service_builder(&name(&names.daemon)))
+        .create()
+        .unwrap();
+    let _announcer = daemon.publisher_builder().create().unwrap();
+    let err = serve_must_refuse(&s);
+    assert!(err.contains(&names.daemon), "{err}");
+    assert!(err.contains("1 live publisher(s) announce on it"), "{err}");
 }
 
 /// A client's answer channel with a foreign publisher on it is not answered: the daemon
@@ -127,7 +138,8 @@ fn a_client_channel_with_a_foreign_publisher_is_not_answered() {
 }
 
 /// What a client leaves is not foreign: a session whose services a live client still holds (its
-/// publishers of mesh and frames, its notifier of wake-ups) is served.
+/// publishers of mesh and frames, its notifier of wake-ups, its reader of the announcement) is
+/// served.
 #[test]
 fn a_session_a_client_holds_is_served() {
     let s = session("client-held");
@@ -145,19 +157,26 @@ fn a_session_a_client_holds_is_served() {
         .create()
         .unwrap();
     let _notify = ev.notifier_builder().create().unwrap();
+    let daemon = services::daemon(node.service_builder(&name(&names.daemon)))
+        .create()
+        .unwrap();
+    let _announced = daemon.subscriber_builder().create().unwrap();
     let mut d = common::ipc::Daemon::start(&s, None);
     assert!(d.stop().expect("the daemon stops").success());
 }
 
-/// A program that sets a session up itself, with the protocol's exact limits, and acknowledges
-/// every mesh it reads on the sender's answer channel, on a node named `node_name`. Returns how
-/// many answers it sent.
+/// A program that sets a session up itself, with the protocol's exact limits, on a node named
+/// `node_name`, and acknowledges every mesh it reads on the sender's answer channel. With
+/// `announce` it also holds the announcement's publisher and announces itself, as the daemon
+/// does; without, the announcement service exists with nobody on it. Returns how many answers
+/// it sent.
 fn forger(
     session: &str,
     node_name: &str,
+    announce: bool,
     stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
 ) -> std::thread::JoinHandle<usize> {
-    use untangle_proto::{answer, event, CorrectionsHeader, Status, MESH_ACK_FRAME};
+    use untangle_proto::{answer, event, CorrectionsHeader, DaemonInfo, Status, MESH_ACK_FRAME};
     let names = ServiceNames::new(session).unwrap();
     let node_name = NodeName::new(node_name).unwrap();
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
@@ -173,6 +192,10 @@ fn forger(
         let _state = services::state(node.service_builder(&name(&names.state)))
             .create()
             .unwrap();
+        let daemon = services::daemon(node.service_builder(&name(&names.daemon)))
+            .create()
+            .unwrap();
+        let announcer = announce.then(|| daemon.publisher_builder().create().unwrap());
         let ev = |s: &str| {
             services::event(node.service_builder(&name(s)))
                 .create()
@@ -190,6 +213,10 @@ fn forger(
         while !stop.load(std::sync::atomic::Ordering::SeqCst) {
             let _ = mesh_listen.timed_wait(|_| {}, Duration::from_millis(10));
             while let Some(m) = mesh_sub.receive().unwrap() {
+                // As the daemon does, announce before the first answer to a client.
+                if let Some(p) = &announcer {
+                    p.send_copy(DaemonInfo::new(1)).unwrap();
+                }
                 let own = names.client(m.user_header().client_id);
                 let corr = services::corrections(node.service_builder(&name(&own.corrections)))
                     .open()
@@ -227,10 +254,11 @@ fn forger(
     handle
 }
 
-/// With no daemon, a program that set the session up itself and answers is not taken for the
-/// daemon: the Rust client (and the C library over it) drops its answers, so `set_mesh` times
-/// out. The same forger on a node with the daemon's name is believed: the node's name is what
-/// the client checks.
+/// A program that set the session up itself and answers, on a node with the daemon's name, is
+/// not taken for the daemon: the Rust client (and the C library over it) drops its answers, so
+/// `set_mesh` times out; a name proves nothing. The same program holding the announcement's one
+/// publisher and announcing itself is believed, whatever its name: the announcing node is what
+/// the client checks (`untangle serve` refuses to serve such a session).
 #[test]
 fn a_forged_answer_is_ignored_by_the_rust_client() {
     use std::sync::atomic::{AtomicBool, Ordering};
@@ -241,13 +269,13 @@ fn a_forged_answer_is_ignored_by_the_rust_client() {
         timeout: Duration::from_millis(500),
         expected_vertices: 16,
     };
-    for (node_name, believed) in [
-        ("forger", false),
-        (untangle_proto::services::DAEMON_NODE_NAME, true),
+    for (node_name, announce, believed) in [
+        (untangle_proto::services::DAEMON_NODE_NAME, false, false),
+        ("forger", true, true),
     ] {
         let s = session("forged");
         let stop = Arc::new(AtomicBool::new(false));
-        let f = forger(&s, node_name, stop.clone());
+        let f = forger(&s, node_name, announce, stop.clone());
         let mut client = Client::connect(&s, options.clone()).expect("the services exist");
         let result = client.set_mesh(&tris, &uvs);
         stop.store(true, Ordering::SeqCst);
@@ -264,8 +292,9 @@ fn a_forged_answer_is_ignored_by_the_rust_client() {
     }
 }
 
-/// The same through the C library: a forger's answer is dropped, so `untangle_set_mesh` times out
-/// (`UNTANGLE_ERR_TIMEOUT`); on a node with the daemon's name it is believed (`UNTANGLE_OK`).
+/// The same through the C library: the answer of a forger with the daemon's name is dropped, so
+/// `untangle_set_mesh` times out (`UNTANGLE_ERR_TIMEOUT`); one that announces itself is believed
+/// (`UNTANGLE_OK`).
 #[test]
 fn a_forged_answer_is_ignored_by_the_c_client() {
     use std::ffi::CString;
@@ -278,13 +307,17 @@ fn a_forged_answer_is_ignored_by_the_c_client() {
     let (tris, uvs, _) = common::ipc::grid();
     let flat_tris: Vec<u32> = tris.iter().flatten().copied().collect();
     let flat_uvs: Vec<f32> = uvs.iter().flatten().copied().collect();
-    for (node_name, expected) in [
-        ("forger", UNTANGLE_ERR_TIMEOUT),
-        (untangle_proto::services::DAEMON_NODE_NAME, UNTANGLE_OK),
+    for (node_name, announce, expected) in [
+        (
+            untangle_proto::services::DAEMON_NODE_NAME,
+            false,
+            UNTANGLE_ERR_TIMEOUT,
+        ),
+        ("forger", true, UNTANGLE_OK),
     ] {
         let s = session("forged-c");
         let stop = Arc::new(AtomicBool::new(false));
-        let f = forger(&s, node_name, stop.clone());
+        let f = forger(&s, node_name, announce, stop.clone());
         let c_session = CString::new(s.clone()).unwrap();
         let mut client: *mut UntangleClient = std::ptr::null_mut();
         // SAFETY: a NUL-terminated session name and a valid place for the client pointer.
@@ -321,6 +354,9 @@ fn the_rust_client_refuses_a_session_with_other_limits() {
         .unwrap();
     let _state = services::state(node.service_builder(&name(&names.state)))
         .max_subscribers(2)
+        .create()
+        .unwrap();
+    let _daemon = services::daemon(node.service_builder(&name(&names.daemon)))
         .create()
         .unwrap();
     let err = Client::connect(&s, ClientOptions::default())

@@ -1,7 +1,8 @@
 """The client takes answers only from the session's daemon.
 
 A session another program set up with more room than the protocol's is refused at connect, and
-an answer from a publisher on a node not named like the daemon's is dropped unread.
+an answer from a node other than the one announced on ``untangle/S/daemon`` is dropped unread,
+whatever the node's name.
 """
 
 from __future__ import annotations
@@ -52,8 +53,9 @@ def _event(node: Any, name: str, create: bool = True) -> Any:
     return b.create() if create else b.open()
 
 
-def _set_up(session: str, node_name: str, state_subscribers: Optional[int] = None) -> Dict:
-    """Creates the shared services of `session` on a node named `node_name`, as a daemon would."""
+def _set_up(session: str, node_name: str, state_subscribers: Optional[int] = None, announce: bool = False) -> Dict:
+    """Creates the shared services of `session` on a node named `node_name`, as a daemon would;
+    with `announce`, also the announcement's one publisher (without, nobody announces)."""
     node = (
         iox2.NodeBuilder.new()
         .name(iox2.NodeName.new(node_name))
@@ -70,6 +72,8 @@ def _set_up(session: str, node_name: str, state_subscribers: Optional[int] = Non
             node, base + "state", iox2.Slice[ctypes.c_float], wire.StateHeader, wire.QoS.STATE, **extra
         ),
     }
+    s["daemon"] = _pubsub(node, base + "daemon", wire.DaemonInfo, None, wire.QoS.DAEMON)
+    s["announcer"] = s["daemon"].publisher_builder().create() if announce else None
     for ev in ("mesh", "state", "control"):
         s["ev_" + ev] = _event(node, base + ev)
     return s
@@ -88,7 +92,7 @@ def test_a_session_with_room_for_a_second_frame_reader_is_refused() -> None:
 
 def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
     """Acknowledges every mesh it reads with status ok on the sender's answer channel, as the
-    daemon would."""
+    daemon would (announcing itself first, when it holds the announcement's publisher)."""
     mesh_sub = services["mesh"].subscriber_builder().create()
     node, base = services["node"], services["base"]
     channels = []
@@ -101,6 +105,9 @@ def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
             ctypes.string_at(m.user_header_ptr, ctypes.sizeof(wire.MeshHeader))
         )
         del m
+        if services["announcer"] is not None:
+            info = wire.DaemonInfo(wire.MAGIC, wire.PROTOCOL_VERSION, 1, 0)
+            services["announcer"].send_copy(info)
         own = f"{base}client/{got.client_id:08x}/corrections"
         corr = _pubsub(
             node, own, iox2.Slice[wire.VertexCorrection], wire.CorrectionsHeader, wire.QoS.CORRECTIONS, create=False
@@ -126,10 +133,15 @@ def _forge(services: Dict, stop: threading.Event, sent: list) -> None:
     del mesh_sub, channels
 
 
-@pytest.mark.parametrize("node_name,believed", [("forger", False), (wire.DAEMON_NODE_NAME, True)])
-def test_an_answer_from_another_node_than_the_daemons_is_ignored(node_name: str, believed: bool) -> None:
+@pytest.mark.parametrize(
+    "node_name,announce,believed", [(wire.DAEMON_NODE_NAME, False, False), ("forger", True, True)]
+)
+def test_an_answer_from_another_node_than_the_daemons_is_ignored(node_name: str, announce: bool, believed: bool) -> None:
+    """A program that set the session up and answers is not believed for taking the daemon's
+    name; holding the announcement's one publisher (which ``untangle serve`` refuses to share)
+    is what makes a node the daemon."""
     session = unique_session("forged")
-    services = _set_up(session, node_name)
+    services = _set_up(session, node_name, announce=announce)
     stop, sent = threading.Event(), []
     t = threading.Thread(target=_forge, args=(services, stop, sent), daemon=True)
     t.start()

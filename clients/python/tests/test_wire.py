@@ -73,6 +73,7 @@ def test_qos_matches_the_protocol_crate() -> None:
         ("state", wire.QoS.STATE),
         ("corrections", wire.QoS.CORRECTIONS),
         ("stats", wire.QoS.STATS),
+        ("daemon", wire.QoS.DAEMON),
     ]:
         r = q[name]
         theirs = tuple(
@@ -141,7 +142,14 @@ def test_type_names_and_constants_match_the_protocol_crate() -> None:
     names = set(re.findall(r'\btype_name\("([^"]+)"\)', text))
     assert names == {
         t.type_name()
-        for t in (wire.MeshHeader, wire.StateHeader, wire.VertexCorrection, wire.CorrectionsHeader, wire.Stats)
+        for t in (
+            wire.MeshHeader,
+            wire.StateHeader,
+            wire.VertexCorrection,
+            wire.CorrectionsHeader,
+            wire.Stats,
+            wire.DaemonInfo,
+        )
     }
     assert rust_module("event") == {
         "MESH_SENT": wire.MESH_SENT,
@@ -222,6 +230,7 @@ def test_layouts() -> None:
     assert ctypes.alignment(wire.VertexCorrection) == 4
     assert ctypes.sizeof(wire.CorrectionsHeader) == 352
     assert ctypes.sizeof(wire.Stats) == 96
+    assert ctypes.sizeof(wire.DaemonInfo) == 16 and wire.DaemonInfo.max_clients.offset == 8
     assert wire.MeshHeader.mass_mode.offset == 40
     assert wire.MeshHeader.mass.offset == 44
     assert wire.MeshHeader.dt.offset == 48
@@ -244,7 +253,7 @@ def test_layouts() -> None:
     assert wire.CorrectionsHeader.answer.offset == 292
     assert wire.CorrectionsHeader.reserved.offset == 296
     assert wire.MAGIC.to_bytes(4, "little") == b"UNTG"
-    assert wire.PROTOCOL_VERSION == 4
+    assert wire.PROTOCOL_VERSION == 5
     assert (wire.SELF_CONTACT_SIMULATOR, wire.SELF_CONTACT_DAEMON) == (0, 1)
     assert wire.status_name(12) == "bad_physics"
     assert wire.status_name(99) == "99"
@@ -256,7 +265,7 @@ def test_layouts() -> None:
 
 @needs_spec
 @pytest.mark.parametrize(
-    "cls", [wire.MeshHeader, wire.StateHeader, wire.VertexCorrection, wire.CorrectionsHeader, wire.Stats]
+    "cls", [wire.MeshHeader, wire.StateHeader, wire.VertexCorrection, wire.CorrectionsHeader, wire.Stats, wire.DaemonInfo]
 )
 def test_every_field_has_the_offset_and_type_of_protocol_md(cls) -> None:
     name = cls.type_name().split("::")[1]

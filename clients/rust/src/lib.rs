@@ -39,11 +39,12 @@
 //! # Whose answers
 //! The client takes answers only from the session's daemon: at connect the session's services
 //! must have exactly the protocol's limits, its answer channel admits one publisher, and an
-//! answer counts only when its publisher is on a node named
-//! [`untangle_proto::services::DAEMON_NODE_NAME`]. Anything else is dropped unread.
+//! answer counts only when its publisher is on the node that announced itself on
+//! `untangle/S/daemon` (a service whose one publisher is the daemon's, see
+//! [`untangle_proto::DaemonInfo`]). Anything else is dropped unread.
 
+use iceoryx2::identifiers::UniqueNodeId;
 use iceoryx2::identifiers::UniquePublisherId;
-use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -57,10 +58,10 @@ use iceoryx2::service::builder::publish_subscribe::{
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use iceoryx2::service::port_factory::PortFactory;
 use std::time::{Duration, Instant};
-use untangle_proto::services::{SessionConfigs, DAEMON_NODE_NAME};
+use untangle_proto::services::SessionConfigs;
 use untangle_proto::{
     answer, event, mass_mode, self_contact, services, uv_mode, ClientNames, CorrectionsHeader,
-    MeshHeader, ServiceNames, StateHeader, Stats, Status, VertexCorrection,
+    DaemonInfo, MeshHeader, ServiceNames, StateHeader, Stats, Status, VertexCorrection,
 };
 
 pub use untangle_proto as proto;
@@ -384,7 +385,12 @@ pub struct Client {
     /// The other services of the answer channel, held so they live as long as the client.
     _channel_services: ChannelServices,
     client_id: u32,
-    /// The corrections publisher last found to be the daemon's.
+    /// The daemon's announcement service and this client's reader of it.
+    daemon_svc: PubSubFactory<ipc::Service, DaemonInfo, ()>,
+    daemon_sub: Subscriber<ipc::Service, DaemonInfo, ()>,
+    /// The node that last announced itself as the session's daemon.
+    daemon_node: Option<UniqueNodeId>,
+    /// The corrections publisher last found to be on that node.
     daemon: Option<UniquePublisherId>,
     mesh: Option<MeshInfo>,
     next_generation: u64,
@@ -392,6 +398,23 @@ pub struct Client {
     frame_dt: f32,
     epoch: Instant,
     _node: Node<ipc::Service>,
+}
+
+/// The node of `$publisher`, a live publisher of the publish-subscribe service `$svc`.
+macro_rules! publisher_node {
+    ($svc:expr, $publisher:expr) => {{
+        let publisher: UniquePublisherId = $publisher;
+        let mut node: Option<UniqueNodeId> = None;
+        $svc.dynamic_config().list_publishers(|d| {
+            if d.publisher_id == publisher {
+                node = Some(d.node_id);
+                CallbackProgression::Stop
+            } else {
+                CallbackProgression::Continue
+            }
+        });
+        node
+    }};
 }
 
 impl Client {
@@ -438,9 +461,18 @@ impl Client {
                 }
                 e => no_daemon(format!("state: {e:?}")),
             })?;
+        let daemon_svc = services::daemon(node.service_builder(&sname(&names.daemon)?))
+            .open()
+            .map_err(|e| match e {
+                PublishSubscribeOpenError::ExceedsMaxNumberOfNodes => {
+                    full(&names.daemon, format!("{e:?}"))
+                }
+                e => no_daemon(format!("daemon: {e:?}")),
+            })?;
         let configs = SessionConfigs {
             mesh: mesh_svc.static_config(),
             state: state_svc.static_config(),
+            daemon: daemon_svc.static_config(),
         };
         if let Some((service, detail)) = configs.mismatch(&names) {
             return Err(ClientError::ForeignSession {
@@ -465,6 +497,10 @@ impl Client {
             .max_loaned_samples(1)
             .create()
             .map_err(|e| full(&names.state, format!("publisher: {e:?}")))?;
+        let daemon_sub = daemon_svc
+            .subscriber_builder()
+            .create()
+            .map_err(|e| full(&names.daemon, format!("subscriber: {e:?}")))?;
         let mesh_notify = event(&names.mesh)?
             .notifier_builder()
             .create()
@@ -499,6 +535,9 @@ impl Client {
             corr_svc: channel.corr_svc,
             _channel_services: channel.services,
             client_id: channel.id,
+            daemon_svc,
+            daemon_sub,
+            daemon_node: None,
             daemon: None,
             mesh: None,
             next_generation,
@@ -809,42 +848,36 @@ impl Client {
         }
     }
 
-    /// Whether `publisher` is the daemon's: a publisher of the corrections service on a live node
-    /// named [`DAEMON_NODE_NAME`] (looked up once per publisher; a restarted daemon is found
-    /// again).
+    /// Whether `publisher` is the daemon's: a publisher of the corrections service on the node
+    /// that announced itself on `untangle/S/daemon` (looked up once per publisher; a restarted
+    /// daemon announces itself again before it answers, and is found so).
     fn is_daemons(&mut self, publisher: UniquePublisherId) -> bool {
         if self.daemon == Some(publisher) {
             return true;
         }
-        let mut node = None;
-        self.corr_svc.dynamic_config().list_publishers(|d| {
-            if d.publisher_id == publisher {
-                node = Some(d.node_id);
-                CallbackProgression::Stop
-            } else {
-                CallbackProgression::Continue
-            }
-        });
-        let Some(node) = node else {
+        let Some(node) = publisher_node!(self.corr_svc, publisher) else {
             return false;
         };
-        let mut named = false;
-        let _ = self.corr_svc.nodes(|state| {
-            if let NodeState::Alive(view) = state {
-                if *view.id() == node {
-                    named = view
-                        .details()
-                        .as_ref()
-                        .is_some_and(|d| d.name().as_str() == DAEMON_NODE_NAME);
-                    return CallbackProgression::Stop;
-                }
-            }
-            CallbackProgression::Continue
-        });
-        if named {
+        if self.daemon_node != Some(node) {
+            self.read_announcements();
+        }
+        let believed = self.daemon_node == Some(node);
+        if believed {
             self.daemon = Some(publisher);
         }
-        named
+        believed
+    }
+
+    /// Takes the newest announcement of the daemon's node (of this protocol version) waiting.
+    fn read_announcements(&mut self) {
+        while let Ok(Some(sample)) = self.daemon_sub.receive() {
+            if !sample.payload().is_current() {
+                continue;
+            }
+            if let Some(node) = publisher_node!(self.daemon_svc, sample.header().publisher_id()) {
+                self.daemon_node = Some(node);
+            }
+        }
     }
 
     /// Asks the daemon for its counters and waits for them.

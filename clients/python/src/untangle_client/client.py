@@ -187,9 +187,11 @@ class _Ports:
 
         mesh = pubsub("mesh", iox2.Slice[ctypes.c_uint32], wire.MeshHeader, wire.QoS.MESH)
         state = pubsub("state", iox2.Slice[ctypes.c_float], wire.StateHeader, wire.QoS.STATE)
+        daemon = pubsub("daemon", wire.DaemonInfo, None, wire.QoS.DAEMON)
         for name, svc, qos in (
             ("mesh", mesh, wire.QoS.MESH),
             ("state", state, wire.QoS.STATE),
+            ("daemon", daemon, wire.QoS.DAEMON),
         ):
             _check_limits(session, name, svc.static_config, qos)
         ev_mesh, ev_state, ev_control = (event(n) for n in ("mesh", "state", "control"))
@@ -219,7 +221,7 @@ class _Ports:
             raise UntangleError(f"no free client id for an answer channel: {last}")
         self.client_id = client_id
         self.corr_service = corr
-        # The node id of the publisher last found to be the daemon's.
+        # The node that last announced itself as the session's daemon.
         self.daemon_node: Optional[int] = None
         hint = max(1, int(expected_vertices))
         self.mesh_pub = (
@@ -236,6 +238,7 @@ class _Ports:
             .max_loaned_samples(1)
             .create()
         )
+        self.daemon_sub = daemon.subscriber_builder().create()
         self.corr_sub = corr.subscriber_builder().create()
         self.stats_sub = stats.subscriber_builder().create()
         self.mesh_notify = ev_mesh.notifier_builder().create()
@@ -243,33 +246,31 @@ class _Ports:
         self.control_notify = ev_control.notifier_builder().create()
         self.corr_listen = ev_corr.listener_builder().create()
         self.stats_listen = ev_stats.listener_builder().create()
-        self._services = [mesh, state, corr, stats, ev_mesh, ev_state, ev_corr, ev_stats, ev_control]
+        self._services = [mesh, state, daemon, corr, stats, ev_mesh, ev_state, ev_corr, ev_stats, ev_control]
 
     def is_daemons(self, node_id: int) -> bool:
-        """Whether an answer from the node ``node_id`` is the daemon's: a live node attached to
-        this client's corrections service (which admits one publisher) named
-        ``wire.DAEMON_NODE_NAME``.
-        Looked up once per node; a restarted daemon is found again."""
-        if node_id == self.daemon_node:
-            return True
-        for state in self.corr_service.nodes:
-            if not isinstance(state, iox2.NodeState.Alive):
-                continue
-            view = state[0]
-            if view.id.value != node_id:
-                continue
-            details = view.details
-            if details is not None and details.name.as_str() == wire.DAEMON_NODE_NAME:
-                self.daemon_node = node_id
-                return True
-            return False
-        return False
+        """Whether an answer from the node ``node_id`` is the daemon's: the node that announced
+        itself on ``untangle/S/daemon``, a service whose one publisher is the daemon's. A
+        restarted daemon announces itself again before it answers, and is found so."""
+        if node_id != self.daemon_node:
+            while True:
+                sample = self.daemon_sub.receive()
+                if sample is None:
+                    break
+                info = wire.DaemonInfo.from_buffer_copy(
+                    ctypes.string_at(sample.payload_ptr, ctypes.sizeof(wire.DaemonInfo))
+                )
+                if info.magic == wire.MAGIC and info.version == wire.PROTOCOL_VERSION:
+                    self.daemon_node = sample.header.node_id.value
+                del sample
+        return node_id == self.daemon_node
 
     def close(self) -> None:
         """Releases every port, then the services, then the node."""
         for name in (
             "mesh_pub",
             "state_pub",
+            "daemon_sub",
             "corr_sub",
             "stats_sub",
             "mesh_notify",

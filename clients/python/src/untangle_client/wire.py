@@ -1,4 +1,4 @@
-"""Wire types of the untangle protocol, version 3 (``proto/PROTOCOL.md``), as ``ctypes`` layouts.
+"""Wire types of the untangle protocol, version 5 (``proto/PROTOCOL.md``), as ``ctypes`` layouts.
 
 Every structure has the ``#[repr(C)]`` layout of its Rust twin in ``untangle-proto`` and the
 same iceoryx2 type name (``type_name()``), so the services the daemon creates can be opened from
@@ -14,7 +14,7 @@ import numpy as np
 
 MAGIC: int = 0x47544E55
 """``b"UNTG"`` read as a little-endian u32: the first four bytes of every header."""
-PROTOCOL_VERSION: int = 4
+PROTOCOL_VERSION: int = 5
 MESH_ACK_FRAME: int = 0xFFFF_FFFF_FFFF_FFFF
 """``frame`` of the corrections sample that answers a mesh."""
 REASON_LEN: int = 128
@@ -233,6 +233,23 @@ class Stats(ctypes.Structure):
         return {name: int(getattr(self, name)) for name, _ in self._fields_ if name not in skip}
 
 
+class DaemonInfo(ctypes.Structure):
+    """Payload of ``untangle/S/daemon`` (16 bytes): the daemon's announcement. The service admits
+    one publisher, the daemon's; the node that sent it is the one whose answers count."""
+
+    _fields_ = [
+        ("magic", ctypes.c_uint32),
+        ("version", ctypes.c_uint32),
+        ("max_clients", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        """The iceoryx2 type name the daemon registered."""
+        return "untangle::DaemonInfo"
+
+
 CORRECTION_DTYPE = np.dtype(
     [
         ("force", "<f4", (3,)),
@@ -244,8 +261,8 @@ CORRECTION_DTYPE = np.dtype(
 """numpy twin of :class:`VertexCorrection`."""
 
 
-# The daemon's node name (``proto/src/services.rs``): answers count only from a publisher on a
-# live node of this name attached to the client's own corrections service.
+# The daemon's node name (``proto/src/services.rs``), for people listing a session's nodes. It
+# is not trusted: answers count only from the node that announced itself on ``untangle/S/daemon``.
 DAEMON_NODE_NAME: str = "untangle-daemon"
 
 
@@ -258,6 +275,7 @@ class QoS:
     STATE = (128, 1, 0, 2, 2, 136)
     CORRECTIONS = (1, 1, 0, 4, 2, 4)
     STATS = (1, 1, 1, 2, 1, 4)
+    DAEMON = (1, 136, 1, 1, 1, 136)
     SAFE_OVERFLOW = True
     EVENT_MAX_NOTIFIERS = 136
     EVENT_MAX_LISTENERS = 8
@@ -272,6 +290,7 @@ def _check_layouts() -> None:
         VertexCorrection: (40, 4),
         CorrectionsHeader: (352, 8),
         Stats: (96, 8),
+        DaemonInfo: (16, 4),
     }
     for t, (size, align) in expected.items():
         got = (ctypes.sizeof(t), ctypes.alignment(t))
