@@ -11,15 +11,18 @@
 #   them in ~/.cargo/bin (cargo's default; $CARGO_HOME/bin when that is set).
 #
 # What it builds, each cargo profile once: the release profile (nextest's test build, which
-# also builds target/release/untangle); the dev profile in check mode (clippy); and the
-# instrumented release build of the fuzz targets (fuzz/target, a workspace of its own).
+# also builds target/release/untangle, and the benchmarks), with clippy-driver as cargo's
+# workspace wrapper, so the same build lints the workspace's own crates (every target:
+# libraries, binaries, tests, examples, benchmarks); and the instrumented release build of the
+# fuzz targets (fuzz/target, a workspace of its own).
 #
 # What it runs, each a counted check: `cargo fmt --all --check`; the Rust tests with nextest
 # (release, ignored tests included) and the doc tests; the cross-checks against MeshLab and
 # MeshLib; the Python client's tests (scripts/test_clients.sh, pytest, in the venv);
-# `cargo clippy --workspace --all-targets -- -D warnings`, which also enforces a SAFETY comment
-# on every unsafe block and a `# Safety` section on every public unsafe fn (the workspace's
-# lints); and a bounded fuzzing run (scripts/fuzz_bounded.sh, in the background beside the
+# the lints, as `cargo clippy --workspace --all-targets -- -D warnings` would give them: no
+# rustc or clippy warning in the release build of every target (this also enforces a SAFETY
+# comment on every unsafe block and a `# Safety` section on every public unsafe fn, the
+# workspace's lints); and a bounded fuzzing run (scripts/fuzz_bounded.sh, in the background beside the
 # tests; its build runs clippy on the fuzz targets, warnings as errors). It ends with one
 # summary line "tests: N passed, N failed".
 set -uo pipefail
@@ -68,12 +71,28 @@ run_check "formatting (cargo fmt --all --check)" cargo fmt --all --check
 # One release build: nextest's test build also builds the binary the integration tests run,
 # target/release/untangle, which the oracles and the Python client then use. (A separate
 # `cargo build --release` first would build the workspace's crates twice: the tests unify
-# dev-dependency features, e.g. untangle-engine's `test-support`, into them.)
-log "build (release, nextest's test build)"
-if ! cargo nextest run --release --workspace --no-run || [ ! -x "$bin" ]; then
+# dev-dependency features, e.g. untangle-engine's `test-support`, into them.) clippy-driver
+# compiles the workspace's crates in it (lints, then code; dependencies go to rustc as usual),
+# so no check build of every dependency is needed for the lints; its warnings are kept and
+# counted after the tests (a warning does not stop the tests from running). The exported
+# wrapper keeps every later cargo command of this script on the same build.
+lint_log=$(mktemp)
+if clippy_driver=$(command -v clippy-driver); then
+    export RUSTC_WORKSPACE_WRAPPER=$clippy_driver
+    unset CLIPPY_ARGS
+else
+    echo "clippy-driver not found: the lints run as cargo clippy after the tests"
+    clippy_driver=
+fi
+log "build (release: nextest's test build and the benchmarks, linted by clippy-driver)"
+if ! cargo nextest run --release --workspace --no-run 2> >(tee "$lint_log" >&2) || [ ! -x "$bin" ]; then
     echo "FAILED: the release build (or no $bin)"
     echo "tests: $passed passed, $((failed + 1)) failed"
     exit 1
+fi
+if ! cargo build --release --workspace --benches 2> >(tee -a "$lint_log" >&2); then
+    echo "FAILED: the benchmarks' release build"
+    failed=$((failed + 1))
 fi
 
 # The bounded fuzzing run (its own instrumented build, then FUZZ_SECONDS a target) goes on in the
@@ -120,8 +139,24 @@ if [ -n "$python" ]; then
     rm -f "$pyout"
 fi
 
-run_check "lints (cargo clippy --workspace --all-targets -- -D warnings)" \
-    cargo clippy --workspace --all-targets -- -D warnings
+# A warning of rustc or clippy in any of the workspace's crates, as cargo printed it in the build
+# above (cargo replays a fresh crate's warnings, so a build with nothing to do still shows them).
+lints_clean() {
+    local found
+    found=$(grep -E '^(warning|error)(\[[A-Za-z0-9_:-]+\])?: ' "$lint_log" |
+        grep -vE '^warning: `[^`]+` \([^)]*\) generated [0-9]+ warnings?' || true)
+    if [ -n "$found" ]; then
+        echo "$found"
+        return 1
+    fi
+}
+if [ -n "$clippy_driver" ]; then
+    run_check "lints (clippy-driver in the release build of every target, no warning)" lints_clean
+else
+    run_check "lints (cargo clippy --workspace --all-targets -- -D warnings)" \
+        cargo clippy --workspace --all-targets -- -D warnings
+fi
+rm -f "$lint_log"
 log "bounded fuzzing (cargo-fuzz): waiting for it"
 if wait "$fuzz_pid"; then
     cat "$fuzz_out"
