@@ -84,6 +84,12 @@ fn run(scene: &str, size: usize, untangle: bool, extra: &[&str]) -> (Vec<u64>, s
 /// With the daemon (default settings): the cloth tangled, then the tangles reached zero and
 /// stayed there. Returns the last tangled frame.
 fn untangles_and_stays(scene: &str, size: usize, extra: &[&str]) -> usize {
+    let pairs = untangled_pairs(scene, size, extra);
+    pairs.iter().rposition(|&p| p > 0).unwrap()
+}
+
+/// [`untangles_and_stays`], returning the intersecting pairs of every frame.
+fn untangled_pairs(scene: &str, size: usize, extra: &[&str]) -> Vec<u64> {
     let (pairs, summary) = run(scene, size, true, extra);
     assert!(
         summary["max_intersecting_pairs"].as_u64().unwrap() > 0,
@@ -98,11 +104,12 @@ fn untangles_and_stays(scene: &str, size: usize, extra: &[&str]) -> usize {
         tail.iter().all(|&p| p == 0),
         "{scene} {size} {extra:?}: tangles in the last {TAIL} frames: {tail:?}"
     );
-    pairs.iter().rposition(|&p| p > 0).unwrap()
+    pairs
 }
 
 /// Without the daemon's corrections: tangled at the end and in every one of the last frames.
-fn stays_tangled_without_the_daemon(scene: &str, size: usize, extra: &[&str]) {
+/// Returns the intersecting pairs of every frame.
+fn stays_tangled_without_the_daemon(scene: &str, size: usize, extra: &[&str]) -> Vec<u64> {
     let (pairs, summary) = run(scene, size, false, extra);
     assert!(
         summary["final_intersecting_pairs"].as_u64().unwrap() > 0,
@@ -112,6 +119,33 @@ fn stays_tangled_without_the_daemon(scene: &str, size: usize, extra: &[&str]) {
     assert!(
         tail.iter().all(|&p| p > 0),
         "{scene} {size} {extra:?} untangled by itself: {tail:?}"
+    );
+    pairs
+}
+
+/// `untangle::mock::run_in_process` (the sweeps' harness, `examples/mock_sweep.rs`) sees the
+/// two-process run's frames exactly: `pairs`, per frame, of the same scene, size, daemon and
+/// collision.
+fn the_in_process_harness_sees_the_same(
+    scene: &str,
+    size: usize,
+    untangle: bool,
+    collision: bool,
+    pairs: &[u64],
+) {
+    let cloth = untangle::mock::ClothSettings {
+        self_collision: collision,
+        ..Default::default()
+    };
+    let mut scene_state = untangle::mock::build_scene_with(scene, size, cloth).unwrap();
+    let settings = untangle::response::ResponseSettings::default();
+    let local =
+        untangle::mock::run_in_process(&mut scene_state, FRAMES as u64, untangle, &settings)
+            .unwrap();
+    let local: Vec<u64> = local.into_iter().map(u64::from).collect();
+    assert_eq!(
+        local, pairs,
+        "in process: untangle {untangle}, collision {collision}"
     );
 }
 
@@ -132,9 +166,11 @@ fn drape_16_untangles_and_stays_untangled() {
     untangles_and_stays("drape", 16, &[]);
 }
 
+/// The default demo; the in-process harness sees its frames exactly.
 #[test]
 fn drape_24_the_default_demo_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 24, &[]);
+    let pairs = untangled_pairs("drape", 24, &[]);
+    the_in_process_harness_sees_the_same("drape", 24, true, true, &pairs);
 }
 
 #[test]
@@ -162,9 +198,11 @@ fn drape_8_untangles_without_collision() {
     untangles_and_stays("drape", 8, NO_COLLISION);
 }
 
+/// The in-process harness sees its frames exactly.
 #[test]
 fn drape_24_untangles_without_collision() {
-    untangles_and_stays("drape", 24, NO_COLLISION);
+    let pairs = untangled_pairs("drape", 24, NO_COLLISION);
+    the_in_process_harness_sees_the_same("drape", 24, true, false, &pairs);
 }
 
 #[test]
@@ -210,9 +248,11 @@ fn offset_12_stays_tangled_with_no_untangle() {
     stays_tangled_without_the_daemon("offset", 12, &[]);
 }
 
+/// The in-process harness sees its frames exactly.
 #[test]
 fn drape_24_stays_tangled_with_no_untangle() {
-    stays_tangled_without_the_daemon("drape", 24, &[]);
+    let pairs = stays_tangled_without_the_daemon("drape", 24, &[]);
+    the_in_process_harness_sees_the_same("drape", 24, false, true, &pairs);
 }
 
 #[test]
@@ -228,24 +268,4 @@ fn drape_24_stays_tangled_with_no_untangle_and_no_collision() {
 #[test]
 fn offset_12_stays_tangled_with_no_untangle_and_no_collision() {
     stays_tangled_without_the_daemon("offset", 12, NO_COLLISION);
-}
-
-/// `untangle::mock::run_in_process` (the sweeps' harness, `examples/mock_sweep.rs`) sees the
-/// two-process run's frames exactly, with the daemon and without, with collision and without.
-#[test]
-fn the_in_process_harness_reproduces_the_two_process_run() {
-    for (untangle, collision) in [(true, true), (false, true), (true, false)] {
-        let extra: &[&str] = if collision { &[] } else { NO_COLLISION };
-        let (pairs, _) = run("drape", 24, untangle, extra);
-        let cloth = untangle::mock::ClothSettings {
-            self_collision: collision,
-            ..Default::default()
-        };
-        let mut scene = untangle::mock::build_scene_with("drape", 24, cloth).unwrap();
-        let settings = untangle::response::ResponseSettings::default();
-        let local =
-            untangle::mock::run_in_process(&mut scene, FRAMES as u64, untangle, &settings).unwrap();
-        let local: Vec<u64> = local.into_iter().map(u64::from).collect();
-        assert_eq!(local, pairs, "untangle {untangle}, collision {collision}");
-    }
 }
