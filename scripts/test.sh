@@ -84,15 +84,11 @@ else
     echo "clippy-driver not found: the lints run as cargo clippy after the tests"
     clippy_driver=
 fi
-log "build (release: nextest's test build and the benchmarks, linted by clippy-driver)"
+log "build (release: nextest's test build, linted by clippy-driver)"
 if ! cargo nextest run --release --workspace --no-run 2> >(tee "$lint_log" >&2) || [ ! -x "$bin" ]; then
     echo "FAILED: the release build (or no $bin)"
     echo "tests: $passed passed, $((failed + 1)) failed"
     exit 1
-fi
-if ! cargo build --release --workspace --benches 2> >(tee -a "$lint_log" >&2); then
-    echo "FAILED: the benchmarks' release build"
-    failed=$((failed + 1))
 fi
 
 # The bounded fuzzing run (its own instrumented build, then FUZZ_SECONDS a target) goes on in the
@@ -102,6 +98,13 @@ log "bounded fuzzing (cargo-fuzz), started in the background"
 fuzz_out=$(mktemp)
 bash scripts/fuzz_bounded.sh >"$fuzz_out" 2>&1 &
 fuzz_pid=$!
+
+# The benchmarks are built (not run) for their lints, beside the fuzz build.
+log "build (release: the benchmarks, linted by clippy-driver)"
+if ! cargo build --release --workspace --benches 2> >(tee -a "$lint_log" >&2); then
+    echo "FAILED: the benchmarks' release build"
+    failed=$((failed + 1))
+fi
 
 log "rust tests (nextest, release)"
 out=$(mktemp)
