@@ -638,14 +638,20 @@ fn a_daemon_killed_mid_stream_is_taken_over_by_a_restarted_one_and_the_client_re
     .unwrap();
     let (tris, uvs, pos) = grid();
     client.set_mesh(&tris, &uvs).unwrap();
-    // SIGKILL the daemon from another thread while the client steps as fast as it can.
+    // SIGKILL the daemon from another thread while the client steps as fast as it can: once
+    // 10 frames were answered (however slow the machine), plus a moment.
     let mut child = d.child.take().unwrap();
+    let answered = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let seen = answered.clone();
     let killer = std::thread::spawn(move || {
-        std::thread::sleep(Duration::from_millis(300));
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while seen.load(std::sync::atomic::Ordering::SeqCst) < 10 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(50));
         child.kill().unwrap();
         child.wait().unwrap();
     });
-    let mut answered = 0u64;
     let mut frame = 0u64;
     let failure = loop {
         frame += 1;
@@ -653,14 +659,15 @@ fn a_daemon_killed_mid_stream_is_taken_over_by_a_restarted_one_and_the_client_re
         match client.step(frame, &pos) {
             Ok(a) => {
                 assert!(a.is_ok(), "{}", a.reason());
-                answered += 1;
+                answered.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
             }
             Err(e) => break (e, t0.elapsed()),
         }
         assert!(frame < 10_000_000, "the daemon was never killed");
     };
     killer.join().unwrap();
-    assert!(answered > 0, "no frame answered before the kill");
+    let answered = answered.load(std::sync::atomic::Ordering::SeqCst);
+    assert!(answered >= 10, "{answered} frames answered before the kill");
     match &failure.0 {
         ClientError::Timeout { .. } => {}
         other => panic!("expected a timeout, got {other}"),
