@@ -18,8 +18,10 @@
 //!   the mass-weighted sum of the moves is `lambda - lambda = 0`: momentum is conserved. A pinned
 //!   vertex (`w = 0`) never moves, its partner takes the whole correction, and the momentum the
 //!   pinned vertex would have taken is not given to anyone.
-//! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`
-//!   and `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length), every pull is
+//! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`,
+//!   taken corner by corner (a vertex among both points' corners counts once for each, so `G_v`
+//!   can exceed the vertex's net move: the bound is then stricter than it need be), and
+//!   `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length), every pull is
 //!   scaled by
 //!   `min(1, min over its vertices of B_v / G_v)`. By the triangle inequality no vertex moves
 //!   more than `B_v`, whatever the masses, the time step and the number of pulls on it; and a
