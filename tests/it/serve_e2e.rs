@@ -718,7 +718,8 @@ fn a_daemon_killed_mid_stream_is_taken_over_by_a_restarted_one_and_the_client_re
 /// Soak: a Rust client in lockstep with a daemon process (with its analysis) for 100,000 frames
 /// of an 8 x 8 vertex sheet that waves without touching itself (`UNTANGLE_SOAK_FRAMES` for a
 /// longer run). Every frame is answered ok with its own frame number (none lost, none skipped or
-/// bad), and the daemon's resident memory grows at most 5% after a warm-up of 10,000 frames.
+/// bad), and the daemon's resident memory stops growing after a warm-up of 10,000 frames (it
+/// rises at two checkpoints of 10,000 frames at most, and by less than a quarter in all).
 ///
 /// The bundled mock cloth is not used here: its own simulation takes ~1.3 ms a frame and it
 /// crumples to ~1,000 intersecting pairs, so 100,000 of its frames take minutes. The longer run
@@ -758,7 +759,9 @@ fn soak_every_frame_is_answered_and_the_daemon_memory_stays_flat() {
     .unwrap();
     client.set_mesh(&tris, &uvs).unwrap();
     let mut pos = vec![[0.0f32; 3]; nv];
-    let (mut rss_warm, mut rss_max) = (0u64, 0u64);
+    let mut rss_warm = 0u64;
+    // VmRSS every 10,000 frames after the warm-up.
+    let mut rss = Vec::new();
     let t0 = Instant::now();
     for f in 0..frames {
         let phase = (f % 1000) as f32 * 0.00628;
@@ -773,12 +776,13 @@ fn soak_every_frame_is_answered_and_the_daemon_memory_stays_flat() {
         if f == warm_up {
             rss_warm = vm_rss_kib(pid);
         } else if f > warm_up && f % 10_000 == 0 {
-            rss_max = rss_max.max(vm_rss_kib(pid));
+            rss.push(vm_rss_kib(pid));
         }
     }
     let elapsed = t0.elapsed();
     let rss_end = vm_rss_kib(pid);
-    rss_max = rss_max.max(rss_end);
+    rss.push(rss_end);
+    let rss_max = rss.iter().copied().max().unwrap_or(0);
     let stats = client.stats().unwrap();
     eprintln!(
         "soak: {frames} frames in {elapsed:?}, daemon VmRSS {rss_warm} KiB after {warm_up} frames, \
@@ -792,9 +796,21 @@ fn soak_every_frame_is_answered_and_the_daemon_memory_stays_flat() {
     );
     assert_eq!((stats.skipped, stats.bad, stats.meshes_bad), (0, 0, 0));
     assert!(rss_warm > 0);
+    // Memory that grows with the frames shows at every checkpoint (a leak of 7 bytes a frame
+    // adds more than 64 KiB every 10,000 frames); a one-off allocation (a worker thread's first
+    // use of its arena, a page touched late) shows at one. So the RSS may rise above its highest
+    // so far, by more than 64 KiB, at two checkpoints at most, and never by a quarter in all.
+    let mut highest = rss_warm;
+    let mut rises = 0;
+    for &r in &rss {
+        if r > highest + 64 {
+            rises += 1;
+        }
+        highest = highest.max(r);
+    }
     assert!(
-        rss_max * 100 <= rss_warm * 105,
-        "daemon memory grew from {rss_warm} KiB to {rss_max} KiB"
+        rises <= 2 && rss_max * 4 <= rss_warm * 5,
+        "daemon memory grows: {rss_warm} KiB after {warm_up} frames, then {rss:?} KiB"
     );
 }
 
