@@ -613,14 +613,7 @@ fn a_recorded_stream_replays_to_the_same_answers() {
 /// Spawns `untangle serve` without waiting for it (a client holding the session's services makes
 /// `Client::connect` succeed before the daemon is up).
 fn spawn_daemon(session: &str) -> Child {
-    Command::new(bin())
-        .args(["serve", "--session", session])
-        .env("RUST_LOG", "warn")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn untangle serve")
+    common::ipc::spawn_serve(session, &[], "warn", Stdio::piped())
 }
 
 #[test]

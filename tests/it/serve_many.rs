@@ -3,7 +3,7 @@
 
 use crate::common;
 
-use common::ipc::{bin, session, sigterm, wait_exit};
+use common::ipc::{session, sigterm, wait_exit};
 use std::io::{BufRead, BufReader, Read};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Barrier};
@@ -47,20 +47,8 @@ impl LoggedDaemon {
     fn start(session: &str) -> LoggedDaemon {
         let log = std::env::temp_dir().join(format!("{session}.log"));
         let file = std::fs::File::create(&log).unwrap();
-        let child = Command::new(bin())
-            .args(["serve", "--session", session])
-            .env("RUST_LOG", "info")
-            .env("NO_COLOR", "1")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(file)
-            .spawn()
-            .expect("spawn untangle serve");
-        let deadline = Instant::now() + Duration::from_secs(20);
-        while Client::connect(session, ClientOptions::default()).is_err() {
-            assert!(Instant::now() < deadline, "the daemon did not come up");
-            std::thread::sleep(Duration::from_millis(50));
-        }
+        let child = common::ipc::spawn_serve(session, &[], "info", file.into());
+        common::ipc::wait_for_session(session);
         LoggedDaemon {
             child: Some(child),
             log,

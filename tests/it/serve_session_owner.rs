@@ -3,22 +3,15 @@
 
 use crate::common;
 
-use common::ipc::{bin, session, wait_exit};
+use common::ipc::{session, wait_exit};
 use iceoryx2::prelude::*;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::Duration;
 use untangle_proto::{services, ServiceNames};
 
 /// Runs `untangle serve` on `session`; it must exit with an error within 20 s. Returns stderr.
 fn serve_must_refuse(session: &str) -> String {
-    let mut child = Command::new(bin())
-        .args(["serve", "--session", session])
-        .env("RUST_LOG", "warn")
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawn untangle serve");
+    let mut child = common::ipc::spawn_serve(session, &[], "warn", Stdio::piped());
     let status = wait_exit(&mut child, Duration::from_secs(20)).expect("the daemon exits");
     let mut err = String::new();
     std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();

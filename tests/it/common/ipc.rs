@@ -56,6 +56,38 @@ pub fn wait_exit(child: &mut Child, timeout: Duration) -> Option<std::process::E
     None
 }
 
+/// Spawns `untangle serve --session S` (and `extra` arguments) with `RUST_LOG=rust_log`, no
+/// colour, its stderr to `stderr`; it does not wait for the daemon to come up.
+pub fn spawn_serve(
+    session: &str,
+    extra: &[&std::ffi::OsStr],
+    rust_log: &str,
+    stderr: Stdio,
+) -> Child {
+    Command::new(bin())
+        .args(["serve", "--session", session])
+        .args(extra)
+        .env("RUST_LOG", rust_log)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(stderr)
+        .spawn()
+        .expect("spawn untangle serve")
+}
+
+/// Waits (at most 20 s) until a client can open the services of `session`.
+pub fn wait_for_session(session: &str) {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        match Client::connect(session, ClientOptions::default()) {
+            Ok(_) => return,
+            Err(_) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(50)),
+            Err(e) => panic!("daemon did not come up: {e}"),
+        }
+    }
+}
+
 /// A daemon process, stopped with SIGTERM when dropped.
 pub struct Daemon {
     pub child: Option<Child>,
@@ -66,34 +98,20 @@ impl Daemon {
     /// Starts `untangle serve --session S` (with `config` as its settings file) and waits until a
     /// client can open the session's services.
     pub fn start(session: &str, config: Option<&str>) -> Daemon {
-        let mut cmd = Command::new(bin());
-        cmd.args(["serve", "--session", session]);
-        if let Some(text) = config {
+        let path = config.map(|text| {
             let path = std::env::temp_dir().join(format!("{session}.toml"));
             std::fs::write(&path, text).unwrap();
-            cmd.arg("--config").arg(path);
-        }
-        let child = cmd
-            .env("RUST_LOG", "warn")
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("spawn untangle serve");
+            path
+        });
+        let extra: Vec<&std::ffi::OsStr> = match &path {
+            Some(p) => vec!["--config".as_ref(), p.as_os_str()],
+            None => Vec::new(),
+        };
         let d = Daemon {
-            child: Some(child),
+            child: Some(spawn_serve(session, &extra, "warn", Stdio::null())),
             session: session.to_string(),
         };
-        let deadline = Instant::now() + Duration::from_secs(20);
-        loop {
-            match Client::connect(session, ClientOptions::default()) {
-                Ok(_) => break,
-                Err(_) if Instant::now() < deadline => {
-                    std::thread::sleep(Duration::from_millis(50))
-                }
-                Err(e) => panic!("daemon did not come up: {e}"),
-            }
-        }
+        wait_for_session(session);
         d
     }
 
