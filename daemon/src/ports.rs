@@ -13,8 +13,9 @@
 //! A session another program prepared is refused: every service must have exactly the
 //! protocol's limits (iceoryx2 would open one that allows more), and no live port may hold a
 //! place that is the daemon's (a subscriber of the mesh or the frames, a listener of the
-//! simulators' wake-ups, the publisher of the daemon's announcement). A client's answer channel is used only when it has the protocol's
-//! limits and no live publisher or notifier (those places are the daemon's).
+//! simulators' wake-ups, the publisher of the daemon's announcement). A client's answer channel
+//! is used only when it has the protocol's limits and no live publisher or notifier (those
+//! places are the daemon's).
 
 use crate::ServeError;
 use iceoryx2::port::listener::Listener;
