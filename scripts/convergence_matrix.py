@@ -69,6 +69,8 @@ SCENES = {
     "newton": {"a": ("ballbox", 16), "b": ("ball", 12)},
 }
 SIM_TIME = {"mock": 3.0, "mujoco": 2.0, "newton": 2.0}
+# --repeat: the relative mass perturbation of each repeat of a coupled run (the first is none).
+PERTURB = [0.0, 1e-3, -1e-3, 3e-3, -3e-3, 1e-2, -1e-2, 3e-2, -3e-2, 1e-1]
 # Rough cost of one step in ms (sim + daemon), to start the longest runs first.
 STEP_COST = {
     ("mock", "a"): 1.0,
@@ -97,14 +99,23 @@ def fmt_mass(m: float) -> str:
 class Run:
     """One run: a simulator process coupled (or not) to its own fresh daemon."""
 
-    def __init__(self, sim: str, scene: str, mass: float, dt: float, untangle: bool, t: float):
+    def __init__(
+        self, sim: str, scene: str, mass: float, dt: float, untangle: bool, t: float, repeat: int = 0
+    ):
         self.sim, self.scene, self.mass, self.dt, self.untangle = sim, scene, mass, dt, untangle
         self.time = t
         self.frames = max(1, int(round(t / dt)))
+        # Repeat i > 0 runs with every vertex mass scaled by 1 + PERTURB[i].
+        self.repeat = repeat
 
     @property
     def key(self) -> str:
-        return f"{self.sim}|{self.scene}|{self.mass:g}|{self.dt:.9g}|{'on' if self.untangle else 'base'}|{self.time:g}"
+        k = f"{self.sim}|{self.scene}|{self.mass:g}|{self.dt:.9g}|{'on' if self.untangle else 'base'}|{self.time:g}"
+        return k + (f"|r{self.repeat}" if self.repeat else "")
+
+    @property
+    def run_mass(self) -> float:
+        return self.mass * (1.0 + PERTURB[self.repeat])
 
     def cost(self) -> float:
         c = STEP_COST[(family(self.sim), self.scene)] * self.frames
@@ -116,7 +127,7 @@ class Run:
         if fam == "mock":
             cmd = [
                 untangle_bin, "mock", "--session", session, "--scene", name, "--size", str(size),
-                "--frames", str(self.frames), "--json", "--vertex-mass", repr(self.mass),
+                "--frames", str(self.frames), "--json", "--vertex-mass", repr(self.run_mass),
                 "--dt", repr(self.dt), "--timeout", "20",
             ]
             if self.sim == "mock-nocol":
@@ -128,7 +139,7 @@ class Run:
         mode = self.sim.split("-", 1)[1]
         cmd = [
             sys.executable, str(script), "--session", session, "--scene", name, "--size",
-            str(size), "--mass", repr(self.mass), "--dt", repr(self.dt), "--steps",
+            str(size), "--mass", repr(self.run_mass), "--dt", repr(self.dt), "--steps",
             str(self.frames), "--json", "--timeout", "20",
         ]
         cmd += ["--selfcollide", mode] if fam == "mujoco" else ["--self-contact", mode]
@@ -236,6 +247,7 @@ def execute(run: Run, untangle_bin: str, wall_limit: float) -> Dict[str, Any]:
         "mass": run.mass,
         "dt": run.dt,
         "untangle": run.untangle,
+        "repeat": run.repeat,
         "frames": run.frames,
         "time": run.time,
         "rc": rc,
@@ -282,12 +294,15 @@ def cells_of(args) -> List[Tuple[str, str, float, float]]:
     ]
 
 
-def render(cells, results: Dict[str, Dict[str, Any]], times: Dict[str, float]) -> Tuple[str, str]:
+def render(
+    cells, results: Dict[str, Dict[str, Any]], times: Dict[str, float], repeats: int = 1
+) -> Tuple[str, str]:
     lines = [
         "| simulator | scene | mass | dt | frames | hold | final pairs | baseline final | baseline peak | to 0 (frames / s) | worse |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     held = total = worse = done = tangled = held_tangled = 0
+    rep_runs = rep_held = rep_always = 0
     for sim, sc, m, dt in cells:
         t = times[family(sim)]
         on = results.get(Run(sim, sc, m, dt, True, t).key)
@@ -302,6 +317,11 @@ def render(cells, results: Dict[str, Dict[str, Any]], times: Dict[str, float]) -
             continue
         done += 1
         h = bool(on.get("hold"))
+        hold_text = "yes" if h else "no"
+        if repeats > 1:
+            reps = [on] + [results.get(Run(sim, sc, m, dt, True, t, i).key) for i in range(1, repeats)]
+            k = sum(bool(r and r.get("hold")) for r in reps)
+            hold_text = f"{k}/{repeats}"
         fp, bp = on.get("final_pairs"), base.get("final_pairs")
         is_worse = fp is None or (bp is not None and fp > bp) or fp < 0
         no_tangle = (base.get("peak_pairs") or 0) == 0 and (on.get("peak_pairs") or 0) == 0
@@ -310,6 +330,10 @@ def render(cells, results: Dict[str, Dict[str, Any]], times: Dict[str, float]) -
         if not no_tangle:
             tangled += 1
             held_tangled += h
+            if repeats > 1:
+                rep_runs += repeats
+                rep_held += k
+                rep_always += k == repeats
         f0 = on.get("frames_to_0")
         to0 = f"{f0} / {f0 * dt:.2f}" if f0 is not None else "-"
         note = ""
@@ -321,13 +345,18 @@ def render(cells, results: Dict[str, Dict[str, Any]], times: Dict[str, float]) -
             note += " (no tangle)"
         lines.append(
             f"| {sim} | {name} {size}x{size} | {fmt_mass(m)} | {fmt_dt(dt)} | {frames} | "
-            f"{'yes' if h else 'no'}{note} | {fp} | {bp} | {base.get('peak_pairs')} | {to0} | "
+            f"{hold_text}{note} | {fp} | {bp} | {base.get('peak_pairs')} | {to0} | "
             f"{'WORSE' if is_worse else ''} |"
         )
     summary = (
         f"cells held {held} / {done} run ({total} selected); tangled cells held "
         f"{held_tangled} / {tangled}; cells worse than baseline {worse}"
     )
+    if repeats > 1:
+        summary += (
+            f"; over {repeats} mass-perturbed repeats of each tangled cell: runs held "
+            f"{rep_held} / {rep_runs}, cells held in every repeat {rep_always} / {tangled}"
+        )
     return "\n".join(lines), summary
 
 
@@ -342,6 +371,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--frames", type=int, default=0, help="frames per cell (overrides --time)")
     p.add_argument("--quick", action="store_true", help="1 g; 2 ms and 1/120 s; scene a")
     p.add_argument("--jobs", type=int, default=2, help="runs in parallel (default 2)")
+    p.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help=f"coupled runs per cell, repeat i with the masses scaled by 1 + {PERTURB[1:]}[i-1] "
+        f"(at most {len(PERTURB)})",
+    )
     p.add_argument("--wall-limit", type=float, default=1200.0, help="seconds per run")
     p.add_argument("--out", default="", help="directory for runs.jsonl and table.md")
     p.add_argument("--resume", action="store_true", help="reuse runs already in --out/runs.jsonl")
@@ -369,6 +405,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     args.scenes = [s.strip() for s in args.scenes.split(",") if s.strip()]
     if args.quick:
         args.masses, args.dts, args.scenes = [0.001], [0.002, 1.0 / 120.0], ["a"]
+    if not 1 <= args.repeat <= len(PERTURB):
+        p.error(f"--repeat must be 1..{len(PERTURB)}")
     if not os.access(args.untangle, os.X_OK):
         p.error(f"no daemon binary at {args.untangle} (build it: cargo build --release)")
 
@@ -396,6 +434,12 @@ def main(argv: Optional[List[str]] = None) -> int:
             times[family(sim)] = t  # one --frames for all: keep the key consistent
         for untangle in (True, False):
             r = Run(sim, sc, m, dt, untangle, t)
+            if args.frames > 0:
+                r.frames = args.frames
+            if r.key not in results and not args.table_only:
+                runs.append(r)
+        for i in range(1, args.repeat):
+            r = Run(sim, sc, m, dt, True, t, i)
             if args.frames > 0:
                 r.frames = args.frames
             if r.key not in results and not args.table_only:
@@ -431,7 +475,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             )
             if res.get("error") and res.get("rc") != 0:
                 print("    " + res["error"].strip().splitlines()[-1][:300], flush=True)
-    table, summary = render(cells, results, times)
+    table, summary = render(cells, results, times, args.repeat)
     print()
     print(table)
     print()
