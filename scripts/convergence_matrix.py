@@ -210,12 +210,14 @@ def parse_stream(text: str) -> Tuple[List[Tuple[int, int]], Dict[str, Any], List
     return frames, summary, bad
 
 
-def execute(run: Run, untangle_bin: str, wall_limit: float) -> Dict[str, Any]:
+def execute(
+    run: Run, untangle_bin: str, wall_limit: float, config: Optional[str] = None
+) -> Dict[str, Any]:
     """Starts a daemon, runs the simulator against it, returns the run's result."""
     session = new_session()
     t0 = time.monotonic()
     daemon = subprocess.Popen(
-        [untangle_bin, "serve", "--session", session],
+        [untangle_bin, "serve", "--session", session] + (["--config", config] if config else []),
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
@@ -372,6 +374,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     p.add_argument("--quick", action="store_true", help="1 g; 2 ms and 1/120 s; scene a")
     p.add_argument("--jobs", type=int, default=2, help="runs in parallel (default 2)")
     p.add_argument(
+        "--config",
+        default="",
+        help="a settings file (TOML) for every daemon, instead of the defaults (keep --out apart)",
+    )
+    p.add_argument(
         "--repeat",
         type=int,
         default=1,
@@ -454,7 +461,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     lock = threading.Lock()
     t0 = time.monotonic()
     with cf.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        futs = {pool.submit(execute, r, args.untangle, args.wall_limit): r for r in runs}
+        futs = {pool.submit(execute, r, args.untangle, args.wall_limit, args.config or None): r for r in runs}
         for i, fut in enumerate(cf.as_completed(futs), 1):
             r = futs[fut]
             try:
