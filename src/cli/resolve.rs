@@ -196,6 +196,10 @@ fn print_summary(
             Some(why) => format!("{line}; stopped early: {why}"),
             None => line,
         };
+        let line = match &s.left {
+            Some(left) => format!("{line}; {left}"),
+            None => line,
+        };
         let line = match &s.thickness {
             Some(t) if t.met => format!(
                 "{line}; thickness {} met: vertices and triangles, edges and edges at least {} apart ({} push rounds, {} vertices moved, RMS edge change {:.2}% of the clean mesh)",

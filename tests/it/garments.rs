@@ -283,3 +283,56 @@ fn fans_meeting_at_a_vertex_are_cut_apart_and_stay_one_piece() {
     assert!(a.is_clean());
     assert_eq!((a.vertices, a.components), (6, 1));
 }
+
+/// The T-shirt fallen flat through itself (`tshirt_collapsed.obj`, made by
+/// `scripts/garment_collapse.py`, see tests/fixtures/garments/README.md): more than half its
+/// faces intersecting, hundreds of paths. The layer flip resolves it clean at a small edge
+/// change; its time is measured in docs/resolve.md, not here.
+#[test]
+fn a_tshirt_fallen_flat_through_itself_resolves_clean() {
+    let m = garment("tshirt_collapsed.obj");
+    let before = analyze(&m).unwrap();
+    let faces: std::collections::BTreeSet<u32> = before
+        .intersecting_pairs
+        .iter()
+        .flatten()
+        .copied()
+        .collect();
+    assert!(
+        2 * faces.len() > m.triangle_count(),
+        "{} of {} faces intersect",
+        faces.len(),
+        m.triangle_count()
+    );
+    assert!(before.paths.len() >= 200, "{} paths", before.paths.len());
+    let mut iterations = 0;
+    let out = resolve(&m, &ResolveOptions::default(), |_| iterations += 1).unwrap();
+    let s = &out.summary;
+    assert!(s.clean, "{} pairs left: {:?}", s.final_pairs, s.left);
+    assert!(s.left.is_none());
+    assert!(
+        s.rms_edge_change <= 0.05,
+        "{:.2}% edge change",
+        100.0 * s.rms_edge_change
+    );
+    assert!(analyze(&out.mesh).unwrap().is_clean());
+    assert_eq!(out.mesh.triangles, m.triangles);
+    assert_eq!(iterations, s.iterations);
+}
+
+/// A resolve that cannot finish names the paths it leaves.
+#[test]
+fn a_resolve_that_runs_out_names_the_paths_left() {
+    let m = garment("tshirt_collapsed.obj");
+    let opts = ResolveOptions {
+        max_iters: 2,
+        ..ResolveOptions::default()
+    };
+    let s = resolve(&m, &opts, |_| {}).unwrap().summary;
+    assert!(!s.clean);
+    let left = s.left.as_deref().unwrap_or("");
+    assert!(left.contains("paths left at iteration 1"), "{left}");
+    assert!(left.contains("when the iterations ran out"), "{left}");
+    assert!(left.contains("CLOSED"), "{left}");
+    assert!(left.contains("path 0 "), "{left}");
+}

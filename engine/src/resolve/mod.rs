@@ -13,6 +13,12 @@
 //!    in the input mesh. Flagged vertices (and vertices moved this iteration) are fully mobile;
 //!    the rest move `far_mobility` as much, so cloth far from any intersection barely moves.
 //!
+//! A hard tangle (at least [`ResolveSettings::flip_paths`] paths in the first analysis: a
+//! garment fallen flat through itself) is resolved by the layer flip instead of steps 2-4:
+//! inside vertices go through to the other side of the other layer and the corners of
+//! intersecting triangles to their side of each other's planes, along the normals, by distances
+//! measured against the local gap and edge lengths, followed by a few Jacobi edge passes.
+//!
 //! The mesh with the fewest intersecting pairs seen is kept and returned (the last one wins
 //! ties, since it has been relaxed more).
 //!
@@ -31,6 +37,7 @@
 
 mod cleanup;
 pub mod distance;
+mod layers;
 mod relax;
 mod settings;
 mod thickness;
@@ -131,6 +138,10 @@ pub struct ResolveSummary {
     /// Why the iterations stopped before `max_iters` without a clean mesh, if they did.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stopped: Option<String>,
+    /// When the mesh did not come clean: how many paths the returned mesh still has, by kind,
+    /// and the first of them (id, kind, partner, inside vertices).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub left: Option<String>,
     /// The separation to a thickness, when one was asked for (`None` in `--json` when the mesh
     /// did not come clean, so there was nothing to separate, or none was asked for).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -205,6 +216,11 @@ pub struct Resolver<'a> {
     /// Each inside vertex's latest target location on the other side (for the polish).
     last_target: Vec<Option<Location>>,
     relax_passes: u32,
+    /// Each vertex's mean input edge length.
+    local_edge: Vec<f64>,
+    /// Whether this resolve uses the layer flip (decided on the first analysis).
+    flipping: bool,
+    flip: layers::FlipScratch,
     progress: Progress,
     thickness: Option<ThicknessReport>,
     /// The next iteration's number; `done` once the last has been reported.
@@ -226,6 +242,9 @@ struct Progress {
     idle: usize,
     previous_pairs: usize,
     stopped: Option<String>,
+    /// The paths of the best mesh, by kind, and the first few with their kind.
+    best_paths: KindCounts,
+    best_path_list: String,
 }
 
 impl<'a> Resolver<'a> {
@@ -245,11 +264,24 @@ impl<'a> Resolver<'a> {
             .map(|&[a, b]| Vec3(mesh.positions[a as usize]).dist(Vec3(mesh.positions[b as usize])))
             .collect();
         let mean_edge = rest.iter().sum::<f64>() / rest.len().max(1) as f64;
+        let mut local_edge = vec![0.0; mesh.vertex_count()];
+        let mut degree = vec![0u32; mesh.vertex_count()];
+        for (&[a, b], &l) in topo.edges.iter().zip(&rest) {
+            for v in [a as usize, b as usize] {
+                local_edge[v] += l;
+                degree[v] += 1;
+            }
+        }
+        for (l, &d) in local_edge.iter_mut().zip(&degree) {
+            *l = if d > 0 { *l / d as f64 } else { mean_edge };
+        }
         let mut analyzer = Analyzer::default();
         let t0 = std::time::Instant::now();
         let analysis = analyzer.run(mesh, &topo)?;
         let analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
         let nv = mesh.vertex_count();
+        let flipping =
+            opts.settings.flip_paths > 0 && analysis.paths.len() >= opts.settings.flip_paths;
         Ok(Resolver {
             input: mesh,
             opts,
@@ -270,6 +302,9 @@ impl<'a> Resolver<'a> {
             involved: vec![false; nv],
             last_target: vec![None; nv],
             relax_passes: opts.settings.relax_iterations,
+            local_edge,
+            flipping,
+            flip: layers::FlipScratch::default(),
             progress: Progress {
                 iterations: 0,
                 initial_pairs: 0,
@@ -280,6 +315,8 @@ impl<'a> Resolver<'a> {
                 idle: 0,
                 previous_pairs: usize::MAX,
                 stopped: None,
+                best_paths: KindCounts::default(),
+                best_path_list: String::new(),
             },
             thickness: None,
             next: 0,
@@ -332,6 +369,33 @@ impl<'a> Resolver<'a> {
             self.done = true;
             return Ok(false);
         }
+        if self.flipping {
+            self.flip_step(&mut report);
+            if self.idle_stop(&report) {
+                on_iteration(&report);
+                self.done = true;
+                return Ok(false);
+            }
+            on_iteration(&report);
+            let t0 = std::time::Instant::now();
+            match self.analyzer.run(&self.cur, &self.topo) {
+                Ok(a) => self.analysis = a,
+                Err(e) => {
+                    // A flipped mesh the analysis cannot take: keep the best mesh seen.
+                    let p = &mut self.progress;
+                    p.stopped = Some(format!(
+                        "the analysis failed on the mesh of iteration {} ({e}); kept the best mesh, {} pairs at iteration {}",
+                        it + 1,
+                        p.best_pairs,
+                        p.best_iteration
+                    ));
+                    self.done = true;
+                    return Ok(false);
+                }
+            }
+            self.analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
+            return Ok(true);
+        }
         self.correct(&mut report)?;
         if self.idle_stop(&report) {
             on_iteration(&report);
@@ -378,6 +442,8 @@ impl<'a> Resolver<'a> {
             p.best_pairs = pairs;
             self.best.clone_from(&self.cur.positions);
             p.best_iteration = it;
+            p.best_paths = KindCounts::of(&self.analysis);
+            p.best_path_list = path_list(&self.analysis);
         }
         if p.growing >= GROWTH_STOP {
             p.stopped = Some(format!(
@@ -385,6 +451,45 @@ impl<'a> Resolver<'a> {
                 p.growing, p.best_pairs, p.best_iteration
             ));
         }
+    }
+
+    /// One layer flip (see the `layers` module) and its relaxation.
+    fn flip_step(&mut self, report: &mut IterationReport) {
+        let s = &self.opts.settings;
+        let t0 = std::time::Instant::now();
+        let f = layers::flip(
+            &mut self.cur,
+            &self.topo,
+            &self.analysis,
+            &self.local_edge,
+            self.mean_edge,
+            s,
+            &mut self.flip,
+        );
+        let moved = std::mem::take(&mut self.flip.moved);
+        report.targets = f.targets;
+        report.max_move = f.max_move;
+        for (v, &m) in moved.iter().enumerate() {
+            self.ever_moved[v] |= m;
+            self.involved[v] |= m;
+            self.mobility[v] = if m { s.flip_moved_mobility } else { 1.0 };
+        }
+        layers::relax_jacobi(
+            &mut self.cur.positions,
+            &self.topo,
+            &self.rest,
+            &self.mobility,
+            s.flip_relax_passes,
+            &mut self.flip,
+        );
+        // The polish relaxes the moved vertices fully and the rest as little as elsewhere.
+        for (m, &moved) in self.mobility.iter_mut().zip(&moved) {
+            if !moved {
+                *m = s.far_mobility;
+            }
+        }
+        self.flip.moved = moved;
+        report.response_ms = t0.elapsed().as_secs_f64() * 1e3;
     }
 
     /// Runs the response on the current analysis and moves the vertices by it.
@@ -588,9 +693,69 @@ impl<'a> Resolver<'a> {
             max_displacement: dmax / diag,
             mode: self.opts.mode,
             stopped: p.stopped.clone().filter(|_| !clean),
+            left: (!clean).then(|| {
+                let (total, kinds) = kinds_text(&p.best_paths);
+                format!(
+                    "{total} paths left at iteration {} ({kinds}){}: {}",
+                    p.best_iteration,
+                    if p.stopped.is_some() {
+                        ""
+                    } else {
+                        " when the iterations ran out"
+                    },
+                    p.best_path_list
+                )
+            }),
             thickness: self.thickness.clone(),
         }
     }
+}
+
+/// The number of paths in `k` and their kinds as text (`CLOSED 3, LL 1`).
+fn kinds_text(k: &KindCounts) -> (usize, String) {
+    let all = [
+        ("CLOSED", k.closed),
+        ("LL", k.ll),
+        ("BLI", k.bli),
+        ("BLB", k.blb),
+        ("BB", k.bb),
+        ("BI", k.bi),
+        ("II", k.ii),
+    ];
+    let text: Vec<String> = all
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(name, n)| format!("{name} {n}"))
+        .collect();
+    (all.iter().map(|(_, n)| n).sum(), text.join(", "))
+}
+
+/// The first paths of `a`, for the summary of a mesh that did not come clean: id, kind, and
+/// inside vertices (`no inside vertex` for a region that holds none, which only the corners of
+/// its intersecting triangles can correct).
+fn path_list(a: &Analysis) -> String {
+    const SHOWN: usize = 8;
+    let mut out: Vec<String> = a
+        .paths
+        .iter()
+        .take(SHOWN)
+        .map(|p| {
+            let inside = match p.inside_vertices.len() {
+                0 => "no inside vertex".to_string(),
+                n => format!("{n} inside vertices"),
+            };
+            format!(
+                "path {} {} partner {} ({inside})",
+                p.id,
+                p.kind.name(),
+                p.partner
+            )
+        })
+        .collect();
+    if a.paths.len() > SHOWN {
+        out.push(format!("and {} more", a.paths.len() - SHOWN));
+    }
+    out.join("; ")
 }
 
 #[cfg(test)]

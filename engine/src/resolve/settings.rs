@@ -85,6 +85,23 @@ pub struct ResolveSettings {
     /// stretches it in proportion to the slot's depth; 1 moves the pieces apart without
     /// stretching them, by half the slot's depth each.
     pub loose_piece_share: f64,
+    /// A tangle whose first analysis finds at least this many paths is resolved by the layer
+    /// flip (see the `layers` module docs, and docs/resolve.md, "Hard tangles") instead of the
+    /// response's corrections; 0 never flips.
+    pub flip_paths: usize,
+    /// Layer flip: the gap a flipped vertex is put beyond the other layer, in its own mean edge
+    /// lengths (of the input).
+    pub flip_gap: f64,
+    /// Layer flip: the share of the way through the other layer (plus the gap) an inside vertex
+    /// moves in one iteration; the other layer's inside vertices move toward it as well.
+    pub flip_share: f64,
+    /// Layer flip: the share of the way beyond the other triangle's plane (plus the gap) a
+    /// corner of an intersecting triangle moves in one iteration.
+    pub flip_pair_share: f64,
+    /// Layer flip: Jacobi edge-length passes after each flip.
+    pub flip_relax_passes: u32,
+    /// Layer flip: the relaxation mobility of the vertices the flip moved (the rest have 1).
+    pub flip_moved_mobility: f64,
     /// The response's gains (the `[response]` table).
     pub response: ResponseSettings,
 }
@@ -105,6 +122,12 @@ impl Default for ResolveSettings {
             contact_step: 0.05,
             snap_back: 1e-6,
             loose_piece_share: 0.25,
+            flip_paths: 64,
+            flip_gap: 0.1,
+            flip_share: 0.6,
+            flip_pair_share: 0.5,
+            flip_relax_passes: 3,
+            flip_moved_mobility: 0.2,
             response: ResponseSettings::default(),
         }
     }
@@ -167,6 +190,9 @@ impl ResolveSettings {
             ("force_step", self.force_step),
             ("contact_step", self.contact_step),
             ("snap_back", self.snap_back),
+            ("flip_gap", self.flip_gap),
+            ("flip_share", self.flip_share),
+            ("flip_pair_share", self.flip_pair_share),
         ] {
             if !(x.is_finite() && x >= 0.0) {
                 return Err(ResolveSettingsError::Range {
@@ -175,11 +201,16 @@ impl ResolveSettings {
                 });
             }
         }
-        if !(0.0..=1.0).contains(&self.loose_piece_share) {
-            return Err(ResolveSettingsError::Range {
-                field: "loose_piece_share",
-                why: "must be a number in [0, 1]",
-            });
+        for (field, x) in [
+            ("loose_piece_share", self.loose_piece_share),
+            ("flip_moved_mobility", self.flip_moved_mobility),
+        ] {
+            if !(0.0..=1.0).contains(&x) {
+                return Err(ResolveSettingsError::Range {
+                    field,
+                    why: "must be a number in [0, 1]",
+                });
+            }
         }
         self.response.check()?;
         Ok(())
