@@ -50,7 +50,7 @@ pub struct ResolveArgs {
     /// Settings (TOML; every key optional, unknown keys are errors): the resolve's own keys
     /// (`ResolveSettings`: relax_iterations, far_mobility, moved_mobility, stall_iterations,
     /// polish_rounds, relax_rings, depth_rings, min_step, max_step, force_step, contact_step,
-    /// snap_back, loose_piece_share) at the top level, the response's gains (`ResponseSettings`: stiffness,
+    /// snap_back, loose_piece_share, and the layer flip's flip_*) at the top level, the response's gains (`ResponseSettings`: stiffness,
     /// max_force, overshoot, ...) in a `[response]` table.
     #[arg(long, value_name = "FILE.toml")]
     pub settings: Option<PathBuf>,

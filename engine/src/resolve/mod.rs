@@ -220,6 +220,9 @@ pub struct Resolver<'a> {
     local_edge: Vec<f64>,
     /// Whether this resolve uses the layer flip (decided on the first analysis).
     flipping: bool,
+    /// The settings the response's corrections use: the options', with the fine step sizes
+    /// once a stalled flip has handed over.
+    settings: ResolveSettings,
     flip: layers::FlipScratch,
     progress: Progress,
     thickness: Option<ThicknessReport>,
@@ -304,6 +307,7 @@ impl<'a> Resolver<'a> {
             relax_passes: opts.settings.relax_iterations,
             local_edge,
             flipping,
+            settings: opts.settings.clone(),
             flip: layers::FlipScratch::default(),
             progress: Progress {
                 iterations: 0,
@@ -368,6 +372,11 @@ impl<'a> Resolver<'a> {
             }
             self.done = true;
             return Ok(false);
+        }
+        if self.flipping && flip_stalled(self.opts, self.progress.since_best) {
+            self.leave_flip()?;
+            report.intersecting_pairs = self.analysis.intersecting_pairs.len();
+            report.paths = KindCounts::of(&self.analysis);
         }
         if self.flipping {
             self.flip_step(&mut report);
@@ -453,6 +462,24 @@ impl<'a> Resolver<'a> {
         }
     }
 
+    /// Goes back to the best mesh seen and on with the response's corrections, with the fine
+    /// step sizes (the flip has stalled there).
+    fn leave_flip(&mut self) -> Result<(), ResolveError> {
+        self.flipping = false;
+        self.settings.min_step = self.opts.settings.flip_fine_min_step;
+        self.settings.response.overshoot = self.opts.settings.flip_fine_overshoot;
+        self.cur.positions.clone_from(&self.best);
+        self.analysis = self.analyzer.run(&self.cur, &self.topo)?;
+        let p = &mut self.progress;
+        p.since_best = 0;
+        p.growing = 0;
+        p.previous_pairs = self.analysis.intersecting_pairs.len();
+        for m in &mut self.mobility {
+            *m = self.opts.settings.far_mobility;
+        }
+        Ok(())
+    }
+
     /// One layer flip (see the `layers` module) and its relaxation.
     fn flip_step(&mut self, report: &mut IterationReport) {
         let s = &self.opts.settings;
@@ -494,7 +521,7 @@ impl<'a> Resolver<'a> {
 
     /// Runs the response on the current analysis and moves the vertices by it.
     fn correct(&mut self, report: &mut IterationReport) -> Result<(), ResolveError> {
-        let s = &self.opts.settings;
+        let s = &self.settings;
         let resp = self
             .responder
             .run(&self.cur, &self.topo, &self.analysis, &s.response)?;
@@ -709,6 +736,13 @@ impl<'a> Resolver<'a> {
             thickness: self.thickness.clone(),
         }
     }
+}
+
+/// Whether the flip has gone `since_best` iterations without a new best mesh, as many as
+/// [`ResolveSettings::flip_stall`] allows.
+fn flip_stalled(opts: &ResolveOptions, since_best: usize) -> bool {
+    let stall = opts.settings.flip_stall;
+    stall > 0 && since_best >= stall
 }
 
 /// The number of paths in `k` and their kinds as text (`CLOSED 3, LL 1`).

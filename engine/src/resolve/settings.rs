@@ -98,6 +98,16 @@ pub struct ResolveSettings {
     /// Layer flip: the share of the way beyond the other triangle's plane (plus the gap) a
     /// corner of an intersecting triangle moves in one iteration.
     pub flip_pair_share: f64,
+    /// Layer flip: after this many flips in a row without fewer intersecting pairs than the
+    /// best mesh seen, the resolve goes back to that mesh and goes on with the response's
+    /// corrections (which finish what the flip leaves, at a larger edge change); 0 never does.
+    pub flip_stall: usize,
+    /// Once the flip has stalled, the response's corrections go on with this `min_step`, sized
+    /// for layers a small part of an edge apart.
+    pub flip_fine_min_step: f64,
+    /// Once the flip has stalled, the response's corrections go on with this `[response]`
+    /// `overshoot` (mean edge lengths).
+    pub flip_fine_overshoot: f64,
     /// Layer flip: Jacobi edge-length passes after each flip.
     pub flip_relax_passes: u32,
     /// Layer flip: the relaxation mobility of the vertices the flip moved (the rest have 1).
@@ -126,6 +136,9 @@ impl Default for ResolveSettings {
             flip_gap: 0.1,
             flip_share: 0.6,
             flip_pair_share: 0.5,
+            flip_stall: 20,
+            flip_fine_min_step: 0.02,
+            flip_fine_overshoot: 0.03,
             flip_relax_passes: 3,
             flip_moved_mobility: 0.2,
             response: ResponseSettings::default(),
@@ -193,6 +206,8 @@ impl ResolveSettings {
             ("flip_gap", self.flip_gap),
             ("flip_share", self.flip_share),
             ("flip_pair_share", self.flip_pair_share),
+            ("flip_fine_min_step", self.flip_fine_min_step),
+            ("flip_fine_overshoot", self.flip_fine_overshoot),
         ] {
             if !(x.is_finite() && x >= 0.0) {
                 return Err(ResolveSettingsError::Range {
