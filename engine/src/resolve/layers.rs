@@ -350,3 +350,32 @@ fn add(acc: &mut [f64; 3], d: [f64; 3], t: f64) {
         acc[k] += t * d[k];
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{resolve, ResolveOptions};
+    use crate::gia::analyze;
+    use crate::response::test_meshes::two_sheets;
+
+    #[test]
+    fn a_bump_just_through_a_sheet_is_flipped_back_clean() {
+        // The bump goes a third of an edge length through the sheet above it: layers a small
+        // part of an edge apart, which the flip is made for (forced here with flip_paths 1).
+        let mesh = two_sheets(17, 1.0 + 1.0 / 48.0);
+        let mut opts = ResolveOptions::default();
+        opts.settings.flip_paths = 1;
+        opts.settings.flip_stall = 0;
+        let out = resolve(&mesh, &opts, |_| {}).unwrap();
+        let s = &out.summary;
+        assert!(s.initial_pairs > 0);
+        assert!(s.clean, "{s:?}");
+        assert!(analyze(&out.mesh).unwrap().is_clean());
+        assert!(s.rms_edge_change < 0.05, "{s:?}");
+        // The sheets' corners, far from the bump, stay within 1% of the diagonal.
+        for v in [0, 16, 17 * 17 - 1, 17 * 17, 2 * 17 * 17 - 1] {
+            let (p, q) = (out.mesh.positions[v], mesh.positions[v]);
+            let d = ((0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>()).sqrt();
+            assert!(d < 0.015, "vertex {v} moved {d}");
+        }
+    }
+}
