@@ -85,9 +85,10 @@ pub struct ResolveSettings {
     /// stretches it in proportion to the slot's depth; 1 moves the pieces apart without
     /// stretching them, by half the slot's depth each.
     pub loose_piece_share: f64,
-    /// A tangle whose first analysis finds at least this many paths is resolved by the layer
-    /// flip (see the `layers` module docs, and docs/resolve.md, "Hard tangles") instead of the
-    /// response's corrections; 0 never flips.
+    /// A tangle whose first analysis finds at least this many paths (a garment fallen flat
+    /// through itself) is resolved by the layer flip (docs/resolve.md, "Hard tangles"): inside
+    /// vertices through the other layer and intersecting triangles' corners to their side of
+    /// each other's planes, along normals, by the local gap; 0 never flips.
     pub flip_paths: usize,
     /// Layer flip: the gap a flipped vertex is put beyond the other layer, in its own mean edge
     /// lengths (of the input).
