@@ -50,7 +50,7 @@ pub struct ResolveArgs {
     /// Settings (TOML; every key optional, unknown keys are errors): the resolve's own keys
     /// (`ResolveSettings`: relax_iterations, far_mobility, moved_mobility, stall_iterations,
     /// polish_rounds, relax_rings, depth_rings, min_step, max_step, force_step, contact_step,
-    /// snap_back, loose_piece_share) at the top level, the response's gains (`ResponseSettings`: stiffness,
+    /// snap_back, loose_piece_share, and the layer flip's flip_*) at the top level, the response's gains (`ResponseSettings`: stiffness,
     /// max_force, overshoot, ...) in a `[response]` table.
     #[arg(long, value_name = "FILE.toml")]
     pub settings: Option<PathBuf>,
@@ -194,6 +194,10 @@ fn print_summary(
         );
         let line = match &s.stopped {
             Some(why) => format!("{line}; stopped early: {why}"),
+            None => line,
+        };
+        let line = match &s.left {
+            Some(left) => format!("{line}; {left}"),
             None => line,
         };
         let line = match &s.thickness {
