@@ -439,24 +439,33 @@ fn a_killed_simulator_is_cleaned_up_and_a_new_one_is_served() {
     drop(fresh);
     // A last simulator killed: the daemon's periodic cleanup (every 50 ms here) removes its dead
     // node. Any node being created cleans up dead nodes too, and other tests run alongside, so
-    // what is checked is that no dead node is left, not who removed it.
+    // what is checked is that the killed simulator's node is gone, not who removed it (a dead
+    // node another program left on this machine is not this test's business).
     let (mut mock, _) = start_mock(&s);
+    let pid = mock.id();
     mock.kill().unwrap();
     mock.wait().unwrap();
     let deadline = Instant::now() + Duration::from_secs(5);
-    while dead_nodes() > 0 {
-        assert!(Instant::now() < deadline, "dead nodes were not cleaned up");
+    while dead_nodes_of(pid) > 0 {
+        assert!(
+            Instant::now() < deadline,
+            "the killed simulator's dead node was not cleaned up"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
     drop(d);
 }
 
-/// Dead iceoryx2 nodes on this machine.
-fn dead_nodes() -> usize {
+/// Dead iceoryx2 nodes on this machine that process `pid` created.
+fn dead_nodes_of(pid: u32) -> usize {
+    use iceoryx2::node::NodeView;
     let mut n = 0;
     Node::<ipc::Service>::list(Config::global_config(), |state| {
-        if let NodeState::Dead(_) = state {
-            n += 1;
+        if let NodeState::Dead(view) = state {
+            let of = view.id().pid::<ipc::Service>().map(|p| p.value() as i64);
+            if of.ok() == Some(pid as i64) {
+                n += 1;
+            }
         }
         CallbackProgression::Continue
     })
