@@ -277,3 +277,22 @@ fn a_reset_analyzer_serves_a_new_topology_with_the_same_counts() {
         }
     }
 }
+
+/// A fan of seven triangles around vertex 1 (from a collapsed garment), one of them (triangle 6)
+/// turned the other way round, with triangle 7 across the rim edge of triangle 0. The fan's
+/// sectors are all counter-clockwise and wind once around the vertex in projection, yet
+/// triangles 0 and 4 cross from the vertex to where triangle 7's edge passes through triangle 4:
+/// the fan is not flat, and that crossing continues the one of triangles 4 and 7.
+#[test]
+fn a_fan_with_a_triangle_turned_round_is_tested_pair_by_pair() {
+    let (mesh, _) = untangle::io::load_mesh(common::fixture("flipped_fan.obj")).unwrap();
+    let a = analyze(&mesh).expect("the analysis chains every segment");
+    for pair in [[0, 4], [4, 7]] {
+        assert!(
+            a.intersecting_pairs.contains(&pair),
+            "{pair:?} in {:?}",
+            a.intersecting_pairs
+        );
+    }
+    assert!(!a.paths.is_empty());
+}

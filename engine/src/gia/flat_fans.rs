@@ -6,7 +6,8 @@
 //! and, since the perturbation is infinitesimal, they do not cross either. Such a vertex is
 //! *flat* and the narrow phase skips every pair that shares only it: the bulk of all candidate
 //! pairs. The test uses exact `orient2d` signs and coordinate comparisons only; a vertex that fails
-//! it (a tangled, folded or boundary fan) is simply tested pair by pair.
+//! it (a tangled, folded or boundary fan, or one
+//! whose triangles are not all oriented alike) is simply tested pair by pair.
 
 use crate::mesh::{Mesh, Topology};
 use rayon::prelude::*;
@@ -149,6 +150,7 @@ fn flat_axes(mesh: &Mesh, topo: &Topology, v: u32) -> Option<(usize, usize)> {
             .vertex_edges(v)
             .iter()
             .any(|&e| topo.is_boundary_edge(e))
+        || !consistently_oriented(mesh, topo, v)
     {
         return None;
     }
@@ -172,6 +174,30 @@ fn flat_axes(mesh: &Mesh, topo: &Topology, v: u32) -> Option<(usize, usize)> {
         ((k + 2) % 3, (k + 1) % 3)
     };
     flat_in(mesh, topo, v, (i, j)).then_some((i, j))
+}
+
+/// Whether the fan's triangles are oriented alike (every edge at `v` run in opposite directions
+/// by its two triangles), so that its sectors `(v, a, b)` follow each other around `v`. The
+/// winding test in [`flat_in`] proves a fan flat only then: a triangle of the fan turned the
+/// other way round is a counter-clockwise sector too, and it can overlap its neighbours while the
+/// sectors still wind once in all.
+fn consistently_oriented(mesh: &Mesh, topo: &Topology, v: u32) -> bool {
+    let tris = topo.vertex_tris(v);
+    let corners = |t: u32| {
+        let tri = mesh.triangles[t as usize];
+        let r = tri.iter().position(|&x| x == v).unwrap_or(0);
+        (tri[(r + 1) % 3], tri[(r + 2) % 3])
+    };
+    // The map from each sector's `a` to its `b` must be a permutation of the rim: the `a`s are
+    // distinct, the `b`s are distinct, and every `b` is an `a`. Its cycles are chains of
+    // sectors, each winding at least once, so a winding of one in all is one cycle turning once.
+    tris.iter().enumerate().all(|(i, &t)| {
+        let (a, b) = corners(t);
+        tris[..i].iter().all(|&u| {
+            let (c, d) = corners(u);
+            c != a && d != b
+        }) && tris.iter().any(|&u| corners(u).0 == b)
+    })
 }
 
 /// Whether `v`'s fan projects to counter-clockwise sectors winding once in `axes`.
