@@ -452,8 +452,8 @@ mod tests {
             );
             let mut worst: f64 = 0.0;
             let (mut p, mut gross) = ([0.0f64; 3], 0.0);
-            for i in 0..nv {
-                let dx = d[i].map(f64::from);
+            for (i, di) in d.iter().enumerate() {
+                let dx = di.map(f64::from);
                 let ratio =
                     Vec3(dx).norm() / (s.step_limit(physics.dt) * local_edge(&mesh, &topo, i));
                 assert!(ratio <= 1.0 + 1e-6, "vertex {i} moves {ratio} of its bound");
