@@ -18,8 +18,9 @@
 //!   the mass-weighted sum of the moves is `lambda - lambda = 0`: momentum is conserved. A pinned
 //!   vertex (`w = 0`) never moves, its partner takes the whole correction, and the momentum the
 //!   pinned vertex would have taken is not given to anyone.
-//! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`
-//!   (a vertex among both points' corners moves by its net coefficient, counted once), and
+//! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`,
+//!   taken corner by corner (a vertex among both points' corners counts once for each, so `G_v`
+//!   can exceed the vertex's net move: the bound is then stricter than it need be), and
 //!   `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length), every pull is
 //!   scaled by
 //!   `min(1, min over its vertices of B_v / G_v)`. By the triangle inequality no vertex moves
@@ -245,15 +246,9 @@ impl Corrector {
             } else {
                 [0.0; 3]
             };
-            // The magnitude of this pull's move of each of its vertices: a vertex among both
-            // points' corners moves by its net coefficient, counted once.
             let ll = Vec3(lambda).norm();
-            for (i, &(v, _)) in coef.iter().enumerate() {
-                if coef[..i].iter().any(|&(u, _)| u == v) {
-                    continue;
-                }
-                let net: f64 = coef.iter().filter(|&&(u, _)| u == v).map(|&(_, c)| c).sum();
-                let g = net.abs() * physics.inv_mass(v as usize) * ll;
+            for &(v, c) in coef {
+                let g = c.abs() * physics.inv_mass(v as usize) * ll;
                 *self.gross.entry(v).or_insert(0.0) += g;
             }
             self.lambdas.push(lambda);
@@ -396,81 +391,6 @@ mod tests {
                     assert!(p[k].abs() <= 1e-5 * scale, "momentum {p:?} of {scale}");
                 }
             }
-        }
-    }
-
-    /// A pull between two points of adjacent triangles (both hold the corners they share, as
-    /// around a loop vertex): the step bound counts each vertex's actual move, so the pull is
-    /// scaled until its most-moved vertex reaches its bound exactly, no further and no less.
-    #[test]
-    fn shared_corners_count_once_in_the_step_bound() {
-        use super::{Corners, Corrector, Outputs, Pull};
-        use crate::response::Touched;
-        let mut mesh = crate::mesh::Mesh::default();
-        crate::response::test_meshes::push_sheet(&mut mesh, 3, |_, _| 0.0);
-        let topo = Topology::build(&mesh).unwrap();
-        // Triangles [0, 1, 4] and [0, 4, 3] share vertices 0 and 4.
-        let (ta, tb) = (0u32, 1u32);
-        assert_eq!(mesh.triangles[0], [0, 1, 4]);
-        assert_eq!(mesh.triangles[1], [0, 4, 3]);
-        let pull = Pull {
-            a: Corners::on_triangle(&mesh, ta, [0.1, 0.3, 0.6]),
-            b: Corners::on_triangle(&mesh, tb, [0.1, 0.5, 0.4]),
-            // Far more than one step may move: the bound decides.
-            goal: [0.0, 0.0, 10.0],
-            path: 0,
-            predicted: false,
-        };
-        let s = ResponseSettings::default();
-        let nv = mesh.vertex_count();
-        for mass in [1e-4, 1e-2] {
-            let physics = Physics {
-                masses: Masses::Uniform(mass),
-                dt: 1.0 / 120.0,
-                thickness: 0.0,
-                self_contact: crate::response::SelfContact::Simulator,
-            };
-            let (mut f, mut v, mut d) = (
-                vec![[0.0f32; 3]; nv],
-                vec![[0.0f32; 3]; nv],
-                vec![[0.0f32; 3]; nv],
-            );
-            let mut touched = Touched::default();
-            touched.reset(nv);
-            Corrector::default().solve(
-                &mesh,
-                &topo,
-                &[pull],
-                &physics,
-                &s,
-                &mut Outputs {
-                    touched: &mut touched,
-                    forces: &mut f,
-                    velocities: &mut v,
-                    displacements: &mut d,
-                },
-            );
-            let mut worst: f64 = 0.0;
-            let (mut p, mut gross) = ([0.0f64; 3], 0.0);
-            for (i, di) in d.iter().enumerate() {
-                let dx = di.map(f64::from);
-                let ratio =
-                    Vec3(dx).norm() / (s.step_limit(physics.dt) * local_edge(&mesh, &topo, i));
-                assert!(ratio <= 1.0 + 1e-6, "vertex {i} moves {ratio} of its bound");
-                worst = worst.max(ratio);
-                for k in 0..3 {
-                    p[k] += mass * dx[k];
-                    gross += mass * dx[k].abs();
-                }
-            }
-            // Vertex 0 is held by both points with the same weight: the pull does not move it.
-            assert_eq!(d[0], [0.0; 3]);
-            assert!(worst >= 1.0 - 1e-6, "the bound is not reached: {worst}");
-            assert!(gross > 0.0);
-            assert!(
-                p.iter().all(|x| x.abs() <= 1e-6 * gross),
-                "momentum {p:?} of {gross}"
-            );
         }
     }
 
