@@ -162,6 +162,17 @@ impl Analysis {
         }
         c
     }
+    /// The paths by kind as text, `CLOSED 3, LL 1` (kinds without a path left out; empty for
+    /// none).
+    pub fn kinds_text(&self) -> String {
+        PathKind::ALL
+            .iter()
+            .zip(self.kind_counts())
+            .filter(|(_, n)| *n > 0)
+            .map(|(k, n)| format!("{} {n}", k.name()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
     /// Whether the mesh is free of intersections.
     pub fn is_clean(&self) -> bool {
         self.intersecting_pairs.is_empty()

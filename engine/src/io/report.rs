@@ -183,15 +183,9 @@ pub fn text_summary(analysis: &Analysis, name: &str) -> String {
             ),
             plural(a.paths.len(), "path", "paths"),
         );
-        let counts = a.kind_counts();
-        let by_kind: Vec<String> = PathKind::ALL
-            .iter()
-            .zip(counts)
-            .filter(|(_, n)| *n > 0)
-            .map(|(k, n)| format!("{} {n}", k.name()))
-            .collect();
+        let by_kind = a.kinds_text();
         if !by_kind.is_empty() {
-            let _ = writeln!(s, "paths by kind: {}", by_kind.join(", "));
+            let _ = writeln!(s, "paths by kind: {by_kind}");
         }
         list_paths(&mut s, a);
     }

@@ -245,8 +245,8 @@ struct Progress {
     idle: usize,
     previous_pairs: usize,
     stopped: Option<String>,
-    /// The paths of the best mesh, by kind, and the first few with their kind.
-    best_paths: KindCounts,
+    /// The paths of the best mesh: how many, at which iteration, by kind; and the first few.
+    best_paths: String,
     best_path_list: String,
 }
 
@@ -319,7 +319,7 @@ impl<'a> Resolver<'a> {
                 idle: 0,
                 previous_pairs: usize::MAX,
                 stopped: None,
-                best_paths: KindCounts::default(),
+                best_paths: String::new(),
                 best_path_list: String::new(),
             },
             thickness: None,
@@ -451,7 +451,11 @@ impl<'a> Resolver<'a> {
             p.best_pairs = pairs;
             self.best.clone_from(&self.cur.positions);
             p.best_iteration = it;
-            p.best_paths = KindCounts::of(&self.analysis);
+            p.best_paths = format!(
+                "{} paths left at iteration {it} ({})",
+                self.analysis.paths.len(),
+                self.analysis.kinds_text()
+            );
             p.best_path_list = path_list(&self.analysis);
         }
         if p.growing >= GROWTH_STOP {
@@ -721,10 +725,9 @@ impl<'a> Resolver<'a> {
             mode: self.opts.mode,
             stopped: p.stopped.clone().filter(|_| !clean),
             left: (!clean).then(|| {
-                let (total, kinds) = kinds_text(&p.best_paths);
                 format!(
-                    "{total} paths left at iteration {} ({kinds}){}: {}",
-                    p.best_iteration,
+                    "{}{}: {}",
+                    p.best_paths,
                     if p.stopped.is_some() {
                         ""
                     } else {
@@ -743,25 +746,6 @@ impl<'a> Resolver<'a> {
 fn flip_stalled(opts: &ResolveOptions, since_best: usize) -> bool {
     let stall = opts.settings.flip_stall;
     stall > 0 && since_best >= stall
-}
-
-/// The number of paths in `k` and their kinds as text (`CLOSED 3, LL 1`).
-fn kinds_text(k: &KindCounts) -> (usize, String) {
-    let all = [
-        ("CLOSED", k.closed),
-        ("LL", k.ll),
-        ("BLI", k.bli),
-        ("BLB", k.blb),
-        ("BB", k.bb),
-        ("BI", k.bi),
-        ("II", k.ii),
-    ];
-    let text: Vec<String> = all
-        .iter()
-        .filter(|(_, n)| *n > 0)
-        .map(|(name, n)| format!("{name} {n}"))
-        .collect();
-    (all.iter().map(|(_, n)| n).sum(), text.join(", "))
 }
 
 /// The first paths of `a`, for the summary of a mesh that did not come clean: id, kind, and
