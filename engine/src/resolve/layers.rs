@@ -25,6 +25,7 @@
 use super::ResolveSettings;
 use crate::gia::Analysis;
 use crate::mesh::{Mesh, Topology};
+use crate::vec3::Vec3;
 use std::collections::HashMap;
 
 /// Vertices within this many edge rings of an inside vertex are its own layer, never the other
@@ -104,11 +105,11 @@ pub(super) fn flip(
         let Some(w) = nearest_other(x, v, cell, r) else {
             continue;
         };
-        let n = r.normals[w];
-        if n == [0.0; 3] {
+        let n = Vec3(r.normals[w]);
+        if n == Vec3::ZERO {
             continue;
         }
-        let sd = dot(sub(x[v], x[w]), n);
+        let sd = (Vec3(x[v]) - Vec3(x[w])).dot(n);
         let g = s.flip_gap * local[v];
         let t = -s.flip_share * (sd + sd.signum() * g);
         if sd == 0.0 || !t.is_finite() {
@@ -121,15 +122,12 @@ pub(super) fn flip(
     // Intersecting triangle pairs apart.
     for &[t1, t2] in &analysis.intersecting_pairs {
         for (ta, tb) in [(t1, t2), (t2, t1)] {
-            let [a, b, c] = mesh.triangle_points(tb as usize);
-            let n = cross(sub(b, a), sub(c, a));
-            let len = dot(n, n).sqrt();
-            if !(len > 0.0 && len.is_finite()) {
+            let [a, b, c] = mesh.triangle_points(tb as usize).map(Vec3);
+            let Some(n) = (b - a).cross(c - a).unit() else {
                 continue;
-            }
-            let n = n.map(|k| k / len);
+            };
             let corners = mesh.triangles[ta as usize];
-            let sd = corners.map(|v| dot(sub(x[v as usize], a), n));
+            let sd = corners.map(|v| (Vec3(x[v as usize]) - a).dot(n));
             let ins = corners.map(|v| r.inside[v as usize]);
             let side = |f: &dyn Fn(usize) -> bool| -> f64 {
                 let (mut votes, mut total) = (0.0, 0.0);
@@ -183,8 +181,8 @@ pub(super) fn flip(
         if count == 0 {
             continue;
         }
-        let d = sum.map(|k| k / count as f64);
-        let m = dot(d, d).sqrt();
+        let d = Vec3(sum.map(|k| k / count as f64));
+        let m = d.norm();
         if !(m > 0.0 && m.is_finite()) {
             continue;
         }
@@ -218,8 +216,8 @@ pub(super) fn relax_jacobi(
             r.count[b] += 1;
             let (wa, wb) = (mobility[a], mobility[b]);
             let w = wa + wb;
-            let d = sub(x[b], x[a]);
-            let len = dot(d, d).sqrt();
+            let d = Vec3(x[b]) - Vec3(x[a]);
+            let len = d.norm();
             if w <= 0.0 || !(len > 0.0 && len.is_finite()) {
                 continue;
             }
@@ -229,7 +227,7 @@ pub(super) fn relax_jacobi(
         }
         for ((p, sum), &count) in x.iter_mut().zip(&r.sum).zip(&r.count) {
             if count > 0 {
-                add(p, *sum, 0.5 / count as f64);
+                add(p, Vec3(*sum), 0.5 / count as f64);
             }
         }
     }
@@ -276,8 +274,7 @@ fn nearest_other(x: &[[f64; 3]], v: usize, cell: f64, r: &FlipScratch) -> Option
                         if r.stamp[w as usize] == r.epoch {
                             continue;
                         }
-                        let d = sub(x[w as usize], x[v]);
-                        let d2 = dot(d, d);
+                        let d2 = (Vec3(x[w as usize]) - Vec3(x[v])).norm2();
                         if best.is_none_or(|(b, bw)| d2 < b || (d2 == b && (w as usize) < bw)) {
                             best = Some((d2, w as usize));
                         }
@@ -313,42 +310,20 @@ fn vertex_normals(mesh: &Mesh, out: &mut Vec<[f64; 3]>) {
     out.clear();
     out.resize(nv, [0.0; 3]);
     for t in 0..mesh.triangles.len() {
-        let [a, b, c] = mesh.triangle_points(t);
-        let n = cross(sub(b, a), sub(c, a));
+        let [a, b, c] = mesh.triangle_points(t).map(Vec3);
+        let n = (b - a).cross(c - a);
         for &v in &mesh.triangles[t] {
             add(&mut out[v as usize], n, 1.0);
         }
     }
     for n in out.iter_mut() {
-        let len = dot(*n, *n).sqrt();
-        *n = if len > 0.0 && len.is_finite() {
-            n.map(|k| k / len)
-        } else {
-            [0.0; 3]
-        };
+        *n = Vec3(*n).unit().unwrap_or(Vec3::ZERO).0;
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn add(acc: &mut [f64; 3], d: [f64; 3], t: f64) {
-    for k in 0..3 {
-        acc[k] += t * d[k];
-    }
+/// `acc += t d`, on a position or an accumulator kept as `[f64; 3]`.
+fn add(acc: &mut [f64; 3], d: Vec3, t: f64) {
+    *acc = (Vec3(*acc) + d * t).0;
 }
 
 #[cfg(test)]
