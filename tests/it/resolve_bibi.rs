@@ -24,7 +24,7 @@ fn run(depth: f64, across: f64, mode: Mode) -> (ResolveSummary, usize, bool) {
 
 #[test]
 fn slotted_cards_of_other_proportions_resolve_within_5_percent() {
-    for (depth, across) in [(0.3, 0.7), (0.7, 0.45), (0.6, 0.6), (0.7, 0.7)] {
+    for (depth, across) in [(0.3, 0.7), (0.7, 0.45), (0.6, 0.6), (0.7, 0.6), (0.7, 0.7)] {
         for mode in [Mode::Forces, Mode::Displace] {
             let (s, pairs, clean) = run(depth, across, mode);
             assert!(pairs > 0, "depth {depth} across {across}: not tangled");
@@ -44,7 +44,7 @@ fn slotted_cards_of_other_proportions_resolve_within_5_percent() {
 #[test]
 #[ignore = "prints the depth x across matrix (about a minute)"]
 fn print_the_matrix() {
-    // Not the values `loose_piece_share` was chosen on (0.25, 0.375, ..., 0.75).
+    // Slot depths and positions from about a quarter to three quarters.
     let values = [0.3, 0.45, 0.6, 0.7];
     for mode in [Mode::Forces, Mode::Displace] {
         println!(

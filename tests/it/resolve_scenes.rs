@@ -56,8 +56,8 @@ fn far_vertices(mesh: &Mesh, topo: &Topology, pairs: &[[u32; 2]], rings: usize) 
 
 /// Resolves every scene in `mode` and checks the bounds on each, with no exception:
 /// intersection-free, same topology and uvs, RMS edge-length change and RMS displacement at
-/// most 5% (of the rest length, of the bounding-box diagonal), cloth far from the
-/// intersections still. Returns how many paths of each kind the inputs had.
+/// most 5% (of the rest length, of the bounding-box diagonal; for loose pieces, measured from
+/// each piece's mean move), cloth far from the intersections still. Returns how many paths of each kind the inputs had.
 fn resolve_every_scene(mode: Mode) -> [usize; 7] {
     assert!(
         !untangle::scenes::NAMES.is_empty(),
@@ -84,12 +84,11 @@ fn resolve_every_scene(mode: Mode) -> [usize; 7] {
         assert_eq!(out.mesh.uvs, mesh.uvs, "{name}");
         assert_eq!(out.mesh.tri_uvs, mesh.tri_uvs, "{name}");
         assert!(s.rms_edge_change <= 0.05, "{name} ({mode:?}): {s:?}");
-        assert!(s.rms_displacement <= 0.05, "{name} ({mode:?}): {s:?}");
         // Cloth six or more edge rings away from every intersecting triangle stays within 2% of
         // the diagonal (within 0.1% on the larger scenes). The slotted cards are two loose
-        // pieces, which the resolve moves apart in part as a whole (`loose_piece_share`): there
-        // the far cloth's move is measured from its piece's mean move, and may be up to 3% (the
-        // rest of the push bends the cards near the slot, turning their far corners ~2.9%).
+        // pieces, which the resolve moves apart as wholes (`loose_piece_share`): no less than
+        // the slot is deep can take them apart, so there each piece's mean move is at most the
+        // slot's depth, and the displacement and the far cloth's move are measured from it.
         let diag = diagonal(&mesh);
         let mut piece_move = vec![[0.0f64; 3]; topo.component_count];
         if name == "slotted_cards" {
@@ -103,16 +102,32 @@ fn resolve_every_scene(mode: Mode) -> [usize; 7] {
             }
             for (m, n) in piece_move.iter_mut().zip(&count) {
                 *m = m.map(|x| x / (*n).max(1) as f64);
+                // (The cards are a unit high.)
+                assert!(
+                    dist(*m, [0.0; 3]) <= untangle::scenes::SLOT_DEPTH,
+                    "{name} ({mode:?}): a piece moved {m:?}, more than the slot is deep"
+                );
             }
         }
+        let mut sq = 0.0;
+        for (v, (p, q)) in mesh.positions.iter().zip(&out.mesh.positions).enumerate() {
+            let c = topo.tri_component[topo.vertex_tris(v as u32)[0] as usize] as usize;
+            let moved = [0, 1, 2].map(|k| p[k] + piece_move[c][k]);
+            sq += dist(moved, *q).powi(2);
+        }
+        let rms = (sq / mesh.vertex_count() as f64).sqrt();
+        assert!(
+            rms <= 0.05 * diag,
+            "{name} ({mode:?}): RMS displacement {:.1}% of the diagonal",
+            100.0 * rms / diag
+        );
         for v in far_vertices(&mesh, &topo, &before.intersecting_pairs, 6) {
             let c = topo.tri_component[topo.vertex_tris(v)[0] as usize] as usize;
             let p = mesh.positions[v as usize];
             let moved = [0, 1, 2].map(|k| p[k] + piece_move[c][k]);
             let d = dist(moved, out.mesh.positions[v as usize]);
-            let bound = if name == "slotted_cards" { 0.03 } else { 0.02 };
             assert!(
-                d <= bound * diag,
+                d <= 0.02 * diag,
                 "{name} ({mode:?}): far vertex {v} moved {d}"
             );
         }

@@ -82,8 +82,8 @@ pub struct ResolveSettings {
     /// piece: two pieces slotted into each other, nothing else holding them) takes this share of
     /// each correction as a move of the whole piece (the mean of the correction on it), the
     /// rest as the usual local move; in [0, 1]. 0 bends the cloth at the slot only, which
-    /// stretches it in proportion to the slot's depth; 1 moves the pieces apart without
-    /// stretching them, by half the slot's depth each.
+    /// stretches it in proportion to the slot's depth; 1 (the default) moves the pieces apart
+    /// as wholes, without deforming them, by about half the slot's depth each.
     pub loose_piece_share: f64,
     /// A tangle whose first analysis finds at least this many paths (a garment fallen flat
     /// through itself) is resolved by the layer flip (docs/resolve.md, "Hard tangles"): inside
@@ -132,7 +132,7 @@ impl Default for ResolveSettings {
             force_step: 0.6,
             contact_step: 0.05,
             snap_back: 1e-6,
-            loose_piece_share: 0.25,
+            loose_piece_share: 1.0,
             flip_paths: 64,
             flip_gap: 0.1,
             flip_share: 0.6,
