@@ -25,7 +25,6 @@ const TESTED: &[(&str, usize)] = &[
     ("drape", 12),
     ("drape", 16),
     ("drape", 24),
-    ("drape", 32),
     ("offset", 6),
     ("offset", 12),
     ("offset", 16),

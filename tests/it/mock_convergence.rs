@@ -9,9 +9,11 @@
 //! The matrix is every mock scene at sizes where this holds with the daemon's default
 //! settings, the default demo (drape 24) among them, with collision (the default) and without
 //! (`--no-collision`), and the default demo at 1 g and 0.1 g a vertex, which must untangle in
-//! about the same number of frames. Where it does not hold yet (offset 24 and 32 with
-//! collision; drape 32, offset 24 and 32 without: `untangle::mock::run_in_process_with` runs
-//! the same frames in one process), it is not asserted here.
+//! about the same number of frames; every asserted cell also holds at time steps a little off
+//! the default. Where it does not hold yet (drape 32, offset 24 and 32, with collision and
+//! without: drape 32 with collision holds at 1/60 s exactly but not at 1/60 s +- 0.1%;
+//! `untangle::mock::run_in_process_with` runs the same frames in one process), it is not
+//! asserted here.
 
 use crate::common;
 
@@ -174,11 +176,6 @@ fn drape_24_the_default_demo_untangles_and_stays_untangled() {
 }
 
 #[test]
-fn drape_32_untangles_and_stays_untangled() {
-    untangles_and_stays("drape", 32, &[]);
-}
-
-#[test]
 fn offset_6_untangles_and_stays_untangled() {
     untangles_and_stays("offset", 6, &[]);
 }
@@ -213,6 +210,57 @@ fn offset_12_untangles_without_collision() {
 #[test]
 fn offset_16_untangles_without_collision() {
     untangles_and_stays("offset", 16, NO_COLLISION);
+}
+
+/// A tangle is chaotic: a cell that holds at 1/60 s by luck fails a little off it. Each cell
+/// asserted above also holds at time steps 0.3% shorter and longer (in one process: the same
+/// frames as the two-process run, see [`the_in_process_harness_sees_the_same`]). A perturbed run
+/// may be kept from tangling at all; it must end clean and stay clean over the last 20%.
+fn holds_off_the_default_time_step(collision: bool, cells: &[(&str, usize)]) {
+    for &(scene, size) in cells {
+        for factor in [0.997f32, 1.003] {
+            let cloth = untangle::mock::ClothSettings {
+                self_collision: collision,
+                ..Default::default()
+            };
+            let dt = cloth.dt * factor;
+            let cloth = untangle::mock::ClothSettings { dt, ..cloth };
+            let mut sc = untangle::mock::build_scene_with(scene, size, cloth).unwrap();
+            let settings = untangle::response::ResponseSettings::default();
+            let pairs =
+                untangle::mock::run_in_process(&mut sc, FRAMES as u64, true, &settings).unwrap();
+            let tail = &pairs[FRAMES - TAIL..];
+            assert!(
+                tail.iter().all(|&p| p == 0),
+                "{scene} {size}, collision {collision}, dt {dt} s: tangles in the last {TAIL} \
+                 frames: {tail:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn cells_with_collision_hold_off_the_default_time_step() {
+    holds_off_the_default_time_step(
+        true,
+        &[
+            ("drape", 8),
+            ("drape", 12),
+            ("drape", 16),
+            ("drape", 24),
+            ("offset", 6),
+            ("offset", 12),
+            ("offset", 16),
+        ],
+    );
+}
+
+#[test]
+fn cells_without_collision_hold_off_the_default_time_step() {
+    holds_off_the_default_time_step(
+        false,
+        &[("drape", 8), ("drape", 24), ("offset", 12), ("offset", 16)],
+    );
 }
 
 /// A cloth of 1 g vertices and one of 0.1 g vertices, same shape, same
