@@ -127,7 +127,7 @@ if [ -n "$python" ]; then
     run_check "MeshLib agrees on contours, kinds and inside regions" "$python" scripts/meshlib_contours.py --untangle "$bin" --random 40
     run_check "MeshLab finds nothing left after resolve (forces)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode forces
     run_check "MeshLab finds nothing left after resolve (displace)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode displace
-    run_check "MeshLab finds nothing left after resolve (garments)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode forces --obj tests/fixtures/garments/polo_front_through_back.obj --obj tests/fixtures/garments/polo_placket_through_back.obj --obj tests/fixtures/garments/tshirt_collapsed.obj
+    run_check "MeshLab finds nothing left after resolve (garments)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode forces --obj tests/fixtures/garments/polo_front_through_back.obj --obj tests/fixtures/garments/polo_placket_through_back.obj --obj tests/fixtures/garments/tshirt_collapsed.obj --obj tests/fixtures/garments/polo_collapsed.obj
     run_check "ipctk: resolve --thickness leaves no intersection and keeps H" "$python" scripts/ipctk_check.py --untangle "$bin" --obj tests/fixtures/garments/polo_front_through_back.obj:0.1
 
     # The Python client against real daemons (pytest; its closing line is printed above ours).

@@ -2,7 +2,7 @@
 //! [--settings FILE] [--thickness H]`: offline untangling (see [`crate::resolve`]).
 //!
 //! Exit status: 0 when the written mesh is intersection-free (and, with `--thickness`, every
-//! pair of triangles sharing no vertex at least `H` apart), 1 when the iterations ran out or
+//! pair of triangles sharing no vertex at least `H` apart), 1 when it stopped tangled or
 //! the thickness was not met (the best mesh found is still written), 2 on bad input
 //! (unreadable or invalid mesh, bad settings, a thickness not > 0, unwritable output).
 
@@ -38,8 +38,9 @@ pub struct ResolveArgs {
     /// materials, groups) with the new positions and without normals; a PLY as triangles.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Most analyse/correct/relax iterations.
-    #[arg(long, default_value_t = 100)]
+    /// Most analyse/correct/relax iterations (a safety net: a resolve that stops making progress
+    /// stops by itself, saying so).
+    #[arg(long, default_value_t = 1000)]
     pub max_iters: usize,
     /// How corrections are applied: penalty forces (eq. 4) or direct displacement.
     #[arg(long, value_enum, default_value_t = ModeArg::Forces)]

@@ -320,6 +320,51 @@ fn a_tshirt_fallen_flat_through_itself_resolves_clean() {
     assert_eq!(iterations, s.iterations);
 }
 
+/// The polo fallen flat through itself (`polo_collapsed.obj`, sewn placket included) resolves
+/// clean with the default settings: it takes more than a hundred iterations, and the iterations
+/// go on while they make progress.
+#[test]
+fn a_collapsed_polo_resolves_clean_with_the_defaults() {
+    let m = garment("polo_collapsed.obj");
+    let out = resolve(&m, &ResolveOptions::default(), |_| {}).unwrap();
+    let s = &out.summary;
+    assert!(
+        s.clean,
+        "{} pairs left: {:?} {:?}",
+        s.final_pairs, s.stopped, s.left
+    );
+    assert!(
+        s.rms_edge_change <= 0.05,
+        "{:.2}% edge change",
+        100.0 * s.rms_edge_change
+    );
+    assert!(analyze(&out.mesh).unwrap().is_clean());
+}
+
+/// A collapse resolve cannot finish (`tshirt_collapsed_deep.obj`: layers a large part of an
+/// edge apart) stops by itself once it makes no progress, long before the iteration cap, and
+/// returns the best mesh it saw, saying why it stopped and which paths are left.
+#[test]
+fn a_resolve_that_makes_no_progress_stops_by_itself() {
+    let m = garment("tshirt_collapsed_deep.obj");
+    let opts = ResolveOptions::default();
+    let out = resolve(&m, &opts, |_| {}).unwrap();
+    let s = &out.summary;
+    assert!(!s.clean, "{s:?}");
+    assert!(s.iterations < opts.max_iters, "{s:?}");
+    let why = s.stopped.as_deref().unwrap_or("");
+    assert!(why.contains("no fewer intersecting pairs"), "{why}");
+    assert!(s.final_pairs < s.initial_pairs / 10, "{s:?}");
+    assert_eq!(
+        analyze(&out.mesh).unwrap().intersecting_pairs.len(),
+        s.final_pairs
+    );
+    assert!(
+        s.left.as_deref().unwrap_or("").contains("paths left"),
+        "{s:?}"
+    );
+}
+
 /// A resolve that cannot finish names the paths it leaves.
 #[test]
 fn a_resolve_that_runs_out_names_the_paths_left() {

@@ -79,7 +79,7 @@ pub struct ResolveOptions {
 impl Default for ResolveOptions {
     fn default() -> Self {
         ResolveOptions {
-            max_iters: 100,
+            max_iters: 1000,
             mode: Mode::Forces,
             settings: ResolveSettings::default(),
             thickness: None,
@@ -152,6 +152,12 @@ pub struct ResolveSummary {
 /// `resolve` stops (the best mesh is kept): a correction that keeps making things worse does not
 /// turn around by itself.
 pub const GROWTH_STOP: usize = 5;
+
+/// Iterations in a row without a new best mesh (fewer intersecting pairs than any before) after
+/// which `resolve` stops (the best mesh is kept), outside the layer flip, whose own
+/// `flip_stall` decides when it hands over. The iteration cap (`max_iters`) is a safety net; this
+/// and [`GROWTH_STOP`] are what end a resolve that no longer makes progress.
+pub const STALL_STOP: usize = 50;
 
 /// Iterations in a row in which the correction moved no vertex and the pairs did not go down,
 /// after which `resolve` stops and says why the response gave nothing to move.
@@ -462,6 +468,11 @@ impl<'a> Resolver<'a> {
             p.stopped = Some(format!(
                 "the intersecting pairs grew for {} iterations in a row (to {pairs}); kept the best mesh, {} pairs at iteration {}",
                 p.growing, p.best_pairs, p.best_iteration
+            ));
+        } else if p.since_best >= STALL_STOP && !self.flipping {
+            p.stopped = Some(format!(
+                "no fewer intersecting pairs than {} for {} iterations; kept the best mesh, from iteration {}",
+                p.best_pairs, p.since_best, p.best_iteration
             ));
         }
     }
