@@ -3,6 +3,7 @@
 # on a shared machine, unlike wall time), one thread:
 #
 #     bash scripts/count_instructions.sh [SIZE] [FRAMES]
+#     bash scripts/count_instructions.sh MESH.obj [FRAMES]     # a file instead (a garment)
 #
 # Rows: full (`Analyzer::run_full`, every pair retested), incremental with a 5% patch moving, and
 # drift (every vertex moves ~1% of an edge a frame). Each figure is the difference between a run
@@ -15,7 +16,13 @@ frames=${2:-40}
 cargo build --release --example analyze_timing --bin untangle -q
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-./target/release/untangle scene tangled_sheet --size "$size" -o "$tmp/sheet.obj" >/dev/null
+if [[ "$size" == *.obj ]]; then
+    cp "$size" "$tmp/sheet.obj"
+    name=$(basename "$size")
+else
+    ./target/release/untangle scene tangled_sheet --size "$size" -o "$tmp/sheet.obj" >/dev/null
+    name="tangled_sheet size $size"
+fi
 count() {
     RAYON_NUM_THREADS=1 valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.out" \
         ./target/release/examples/analyze_timing "$tmp/sheet.obj" "$@" 2>&1 \
@@ -32,8 +39,8 @@ per_frame() { # args: mode flags
 full=$(per_frame --full)
 inc=$(per_frame --incremental)
 drift=$(per_frame --drift)
-awk -v s="$size" -v f="$full" -v i="$inc" -v d="$drift" 'BEGIN {
-    printf "| tangled_sheet size %s | instructions a frame | of full |\n|---|---|---|\n", s
+awk -v s="$name" -v f="$full" -v i="$inc" -v d="$drift" 'BEGIN {
+    printf "| %s | instructions a frame | of full |\n|---|---|---|\n", s
     printf "| full | %.1f M | 100%% |\n", f / 1e6
     printf "| incremental, 5%% patch | %.1f M | %.0f%% |\n", i / 1e6, 100 * i / f
     printf "| drift, every vertex | %.1f M | %.0f%% |\n", d / 1e6, 100 * d / f

@@ -97,7 +97,7 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         settings,
         thickness: args.thickness,
     };
-    let bar = progress_bar(args, opts.max_iters);
+    let bar = progress_bar(args);
     let outcome = resolve(&mesh, &opts, |r| {
         if args.json {
             if let Ok(line) = serde_json::to_string(r) {
@@ -105,8 +105,18 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
             }
         }
         if let Some(b) = &bar {
-            b.set_position(r.iteration as u64 + 1);
-            b.set_message(format!("{} intersecting pairs", r.intersecting_pairs));
+            // The bar fills as the pairs of the first analysis go: the iteration count is no
+            // measure of progress (a resolve stops when it makes none).
+            let pairs = r.intersecting_pairs as u64;
+            if r.iteration == 0 {
+                b.set_length(pairs.max(1));
+            }
+            let first = b.length().unwrap_or(1);
+            b.set_position(first.saturating_sub(pairs));
+            b.set_message(format!(
+                "iteration {}: {pairs} of {first} intersecting pairs left",
+                r.iteration + 1
+            ));
         }
     })
     .map_err(|e| {
@@ -131,16 +141,15 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         && (args.thickness.is_none() || outcome.summary.thickness.is_some()))
 }
 
-/// A progress bar on a terminal without `--json`.
-fn progress_bar(args: &ResolveArgs, max_iters: usize) -> Option<indicatif::ProgressBar> {
+/// A progress bar on a terminal without `--json`: the share of the first analysis's
+/// intersecting pairs gone.
+fn progress_bar(args: &ResolveArgs) -> Option<indicatif::ProgressBar> {
     (!args.json && std::io::stderr().is_terminal()).then(|| {
-        let b = indicatif::ProgressBar::new(max_iters as u64);
+        let b = indicatif::ProgressBar::new(1);
         b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{prefix} [{bar:30}] {pos}/{len} iterations  {msg}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
+            indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
         );
         b.set_prefix("resolving");
         b
