@@ -23,7 +23,6 @@ import json
 import os
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 
@@ -88,17 +87,21 @@ def file_rows(exe, paths):
 
 
 def main():
-    quick = "--quick" in sys.argv
-    objs = [a for i, a in enumerate(sys.argv) if i > 0 and sys.argv[i - 1] == "--obj"]
-    for i, a in enumerate(sys.argv[1:], 1):
-        if sys.argv[i - 1] == "--obj" or a == "--obj":
-            continue
-        if a.endswith(".obj"):
-            objs.append(a)
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="the two small sheets only")
+    ap.add_argument("--obj", nargs="+", action="extend", default=[], metavar="FILE",
+                    help="also time these OBJ files (in the order given)")
+    ap.add_argument("--no-sheets", action="store_true", help="skip the sheet table (needs --obj)")
+    args = ap.parse_args()
+    if args.no_sheets and not args.obj:
+        ap.error("--no-sheets needs --obj FILE ...")
+    quick, objs = args.quick, args.obj
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     exe = os.path.join(root, "target", "release", "untangle")
     subprocess.run(["cargo", "build", "--release", "--quiet", "--bin", "untangle"], cwd=root, check=True)
-    if "--no-sheets" in sys.argv:
+    if args.no_sheets:
         file_rows(exe, objs)
         return
     args = ["cargo", "bench", "--quiet", "--bench", "gia_table", "--", "--json"] + (["--quick"] if quick else [])

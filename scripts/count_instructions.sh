@@ -10,8 +10,9 @@
 # of FRAMES + 1 frames and one of 1 frame, divided by FRAMES, minus the same for the motion alone:
 # a mean over the frames, the frames where vertices leave their boxes included.
 set -euo pipefail
-cd "$(dirname "$0")/.."
 size=${1:-224}
+if [[ "$size" == *.obj ]]; then size=$(realpath "$size"); fi
+cd "$(dirname "$0")/.."
 frames=${2:-40}
 cargo build --release --example analyze_timing --bin untangle -q
 tmp=$(mktemp -d)

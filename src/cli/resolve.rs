@@ -98,6 +98,7 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         thickness: args.thickness,
     };
     let bar = progress_bar(args);
+    let mut first = 0u64;
     let outcome = resolve(&mesh, &opts, |r| {
         if args.json {
             if let Ok(line) = serde_json::to_string(r) {
@@ -109,9 +110,9 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
             // measure of progress (a resolve stops when it makes none).
             let pairs = r.intersecting_pairs as u64;
             if r.iteration == 0 {
+                first = pairs;
                 b.set_length(pairs.max(1));
             }
-            let first = b.length().unwrap_or(1);
             b.set_position(first.saturating_sub(pairs));
             b.set_message(format!(
                 "iteration {}: {pairs} of {first} intersecting pairs left",

@@ -333,6 +333,7 @@ fn a_collapsed_polo_resolves_clean_with_the_defaults() {
         "{} pairs left: {:?} {:?}",
         s.final_pairs, s.stopped, s.left
     );
+    assert!(s.iterations > 100, "{} iterations", s.iterations);
     assert!(
         s.rms_edge_change <= 0.05,
         "{:.2}% edge change",

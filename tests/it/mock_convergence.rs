@@ -215,9 +215,11 @@ fn offset_16_untangles_without_collision() {
 /// A tangle is chaotic: a cell that holds at 1/60 s by luck fails a little off it. Each cell
 /// asserted above also holds at time steps 0.3% shorter and longer (in one process: the same
 /// frames as the two-process run, see [`the_in_process_harness_sees_the_same`]). A perturbed run
-/// may be kept from tangling at all; it must end clean and stay clean over the last 20%.
+/// may be kept from tangling at all; it must end clean and stay clean over the last 20%, and at
+/// least one of the two must have tangled.
 fn holds_off_the_default_time_step(collision: bool, cells: &[(&str, usize)]) {
     for &(scene, size) in cells {
+        let mut peak = 0;
         for factor in [0.997f32, 1.003] {
             let cloth = untangle::mock::ClothSettings {
                 self_collision: collision,
@@ -235,7 +237,12 @@ fn holds_off_the_default_time_step(collision: bool, cells: &[(&str, usize)]) {
                 "{scene} {size}, collision {collision}, dt {dt} s: tangles in the last {TAIL} \
                  frames: {tail:?}"
             );
+            peak = peak.max(pairs.iter().copied().max().unwrap_or(0));
         }
+        assert!(
+            peak > 0,
+            "{scene} {size}, collision {collision}: never tangled at either step"
+        );
     }
 }
 

@@ -57,7 +57,8 @@ fn far_vertices(mesh: &Mesh, topo: &Topology, pairs: &[[u32; 2]], rings: usize) 
 /// Resolves every scene in `mode` and checks the bounds on each, with no exception:
 /// intersection-free, same topology and uvs, RMS edge-length change and RMS displacement at
 /// most 5% (of the rest length, of the bounding-box diagonal; for loose pieces, measured from
-/// each piece's mean move), cloth far from the intersections still. Returns how many paths of each kind the inputs had.
+/// each piece's mean move), cloth far from the intersections still. Returns how many paths of
+/// each kind the inputs had.
 fn resolve_every_scene(mode: Mode) -> [usize; 7] {
     assert!(
         !untangle::scenes::NAMES.is_empty(),

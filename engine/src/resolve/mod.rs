@@ -153,9 +153,9 @@ pub struct ResolveSummary {
 /// turn around by itself.
 pub const GROWTH_STOP: usize = 5;
 
-/// Iterations in a row without a new best mesh (fewer intersecting pairs than any before) after
-/// which `resolve` stops (the best mesh is kept), outside the layer flip, whose own
-/// `flip_stall` decides when it hands over. The iteration cap (`max_iters`) is a safety net; this
+/// Iterations in a row with no fewer intersecting pairs than the best mesh's, after which
+/// `resolve` stops (the best mesh is kept); in the layer flip its `flip_stall` decides instead
+/// when the flip hands over (unless that is 0: then this stops the flip too). The iteration cap (`max_iters`) is a safety net; this
 /// and [`GROWTH_STOP`] are what end a resolve that no longer makes progress.
 pub const STALL_STOP: usize = 50;
 
@@ -469,7 +469,9 @@ impl<'a> Resolver<'a> {
                 "the intersecting pairs grew for {} iterations in a row (to {pairs}); kept the best mesh, {} pairs at iteration {}",
                 p.growing, p.best_pairs, p.best_iteration
             ));
-        } else if p.since_best >= STALL_STOP && !self.flipping {
+        } else if p.since_best >= STALL_STOP
+            && !(self.flipping && self.opts.settings.flip_stall > 0)
+        {
             p.stopped = Some(format!(
                 "no fewer intersecting pairs than {} for {} iterations; kept the best mesh, from iteration {}",
                 p.best_pairs, p.since_best, p.best_iteration
