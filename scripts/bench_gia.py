@@ -104,8 +104,8 @@ def main():
     if args.no_sheets:
         file_rows(exe, objs)
         return
-    args = ["cargo", "bench", "--quiet", "--bench", "gia_table", "--", "--json"] + (["--quick"] if quick else [])
-    rows = [json.loads(l) for l in subprocess.run(args, cwd=root, check=True, capture_output=True, text=True).stdout.splitlines() if l.startswith("{")]
+    bench = ["cargo", "bench", "--quiet", "--bench", "gia_table", "--", "--json"] + (["--quick"] if quick else [])
+    rows = [json.loads(l) for l in subprocess.run(bench, cwd=root, check=True, capture_output=True, text=True).stdout.splitlines() if l.startswith("{")]
 
     import pymeshlab
     import meshlib.mrmeshpy as mr
@@ -116,26 +116,14 @@ def main():
         for r in rows:
             obj = os.path.join(tmp, f"sheet{r['size']}.obj")
             subprocess.run([exe, "scene", "tangled_sheet", "--size", str(r["size"]), "-o", obj], check=True)
-            ms = pymeshlab.MeshSet()
-            ms.load_new_mesh(obj)
-            meshlab = median_time(lambda: ms.compute_selection_by_self_intersections_per_face())
-            m = mr.loadMesh(obj)
-            tris = median_time(lambda: mr.findSelfCollidingTriangles(m))
-            b = m.computeBoundingBox()
-            conv = mr.getToIntConverter(mr.Box3d(mr.Vector3d(b.min.x, b.min.y, b.min.z), mr.Vector3d(b.max.x, b.max.y, b.max.z)))
-            contours = []
-
-            def precise():
-                et = mr.findSelfCollidingEdgeTrisPrecise(mr.MeshPart(m), conv)
-                contours.append(mr.orderSelfIntersectionContours(m.topology, et).size())
-
-            prec = median_time(precise)
+            meshlab = meshlab_time(pymeshlab, obj)
+            tris, prec, contours = meshlib_times(mr, obj)
             ours = r["cold_ms"]
             paper = PAPER_MS.get(r["triangles"])
             print(
                 f"| {r['triangles']} | {r['paths']} | {r['cold_ms']:.2f} | {r['warm_ms']:.2f} | {r['incremental_ms']:.2f} "
                 f"| {r['drift_ms']:.2f} ({r['drift_mean_ms']:.2f}) "
-                f"| {meshlab:.1f} | {tris:.1f} | {prec:.1f} | {contours[-1]} "
+                f"| {meshlab:.1f} | {tris:.1f} | {prec:.1f} | {contours} "
                 f"| {meshlab / ours:.1f}x | {prec / ours:.1f}x | {'%.0fx' % (paper / ours) if paper else '-'} |"
             )
     print(f"\n(threads: {rows[0]['threads'] if rows else '?'}; medians; ratios use untangle's cold figure, the whole analysis as `untangle analyze` runs it)")

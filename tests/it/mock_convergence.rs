@@ -221,12 +221,13 @@ fn holds_off_the_default_time_step(collision: bool, cells: &[(&str, usize)]) {
     for &(scene, size) in cells {
         let mut peak = 0;
         for factor in [0.997f32, 1.003] {
+            let base = untangle::mock::ClothSettings::default();
+            let dt = base.dt * factor;
             let cloth = untangle::mock::ClothSettings {
                 self_collision: collision,
-                ..Default::default()
+                dt,
+                ..base
             };
-            let dt = cloth.dt * factor;
-            let cloth = untangle::mock::ClothSettings { dt, ..cloth };
             let mut sc = untangle::mock::build_scene_with(scene, size, cloth).unwrap();
             let settings = untangle::response::ResponseSettings::default();
             let pairs =

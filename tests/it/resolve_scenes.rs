@@ -91,11 +91,12 @@ fn resolve_every_scene(mode: Mode) -> [usize; 7] {
         // the slot is deep can take them apart, so there each piece's mean move is at most the
         // slot's depth, and the displacement and the far cloth's move are measured from it.
         let diag = diagonal(&mesh);
+        let piece_of = |v: u32| topo.tri_component[topo.vertex_tris(v)[0] as usize] as usize;
         let mut piece_move = vec![[0.0f64; 3]; topo.component_count];
         if name == "slotted_cards" {
             let mut count = vec![0usize; topo.component_count];
             for (v, (p, q)) in mesh.positions.iter().zip(&out.mesh.positions).enumerate() {
-                let c = topo.tri_component[topo.vertex_tris(v as u32)[0] as usize] as usize;
+                let c = piece_of(v as u32);
                 for k in 0..3 {
                     piece_move[c][k] += q[k] - p[k];
                 }
@@ -112,8 +113,7 @@ fn resolve_every_scene(mode: Mode) -> [usize; 7] {
         }
         let mut sq = 0.0;
         for (v, (p, q)) in mesh.positions.iter().zip(&out.mesh.positions).enumerate() {
-            let c = topo.tri_component[topo.vertex_tris(v as u32)[0] as usize] as usize;
-            let moved = [0, 1, 2].map(|k| p[k] + piece_move[c][k]);
+            let moved = [0, 1, 2].map(|k| p[k] + piece_move[piece_of(v as u32)][k]);
             sq += dist(moved, *q).powi(2);
         }
         let rms = (sq / mesh.vertex_count() as f64).sqrt();
@@ -123,9 +123,8 @@ fn resolve_every_scene(mode: Mode) -> [usize; 7] {
             100.0 * rms / diag
         );
         for v in far_vertices(&mesh, &topo, &before.intersecting_pairs, 6) {
-            let c = topo.tri_component[topo.vertex_tris(v)[0] as usize] as usize;
             let p = mesh.positions[v as usize];
-            let moved = [0, 1, 2].map(|k| p[k] + piece_move[c][k]);
+            let moved = [0, 1, 2].map(|k| p[k] + piece_move[piece_of(v)][k]);
             let d = dist(moved, out.mesh.positions[v as usize]);
             assert!(
                 d <= 0.02 * diag,

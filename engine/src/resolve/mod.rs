@@ -155,8 +155,9 @@ pub const GROWTH_STOP: usize = 5;
 
 /// Iterations in a row with no fewer intersecting pairs than the best mesh's, after which
 /// `resolve` stops (the best mesh is kept); in the layer flip its `flip_stall` decides instead
-/// when the flip hands over (unless that is 0: then this stops the flip too). The iteration cap (`max_iters`) is a safety net; this
-/// and [`GROWTH_STOP`] are what end a resolve that no longer makes progress.
+/// when the flip hands over (unless that is 0: then this stops the flip too). The iteration
+/// cap (`max_iters`) is a safety net; this and [`GROWTH_STOP`] are what end a resolve that no
+/// longer makes progress.
 pub const STALL_STOP: usize = 50;
 
 /// Iterations in a row in which the correction moved no vertex and the pairs did not go down,
