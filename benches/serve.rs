@@ -21,8 +21,11 @@
 //! The sheet moves (one step of the mock's cloth) every 10th frame, so most frames rest, as a
 //! draped cloth does; `--move-every N` changes that (1: every frame moves, a falling cloth).
 //!
+//! With the `rerun` feature (`cargo bench --bench serve --features rerun`) the table also has the
+//! daemon with its view on, writing a Rerun recording of every frame and of every 10th frame.
+//!
 //! Arguments: `--quick` (fewer frames); any other word keeps only the rows whose name contains it
-//! (`no-analysis`, `with-analysis`).
+//! (`no-analysis`, `with-analysis`, `view`).
 //!
 //! `-- many` prints the many-simulators table instead: 1, 8, 32 and 64 clients of a 1,024-vertex
 //! drape each, and 4 of 100,489 vertices, on one daemon with the analysis, in lockstep (every
@@ -166,12 +169,12 @@ fn preemptions(tid: i32) -> i64 {
         .unwrap()
 }
 
-fn run_frames<P: FrameProcessor + Send + 'static>(
+fn run_frames(
     what: &str,
     side: usize,
     frames: usize,
     move_every: u64,
-    processor: P,
+    processor: Box<dyn FrameProcessor>,
 ) -> Row {
     let session = format!(
         "bench-{}-{side}-{}",
@@ -192,7 +195,7 @@ fn run_frames<P: FrameProcessor + Send + 'static>(
             expected_vertices: n,
             ..ServeSettings::default()
         };
-        serve(&name, &settings, &mut p, &flag).unwrap()
+        serve(&name, &settings, p.as_mut(), &flag).unwrap()
     });
     let mut scene = build_scene("drape", side).unwrap();
     let deadline = Instant::now() + Duration::from_secs(20);
@@ -393,24 +396,46 @@ fn main() {
     init_tracing();
     let (ev50, ev99) = event_wakeup_us(if quick { 500 } else { 5000 });
     let mut rows = vec![];
-    // (name, side, analysis, parallel_load): the parallel-load row is the same daemon with
-    // `parallel_load` on, for comparison in the same run.
-    for (what, side, analysis, par) in [
-        ("no analysis", 100, false, false),
-        ("no analysis", 317, false, false),
-        ("with analysis", 100, true, false),
-        ("with analysis", 317, true, false),
-        ("with analysis, parallel load", 317, true, true),
+    // (name, side, analysis, parallel_load, view every Nth frame (0: no view)): the
+    // parallel-load row is the same daemon with `parallel_load` on, the view rows the same
+    // daemon writing a Rerun recording (built with the `rerun` feature), for comparison in the
+    // same run.
+    let view_file = std::env::temp_dir().join(format!("untangle-bench-{}.rrd", std::process::id()));
+    for (what, side, analysis, par, view) in [
+        ("no analysis", 100, false, false, 0),
+        ("no analysis", 317, false, false, 0),
+        ("with analysis", 100, true, false, 0),
+        ("with analysis", 317, true, false, 0),
+        ("with analysis, parallel load", 317, true, true, 0),
+        ("with analysis, view every frame", 100, true, false, 1),
+        ("with analysis, view every frame", 317, true, false, 1),
+        ("with analysis, view every 10th frame", 317, true, false, 10),
     ] {
-        if !keep(what) {
+        if !keep(what) || (view > 0 && !cfg!(feature = "rerun")) {
             continue;
         }
-        rows.push(if analysis {
-            let p = GiaProcessor::default().with_parallel_load(par);
-            run_frames(what, side, frames, move_every, p)
+        let processor: Box<dyn FrameProcessor> = if !analysis {
+            Box::new(NullProcessor::default())
+        } else if view > 0 {
+            let args = untangle::view::ViewArgs {
+                rerun: Some(view_file.clone()),
+                rerun_every: view,
+                ..Default::default()
+            };
+            let viewer = untangle::view::Viewer::open(&args).unwrap().unwrap();
+            viewer.wrap(
+                GiaProcessor::default(),
+                "client",
+                untangle::view::Delivery::DropWhenBehind,
+            )
         } else {
-            run_frames(what, side, frames, move_every, NullProcessor::default())
-        });
+            Box::new(GiaProcessor::default().with_parallel_load(par))
+        };
+        rows.push(run_frames(what, side, frames, move_every, processor));
+    }
+    let _ = std::fs::remove_file(&view_file);
+    if !cfg!(feature = "rerun") {
+        println!("(built without the `rerun` feature: no view rows)");
     }
     println!(
         "iceoryx2 event wake-up (one way, thread to thread): p50 {ev50:.1} us, p99 {ev99:.1} us"

@@ -10,15 +10,17 @@
 # - cargo-nextest and cargo-fuzz, only when they are not on PATH: `cargo install --locked` puts
 #   them in ~/.cargo/bin (cargo's default; $CARGO_HOME/bin when that is set).
 #
-# What it builds, each cargo profile once: the release profile (nextest's test build, which
-# also builds target/release/untangle, and the benchmarks), with clippy-driver as cargo's
+# What it builds, each cargo profile once: the release profile with the `rerun` feature (the
+# live view; nextest's test build, which also builds target/release/untangle, and the
+# benchmarks), with clippy-driver as cargo's
 # workspace wrapper, so the same build lints the workspace's own crates (every target:
-# libraries, binaries, tests, examples, benchmarks); and the instrumented release build of the
+# libraries, binaries, tests, examples, benchmarks); at the end the binary once more without
+# the feature (the default build, linted the same way); and the instrumented release build of the
 # fuzz targets (fuzz/target, a workspace of its own).
 #
 # What it runs, each a counted check: `cargo fmt --all --check`; the Rust tests with nextest
 # (release, ignored tests included) and the doc tests; the cross-checks against MeshLab and
-# MeshLib; the Python client's tests (scripts/test_clients.sh, pytest, in the venv);
+# MeshLib; the Rerun view read back with rerun-sdk (tests/python); the Python client's tests (scripts/test_clients.sh, pytest, in the venv);
 # the lints, as `cargo clippy --workspace --all-targets -- -D warnings` would give them: no
 # rustc or clippy warning in the release build of every target (this also enforces a SAFETY
 # comment on every unsafe block and a `# Safety` section on every public unsafe fn, the
@@ -76,6 +78,8 @@ run_check "formatting (cargo fmt --all --check)" cargo fmt --all --check
 # so no check build of every dependency is needed for the lints; its warnings are kept and
 # counted after the tests (a warning does not stop the tests from running). The exported
 # wrapper keeps every later cargo command of this script on the same build.
+# Every cargo command of the tests builds the same features: the view is in.
+features=(--features untangle/rerun)
 lint_log=$(mktemp)
 if clippy_driver=$(command -v clippy-driver); then
     export RUSTC_WORKSPACE_WRAPPER=$clippy_driver
@@ -85,7 +89,7 @@ else
     clippy_driver=
 fi
 log "build (release: nextest's test build, linted by clippy-driver)"
-if ! cargo nextest run --release --workspace --no-run 2> >(tee "$lint_log" >&2) || [ ! -x "$bin" ]; then
+if ! cargo nextest run --release --workspace "${features[@]}" --no-run 2> >(tee "$lint_log" >&2) || [ ! -x "$bin" ]; then
     echo "FAILED: the release build (or no $bin)"
     echo "tests: $passed passed, $((failed + 1)) failed"
     exit 1
@@ -101,14 +105,14 @@ fuzz_pid=$!
 
 # The benchmarks are built (not run) for their lints, beside the fuzz build.
 log "build (release: the benchmarks, linted by clippy-driver)"
-if ! cargo build --release --workspace --benches 2> >(tee -a "$lint_log" >&2); then
+if ! cargo build --release --workspace "${features[@]}" --benches 2> >(tee -a "$lint_log" >&2); then
     echo "FAILED: the benchmarks' release build"
     failed=$((failed + 1))
 fi
 
 log "rust tests (nextest, release)"
 out=$(mktemp)
-cargo nextest run --release --workspace --no-fail-fast --run-ignored all 2>&1 | tee "$out"
+cargo nextest run --release --workspace "${features[@]}" --no-fail-fast --run-ignored all 2>&1 | tee "$out"
 summary=$(grep -E "Summary \[" "$out" | tail -n 1)
 p=$(echo "$summary" | grep -oE '[0-9]+ passed' | grep -oE '[0-9]+' || echo 0)
 f=$(echo "$summary" | grep -oE '[0-9]+ failed' | grep -oE '[0-9]+' || echo 0)
@@ -119,7 +123,7 @@ rm -f "$out"
 
 # nextest does not run doc tests; cargo does, against the release libraries just built.
 run_check "doc tests (cargo test --release --workspace --doc)" \
-    cargo test --release --workspace --doc
+    cargo test --release --workspace "${features[@]}" --doc
 
 if [ -n "$python" ]; then
     run_check "MeshLab agrees on intersecting faces" "$python" scripts/meshlab_check.py --untangle "$bin" --random 40
@@ -129,6 +133,9 @@ if [ -n "$python" ]; then
     run_check "MeshLab finds nothing left after resolve (displace)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode displace
     run_check "MeshLab finds nothing left after resolve (garments)" "$python" scripts/meshlab_resolve_check.py "$bin" --mode forces --obj tests/fixtures/garments/polo_front_through_back.obj --obj tests/fixtures/garments/polo_placket_through_back.obj --obj tests/fixtures/garments/tshirt_collapsed.obj --obj tests/fixtures/garments/polo_collapsed.obj
     run_check "ipctk: resolve --thickness leaves no intersection and keeps H" "$python" scripts/ipctk_check.py --untangle "$bin" --obj tests/fixtures/garments/polo_front_through_back.obj:0.1
+
+    run_check "Rerun view: recordings read back with rerun-sdk (pytest tests/python)" \
+        env UNTANGLE_BIN="$bin" "$python" -m pytest -q tests/python
 
     # The Python client against real daemons (pytest; its closing line is printed above ours).
     log "python client (pytest)"
@@ -153,6 +160,13 @@ lints_clean() {
         return 1
     fi
 }
+# The default build, without the view: it must build, and lint, on its own (this also leaves the
+# binary the README's demo builds in place).
+log "build (release: the default binary, without the view, linted by clippy-driver)"
+if ! cargo build --release --bin untangle 2> >(tee -a "$lint_log" >&2); then
+    echo "FAILED: the default release build"
+    failed=$((failed + 1))
+fi
 if [ -n "$clippy_driver" ]; then
     run_check "lints (clippy-driver in the release build of every target, no warning)" lints_clean
 else

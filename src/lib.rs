@@ -18,10 +18,12 @@
 //! - `untangle-client` (`clients/rust`), `clients/c`, `clients/python`: the simulator's side.
 //! - this crate: [`cli`] (one file a subcommand; `src/main.rs` only parses and dispatches),
 //!   [`mock`] (the bundled mock publisher, a small cloth simulator coupled like an external one)
-//!   and [`render`] (pictures).
+//!   [`render`] (pictures) and [`view`] (the live view in a Rerun viewer, with the `rerun`
+//!   feature).
 pub mod cli;
 pub mod mock;
 pub mod render;
+pub mod view;
 
 pub use untangle_daemon as serve;
 pub use untangle_engine::{gia, io, mesh, resolve, response, scenes};

@@ -305,6 +305,7 @@ fn run_frame(work: &mut Work, h: &StateHeader, payload: &[f32]) -> Result<(), Fr
             have: None,
         })?;
         processor.set_frame_dt(h.dt as f64);
+        processor.set_frame_number(h.frame);
         // Unnumbered frames (sequence 0) are taken as consecutive.
         let consecutive = h.sequence == 0
             || last_processed.is_some_and(|l| l.wrapping_add(1).max(1) == h.sequence);
@@ -401,7 +402,7 @@ impl Daemon<'_> {
             ports,
             writer,
             work: Some(Box::new(Work {
-                processor: self.model.new_client(),
+                processor: self.model.new_client(id),
                 held: None,
                 last_processed: None,
                 out: FrameOutput::default(),

@@ -155,8 +155,9 @@ impl FrameOutput {
 /// client gets its own from [`FrameProcessor::new_client`]. Clients' frames run on the rayon
 /// pool, so a processor is `Send`.
 pub trait FrameProcessor: Send {
-    /// A fresh processor with this one's settings, for a new client.
-    fn new_client(&self) -> Box<dyn FrameProcessor>;
+    /// A fresh processor with this one's settings, for the new client `client`
+    /// (`MeshHeader::client_id`).
+    fn new_client(&self, client: u32) -> Box<dyn FrameProcessor>;
     /// A new mesh generation begins: drop per-mesh state (the BVH, caches).
     fn set_mesh(&mut self, mesh: &Mesh, topo: &Topology);
     /// The simulator's masses, time step and thickness for this mesh generation (call after
@@ -164,6 +165,8 @@ pub trait FrameProcessor: Send {
     fn set_physics(&mut self, _physics: &Physics) {}
     /// The time step of the next frames (0: the one [`FrameProcessor::set_physics`] gave).
     fn set_frame_dt(&mut self, _dt: f64) {}
+    /// The simulator's number of the next frame (`StateHeader::frame`).
+    fn set_frame_number(&mut self, _frame: u64) {}
     /// The next frame is not one step after the last one processed (frames were skipped or
     /// rejected in between): motion measured across them is not a step's.
     fn motion_unknown(&mut self) {}
@@ -187,7 +190,7 @@ pub struct NullProcessor {
 }
 
 impl FrameProcessor for NullProcessor {
-    fn new_client(&self) -> Box<dyn FrameProcessor> {
+    fn new_client(&self, _client: u32) -> Box<dyn FrameProcessor> {
         Box::new(NullProcessor::default())
     }
     fn set_mesh(&mut self, _mesh: &Mesh, _topo: &Topology) {}
@@ -244,14 +247,27 @@ impl GiaProcessor {
         self.parallel_load = parallel;
         self
     }
+
+    /// A fresh processor with this one's settings and no state.
+    pub fn fresh(&self) -> GiaProcessor {
+        GiaProcessor::with_settings(self.settings.clone()).with_parallel_load(self.parallel_load)
+    }
+
+    /// The analysis of the last frame [`FrameProcessor::process`] answered (what it holds after
+    /// an error is not meaningful).
+    pub fn last_analysis(&self) -> &Analysis {
+        self.analyzer.last()
+    }
+
+    /// The output of the last frame [`FrameProcessor::process`] answered.
+    pub fn last_output(&self) -> &FrameOutput {
+        &self.out
+    }
 }
 
 impl FrameProcessor for GiaProcessor {
-    fn new_client(&self) -> Box<dyn FrameProcessor> {
-        Box::new(
-            GiaProcessor::with_settings(self.settings.clone())
-                .with_parallel_load(self.parallel_load),
-        )
+    fn new_client(&self, _client: u32) -> Box<dyn FrameProcessor> {
+        Box::new(self.fresh())
     }
     fn set_mesh(&mut self, mesh: &Mesh, _topo: &Topology) {
         self.analyzer.reset();

@@ -41,6 +41,9 @@ pub struct DemoArgs {
     pub no_picture: bool,
     #[command(flatten)]
     pub cloth: super::mock::ClothArgs,
+    /// The daemon's view (its flags are handed to `untangle serve`).
+    #[command(flatten)]
+    pub view: crate::view::ViewArgs,
 }
 
 /// Stops the daemon (SIGTERM, then waits) however the demo ends.
@@ -71,6 +74,9 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     if let Err(e) = args.cloth.check() {
         return fail(e, EXIT_BAD_INPUT);
     }
+    if args.view.wanted() && !cfg!(feature = "rerun") {
+        return fail(crate::view::ViewError::NotBuilt, EXIT_BAD_INPUT);
+    }
     match demo(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(e, EXIT_FAILURE),
@@ -94,6 +100,7 @@ fn demo(args: &DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
     }
     let daemon = Command::new(&exe)
         .args(["serve", "--session", &session])
+        .args(args.view.to_args())
         .env(
             "RUST_LOG",
             std::env::var("RUST_LOG").unwrap_or_else(|_| "warn".to_string()),
@@ -140,6 +147,14 @@ fn demo(args: &DemoArgs) -> Result<(), Box<dyn std::error::Error>> {
                 "recorded to {}: replay with `untangle replay {} --session NAME`",
                 r.display(),
                 r.display()
+            );
+        }
+        if let Some(f) = &args.view.rerun {
+            println!(
+                "Rerun recording written to {}: open it with `rerun {}` (rerun-sdk {})",
+                f.display(),
+                f.display(),
+                crate::view::RERUN_VERSION
             );
         }
     }

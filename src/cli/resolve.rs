@@ -6,7 +6,11 @@
 //! the thickness was not met (the best mesh found is still written), 2 on bad input
 //! (unreadable or invalid mesh, bad settings, a thickness not > 0, unwritable output).
 
-use crate::resolve::{resolve, Mode, ResolveOptions, ResolveSettings};
+use crate::mesh::Mesh;
+use crate::resolve::{
+    IterationReport, Mode, ResolveError, ResolveOptions, ResolveOutcome, ResolveSettings, Resolver,
+};
+use crate::view::Viewer;
 use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -60,6 +64,9 @@ pub struct ResolveArgs {
     /// touching cloth (IPC and its family). Exit 1 if it cannot be met.
     #[arg(long, value_name = "H")]
     pub thickness: Option<f64>,
+    /// A view of every iteration (timeline `iteration`).
+    #[command(flatten)]
+    pub view: crate::view::ViewArgs,
 }
 
 /// Runs `untangle resolve`.
@@ -97,9 +104,18 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
         settings,
         thickness: args.thickness,
     };
+    let viewer = match Viewer::open(&args.view) {
+        Ok(v) => v,
+        Err(e) => {
+            if !existed {
+                let _ = std::fs::remove_file(&args.output);
+            }
+            return Err(e.to_string());
+        }
+    };
     let bar = progress_bar(args);
     let mut first = 0u64;
-    let outcome = resolve(&mesh, &opts, |r| {
+    let on_iteration = |r: &IterationReport| {
         if args.json {
             if let Ok(line) = serde_json::to_string(r) {
                 let _ = super::write_stdout(&format!("{line}\n"));
@@ -119,8 +135,8 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
                 r.iteration + 1
             ));
         }
-    })
-    .map_err(|e| {
+    };
+    let outcome = run_resolver(&mesh, &opts, on_iteration, viewer.as_ref()).map_err(|e| {
         if !existed {
             let _ = std::fs::remove_file(&args.output);
         }
@@ -140,6 +156,39 @@ fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
     Ok(outcome.summary.clean
         && thick_ok
         && (args.thickness.is_none() || outcome.summary.thickness.is_some()))
+}
+
+/// The resolve, each iteration's mesh and analysis logged to `viewer` (timeline `iteration`),
+/// and the mesh it gives last.
+fn run_resolver(
+    mesh: &Mesh,
+    opts: &ResolveOptions,
+    mut on_iteration: impl FnMut(&IterationReport),
+    viewer: Option<&Viewer>,
+) -> Result<ResolveOutcome, ResolveError> {
+    let mut resolver = Resolver::new(mesh, opts)?;
+    loop {
+        if let Some(v) = viewer {
+            v.resolve_iteration(
+                resolver.next_iteration(),
+                resolver.mesh(),
+                resolver.analysis(),
+            );
+        }
+        if !resolver.step(&mut on_iteration)? {
+            break;
+        }
+    }
+    let last = resolver.next_iteration();
+    let outcome = resolver.finish();
+    if let Some(v) = viewer {
+        // The mesh written (the best seen, polished when clean), one step after the last.
+        let topo = crate::mesh::Topology::build(&outcome.mesh)?;
+        let analysis = crate::gia::analyze_with_topology(&outcome.mesh, &topo)?;
+        v.resolve_iteration(last, &outcome.mesh, &analysis);
+        v.flush();
+    }
+    Ok(outcome)
 }
 
 /// A progress bar on a terminal without `--json`: the share of the first analysis's

@@ -1,7 +1,10 @@
 //! `untangle serve --session NAME [--config FILE]`: the sidecar daemon.
 
 use super::{fail, EXIT_BAD_INPUT, EXIT_FAILURE};
-use crate::serve::{self, GiaProcessor, NullProcessor, ServeError, ServeSettings, Shutdown};
+use crate::serve::{
+    self, FrameProcessor, GiaProcessor, NullProcessor, ServeError, ServeSettings, Shutdown,
+};
+use crate::view::{Delivery, Viewer};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -15,13 +18,15 @@ pub struct ServeArgs {
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Skip the analysis and answer zero corrections (measures the daemon's own overhead).
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["rerun", "rerun_connect"])]
     pub no_analysis: bool,
+    #[command(flatten)]
+    pub view: crate::view::ViewArgs,
 }
 
 /// Runs the daemon until SIGINT/SIGTERM. Exit 0 after a clean shutdown, 2 on a bad session name
 /// or settings file, 1 when the services cannot be created (another daemon serves the session)
-/// or iceoryx2 fails.
+/// or iceoryx2 fails. With a view (`--rerun`), a recording that cannot be written is bad input.
 pub fn run(args: &ServeArgs) -> ExitCode {
     serve::init_tracing("info");
     let settings = match &args.config {
@@ -30,6 +35,10 @@ pub fn run(args: &ServeArgs) -> ExitCode {
             Err(e) => return fail(e, EXIT_BAD_INPUT),
         },
         None => ServeSettings::default(),
+    };
+    let viewer = match Viewer::open(&args.view) {
+        Ok(v) => v,
+        Err(e) => return fail(e, EXIT_BAD_INPUT),
     };
     let shutdown = Shutdown::new();
     let result = if args.no_analysis {
@@ -40,14 +49,17 @@ pub fn run(args: &ServeArgs) -> ExitCode {
             &shutdown,
         )
     } else {
-        serve::serve(
-            &args.session,
-            &settings,
-            &mut GiaProcessor::with_settings(settings.response.clone())
-                .with_parallel_load(settings.parallel_load),
-            &shutdown,
-        )
+        let gia = GiaProcessor::with_settings(settings.response.clone())
+            .with_parallel_load(settings.parallel_load);
+        let mut model: Box<dyn FrameProcessor> = match &viewer {
+            Some(v) => v.wrap(gia, "client", Delivery::DropWhenBehind),
+            None => Box::new(gia),
+        };
+        serve::serve(&args.session, &settings, model.as_mut(), &shutdown)
     };
+    if let Some(v) = &viewer {
+        v.flush();
+    }
     match result {
         Ok(c) => {
             eprintln!(

@@ -290,7 +290,7 @@ struct OneVertexProcessor {
 }
 
 impl untangle::serve::FrameProcessor for OneVertexProcessor {
-    fn new_client(&self) -> Box<dyn untangle::serve::FrameProcessor> {
+    fn new_client(&self, _client: u32) -> Box<dyn untangle::serve::FrameProcessor> {
         Box::new(OneVertexProcessor {
             out: Default::default(),
             frame: 0,

@@ -258,6 +258,12 @@ impl Analyzer {
         }
     }
 
+    /// The last run's analysis, as [`Analyzer::run_loaded`] lent it (its pairs and paths are
+    /// empty after [`Analyzer::run`] or [`Analyzer::run_full`], which hand them out).
+    pub fn last(&self) -> &Analysis {
+        &self.out
+    }
+
     /// Number of paths of the last run whose inside region was taken from the previous frame
     /// (their course over the mesh did not change); 0 after a full run.
     pub fn reused_regions(&self) -> usize {

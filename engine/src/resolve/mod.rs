@@ -424,6 +424,21 @@ impl<'a> Resolver<'a> {
         Ok(true)
     }
 
+    /// The mesh as it stands: before the next [`Resolver::step`], the one its report analyses.
+    pub fn mesh(&self) -> &Mesh {
+        &self.cur
+    }
+
+    /// The analysis of [`Resolver::mesh`].
+    pub fn analysis(&self) -> &Analysis {
+        &self.analysis
+    }
+
+    /// The number of the iteration the next [`Resolver::step`] reports.
+    pub fn next_iteration(&self) -> usize {
+        self.next
+    }
+
     /// The best mesh seen (the polished one, if the mesh came clean) and the summary.
     pub fn finish(mut self) -> ResolveOutcome {
         let mut out = std::mem::take(&mut self.cur);

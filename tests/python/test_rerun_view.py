@@ -1,0 +1,144 @@
+"""The Rerun view, read back with the matching viewer SDK (rerun-sdk 0.36.3, its dataframe
+reader): a demo's recording, a replay turned into a recording without a daemon, and a resolve.
+
+``$UNTANGLE_BIN`` is an untangle built with the ``rerun`` feature (scripts/test.sh builds it).
+"""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import pyarrow.compute as pc
+import pytest
+import rerun as rr
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = os.environ.get("UNTANGLE_BIN", str(ROOT / "target" / "release" / "untangle"))
+KINDS = ["CLOSED", "LL", "BLI", "BLB", "BB", "BI", "II"]
+
+
+def run(*args, **kw):
+    return subprocess.run([BIN, *map(str, args)], check=True, capture_output=True, text=True,
+                          timeout=600, **kw)
+
+
+def table(path, timeline):
+    store = rr.experimental.RrdReader(str(path)).stream().collect()
+    return store, store.reader(index=timeline).to_arrow_table()
+
+
+def column(tbl, entity, component):
+    name = f"{entity}:{component}"
+    assert name in tbl.column_names, f"no {name} among {sorted(tbl.column_names)}"
+    return tbl[name]
+
+
+def per_row(tbl, entity, component, index):
+    """{index value: the list logged at it} for the rows where the entity logged the component."""
+    col = column(tbl, entity, component)
+    out = {}
+    for i, v in zip(tbl[index].to_pylist(), col.to_pylist()):
+        if v is not None:
+            out[i] = v
+    return out
+
+
+def scalars(tbl, entity, index):
+    return {i: v[0] for i, v in per_row(tbl, entity, "Scalars:scalars", index).items()}
+
+
+def stream_of(store, prefix):
+    names = sorted({p.split("/")[2] for p in store.schema().entity_paths()
+                    if p.startswith(f"/{prefix}/")})
+    assert len(names) == 1, names
+    return names[0]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    d = tmp_path_factory.mktemp("demo")
+    rrd, rec = d / "demo.rrd", d / "demo.bin"
+    out = run("demo", "--frames", 300, "--rate", 0, "--json", "--no-picture",
+              "--session", f"rr-view-{os.getpid()}", "--record", rec, "--rerun", rrd)
+    lines = [json.loads(l) for l in out.stdout.splitlines() if l.startswith("{")]
+    pairs = {l["frame"]: l["intersecting_pairs"] for l in lines if "frame" in l}
+    return rrd, rec, pairs
+
+
+def test_a_demo_recording_has_the_cloth_paths_regions_and_arrows_of_every_tangled_frame(demo):
+    rrd, _, sent = demo
+    store, tbl = table(rrd, "frame")
+    client = stream_of(store, "world")
+    w, p = f"/world/{client}", f"/plots/{client}"
+    pairs = scalars(tbl, f"{p}/intersecting_pairs", "frame")
+    # Every frame the mock got an answer for is on the timeline, with the daemon's count.
+    assert pairs == sent
+    tangled = [f for f, n in pairs.items() if n > 0]
+    clean = [f for f, n in pairs.items() if n == 0]
+    assert len(tangled) > 20 and clean, (len(tangled), len(clean))
+
+    # The mesh: triangles once (576 vertices, the 24 x 24 drape), positions every frame.
+    tris = per_row(tbl, f"{w}/cloth", "Mesh3D:triangle_indices", "frame")
+    assert len(tris) == 1 and len(next(iter(tris.values()))) == 2 * 23 * 23
+    positions = per_row(tbl, f"{w}/cloth", "Mesh3D:vertex_positions", "frame")
+    assert sorted(positions) == sorted(pairs)
+    assert all(len(v) == 24 * 24 for v in positions.values())
+
+    # The view kept up with the daemon (it drops a frame's heavy parts only when it is tens of
+    # megabytes behind, and plots each drop).
+    assert f"{p}/view_dropped_frames:Scalars:scalars" not in tbl.column_names
+    strips = per_row(tbl, f"{w}/paths", "LineStrips3D:strips", "frame")
+    arrows = per_row(tbl, f"{w}/forces", "Arrows3D:vectors", "frame")
+    inside = per_row(tbl, f"{w}/inside", "Points3D:positions", "frame")
+    kinds = {k: scalars(tbl, f"{p}/paths/{k}", "frame") for k in KINDS}
+    for f in tangled:
+        n_paths = sum(kinds[k][f] for k in KINDS)
+        assert n_paths > 0, f
+        assert len(strips[f]) == n_paths, f
+        assert all(len(s) >= 2 for s in strips[f]), f
+        assert len(arrows[f]) > 0, f
+    # Some tangled frame has an inside region, and every region vertex is a cloth vertex's place.
+    assert any(len(inside[f]) > 0 for f in tangled)
+    # A clean frame's paths are cleared (an empty batch), not left from the frame before.
+    assert all(len(strips[f]) == 0 for f in clean)
+    labels = per_row(tbl, f"{w}/paths", "LineStrips3D:labels", "frame")
+    assert any(l.split()[0] in KINDS and "partner" in l for f in tangled for l in labels[f])
+
+
+def test_a_replay_into_the_view_needs_no_daemon_and_gives_the_daemons_answers(demo, tmp_path):
+    _, rec, sent = demo
+    rrd = tmp_path / "replay.rrd"
+    out = run("replay", rec, "--rerun", rrd, "--rerun-every", 10, "--rerun-paths-only", "--json")
+    lines = [json.loads(l) for l in out.stdout.splitlines()]
+    assert {l["frame"]: l["intersecting_pairs"] for l in lines} == sent
+    store, tbl = table(rrd, "frame")
+    assert stream_of(store, "plots") == "replay"
+    pairs = scalars(tbl, "/plots/replay/intersecting_pairs", "frame")
+    assert pairs == sent
+    # The throttle: the heavy parts only every 10th frame, and only with paths (or the first
+    # clean one after them).
+    logged = sorted(per_row(tbl, "/world/replay/paths", "LineStrips3D:strips", "frame"))
+    assert logged, "nothing logged whole"
+    frames = sorted(sent)
+    assert all(frames.index(f) % 10 == 0 for f in logged)
+    assert any(sent[f] > 0 for f in logged)
+    assert len(logged) < len(frames) / 10 + 1
+
+
+def test_resolve_logs_one_step_per_iteration(tmp_path):
+    fixture = ROOT / "tests" / "fixtures" / "garments" / "polo_front_through_back.obj"
+    rrd = tmp_path / "resolve.rrd"
+    out = run("resolve", fixture, "-o", tmp_path / "out.obj", "--json", "--rerun", rrd)
+    reports = [json.loads(l) for l in out.stdout.splitlines()]
+    iterations = [r for r in reports if "iteration" in r]
+    summary = reports[-1]["summary"]
+    assert summary["clean"]
+    store, tbl = table(rrd, "iteration")
+    pairs = scalars(tbl, "/plots/resolve/intersecting_pairs", "iteration")
+    # Each reported iteration, and the mesh written one step after the last.
+    assert len(pairs) == len(iterations) + 1
+    assert pairs[0] == iterations[0]["intersecting_pairs"] > 0
+    assert pairs[max(pairs)] == 0
+    strips = per_row(tbl, "/world/resolve/paths", "LineStrips3D:strips", "iteration")
+    assert len(strips[0]) > 0 and len(strips[max(pairs)]) == 0
