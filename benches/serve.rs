@@ -157,6 +157,8 @@ struct Row {
     analysis_ms: (f64, f64),
     /// Times per frame the daemon's thread was preempted (involuntary context switches).
     preempted: f64,
+    /// With the view: frames it logged without their cloth and paths (it was behind).
+    view_dropped: Option<u64>,
 }
 
 /// Involuntary context switches of thread `tid` of this process so far.
@@ -259,6 +261,7 @@ fn run_frames(
         round_trip_us: pct(rtt_us),
         analysis_ms: pct(analysis_ms),
         preempted: preempted as f64 / (frames - 5) as f64,
+        view_dropped: None,
     }
 }
 
@@ -414,24 +417,30 @@ fn main() {
         if !keep(what) || (view > 0 && !cfg!(feature = "rerun")) {
             continue;
         }
-        let processor: Box<dyn FrameProcessor> = if !analysis {
-            Box::new(NullProcessor::default())
-        } else if view > 0 {
+        let viewer = (view > 0).then(|| {
             let args = untangle::view::ViewArgs {
                 rerun: Some(view_file.clone()),
                 rerun_every: view,
                 ..Default::default()
             };
-            let viewer = untangle::view::Viewer::open(&args).unwrap().unwrap();
-            viewer.wrap(
+            untangle::view::Viewer::open(&args).unwrap().unwrap()
+        });
+        let processor: Box<dyn FrameProcessor> = match (&viewer, analysis) {
+            (_, false) => Box::new(NullProcessor::default()),
+            (Some(v), true) => v.wrap(
                 GiaProcessor::default(),
                 "client",
                 untangle::view::Delivery::DropWhenBehind,
-            )
-        } else {
-            Box::new(GiaProcessor::default().with_parallel_load(par))
+            ),
+            (None, true) => Box::new(GiaProcessor::default().with_parallel_load(par)),
         };
-        rows.push(run_frames(what, side, frames, move_every, processor));
+        let mut row = run_frames(what, side, frames, move_every, processor);
+        if let Some(v) = viewer {
+            // What the view had to leave out to keep up (the daemon never waits for it).
+            v.flush();
+            row.view_dropped = Some(v.dropped_frames());
+        }
+        rows.push(row);
     }
     let _ = std::fs::remove_file(&view_file);
     if !cfg!(feature = "rerun") {
@@ -454,11 +463,11 @@ fn main() {
         touched as f64 / bw * 1e6
     );
     println!();
-    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | of it: until the sample is written p50 / p99 (us) | the processor's load p50 / p99 (us) | daemon preempted per frame | round trip p50 / p99 (us) | analysis p50 / p99 (ms) |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| frames of | vertices | daemon overhead p50 / p99 (us) | of it: until the sample is written p50 / p99 (us) | the processor's load p50 / p99 (us) | daemon preempted per frame | round trip p50 / p99 (us) | analysis p50 / p99 (ms) | view: frames without their cloth |");
+    println!("|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.0} / {:.0} | {:.2} / {:.2} |",
+            "| {} | {} | {:.0} / {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2} | {:.0} / {:.0} | {:.2} / {:.2} | {} |",
             r.what,
             r.vertices,
             r.daemon_us.0,
@@ -471,7 +480,9 @@ fn main() {
             r.round_trip_us.0,
             r.round_trip_us.1,
             r.analysis_ms.0,
-            r.analysis_ms.1
+            r.analysis_ms.1,
+            r.view_dropped
+                .map_or("-".to_string(), |n| format!("{n} of {frames}"))
         );
     }
 }

@@ -9,7 +9,7 @@ use crate::gia::Analysis;
 use crate::mesh::Mesh;
 use crate::serve::{FrameProcessor, GiaProcessor};
 use rustc_hash::FxHashMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 
@@ -43,6 +43,8 @@ pub(crate) struct Outbox {
     heavy: Arc<AtomicUsize>,
     /// Heavy parts dropped since the last frame that got through.
     dropped: u64,
+    /// Heavy parts dropped by every caller of the viewer.
+    total_dropped: Arc<AtomicU64>,
     warned: bool,
 }
 
@@ -53,6 +55,7 @@ impl Outbox {
             delivery: self.delivery,
             heavy: self.heavy.clone(),
             dropped: 0,
+            total_dropped: self.total_dropped.clone(),
             warned: false,
         }
     }
@@ -65,6 +68,7 @@ impl Outbox {
         {
             f.world = None;
             self.dropped += 1;
+            self.total_dropped.fetch_add(1, Ordering::Relaxed);
             if !self.warned {
                 tracing::warn!(
                     stream = &*f.stream,
@@ -82,6 +86,7 @@ impl Outbox {
                 Ok(()) => true,
                 Err(TrySendError::Full(_)) => {
                     self.dropped += 1;
+                    self.total_dropped.fetch_add(1, Ordering::Relaxed);
                     false
                 }
                 Err(TrySendError::Disconnected(_)) => false,
@@ -185,6 +190,7 @@ impl Viewer {
                 delivery: Delivery::Complete,
                 heavy,
                 dropped: 0,
+                total_dropped: Arc::new(AtomicU64::new(0)),
                 warned: false,
             }),
             throttle,
@@ -226,6 +232,12 @@ impl Viewer {
     /// Waits until everything logged so far is written.
     pub fn flush(&self) {
         self.lock().flush();
+    }
+
+    /// Frames whose heavy parts were dropped because the view's thread was behind (or, for a
+    /// full queue, the whole frame), over every processor of this viewer.
+    pub fn dropped_frames(&self) -> u64 {
+        self.lock().total_dropped.load(Ordering::Relaxed)
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Outbox> {

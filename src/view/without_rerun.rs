@@ -45,4 +45,9 @@ impl Viewer {
     pub fn flush(&self) {
         match *self {}
     }
+
+    /// See the `rerun` build's `Viewer::dropped_frames`.
+    pub fn dropped_frames(&self) -> u64 {
+        match *self {}
+    }
 }
