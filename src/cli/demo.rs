@@ -77,6 +77,16 @@ pub fn run(args: &DemoArgs) -> ExitCode {
     if args.view.wanted() && !cfg!(feature = "rerun") {
         return fail(crate::view::ViewError::NotBuilt, EXIT_BAD_INPUT);
     }
+    // The daemon writes the recording: a path it cannot write is said here, before it starts.
+    if let Some(path) = &args.view.rerun {
+        if let Err(e) = std::fs::File::create(path) {
+            let e = crate::view::ViewError::File {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            };
+            return fail(e, EXIT_BAD_INPUT);
+        }
+    }
     match demo(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => fail(e, EXIT_FAILURE),

@@ -142,3 +142,15 @@ def test_resolve_logs_one_step_per_iteration(tmp_path):
     assert pairs[max(pairs)] == 0
     strips = per_row(tbl, "/world/resolve/paths", "LineStrips3D:strips", "iteration")
     assert len(strips[0]) > 0 and len(strips[max(pairs)]) == 0
+
+
+def test_a_recording_that_cannot_be_written_is_refused_before_any_work(tmp_path):
+    bad = tmp_path / "missing" / "x.rrd"
+    fixture = ROOT / "tests" / "fixtures" / "garments" / "polo_front_through_back.obj"
+    out = tmp_path / "out.obj"
+    for args in (["resolve", fixture, "-o", out, "--rerun", bad],
+                 ["demo", "--frames", 5, "--no-picture", "--rerun", bad]):
+        r = subprocess.run([BIN, *map(str, args)], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2, (args, r.stderr)
+        assert f"cannot write the Rerun recording {bad}" in r.stderr, r.stderr
+    assert not out.exists()
