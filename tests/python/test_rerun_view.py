@@ -6,10 +6,10 @@ reader): a demo's recording, a replay turned into a recording without a daemon, 
 
 import json
 import os
+import signal
 import subprocess
 from pathlib import Path
 
-import pyarrow.compute as pc
 import pytest
 import rerun as rr
 
@@ -154,3 +154,36 @@ def test_a_recording_that_cannot_be_written_is_refused_before_any_work(tmp_path)
         assert r.returncode == 2, (args, r.stderr)
         assert f"cannot write the Rerun recording {bad}" in r.stderr, r.stderr
     assert not out.exists()
+
+
+def test_a_daemon_serving_two_simulators_logs_each_as_its_own_stream(tmp_path):
+    rrd = tmp_path / "two.rrd"
+    session = f"rr-two-{os.getpid()}"
+    daemon = subprocess.Popen([BIN, "serve", "--session", session, "--rerun", str(rrd)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        mocks = [subprocess.Popen([BIN, "mock", "--session", session, "--size", str(n),
+                                   "--frames", "120", "--rate", "0", "--json"],
+                                  stdout=subprocess.PIPE, text=True) for n in (12, 16)]
+        sent = []
+        for m in mocks:
+            out, _ = m.communicate(timeout=300)
+            assert m.returncode == 0
+            lines = [json.loads(l) for l in out.splitlines() if '"frame"' in l]
+            sent.append({l["frame"]: l["intersecting_pairs"] for l in lines})
+    finally:
+        daemon.send_signal(signal.SIGTERM)
+        daemon.wait(timeout=30)
+    assert daemon.returncode == 0, daemon.stderr.read()
+    store, tbl = table(rrd, "frame")
+    streams = sorted({p.split("/")[2] for p in store.schema().entity_paths()
+                      if p.startswith("/world/")})
+    assert len(streams) == 2 and all(s.startswith("client_") for s in streams), streams
+    got = []
+    for s in streams:
+        pairs = scalars(tbl, f"/plots/{s}/intersecting_pairs", "frame")
+        cloth = per_row(tbl, f"/world/{s}/cloth", "Mesh3D:vertex_positions", "frame")
+        assert sorted(cloth) == sorted(pairs)
+        got.append((len(next(iter(cloth.values()))), pairs))
+    # Each client's frames under its own stream, with its own mesh.
+    assert sorted(got, key=lambda g: g[0]) == [(144, sent[0]), (256, sent[1])]
