@@ -50,7 +50,11 @@ pub fn run(args: &ReplayArgs) -> ExitCode {
     let Some(session) = &args.session else {
         return match Viewer::open(&args.view) {
             Ok(Some(v)) => match to_view(&records, &v, args.json) {
-                Ok(()) => ExitCode::SUCCESS,
+                Ok(0) => ExitCode::SUCCESS,
+                Ok(bad) => fail(
+                    format!("{bad} frame(s) got an error status (see the lines above)"),
+                    EXIT_FAILURE,
+                ),
                 Err(e) => fail(e, EXIT_BAD_INPUT),
             },
             Ok(None) => fail("give --session or --rerun", EXIT_BAD_INPUT),
@@ -84,8 +88,9 @@ pub fn run(args: &ReplayArgs) -> ExitCode {
 }
 
 /// Plays `records` through the daemon's processor, in this process, into the view `viewer`:
-/// each frame answered as `untangle serve` answers it, one line each with `json`.
-fn to_view(records: &[Record], viewer: &Viewer, json: bool) -> Result<(), String> {
+/// each frame answered as `untangle serve` answers it, one line each with `json` (an error
+/// status always). Returns how many frames got an error status.
+fn to_view(records: &[Record], viewer: &Viewer, json: bool) -> Result<u64, String> {
     let mut processor = viewer.wrap(GiaProcessor::default(), "replay", Delivery::Complete);
     let mut held: Option<(Mesh, Topology)> = None;
     let mut flat = Vec::new();
@@ -108,8 +113,7 @@ fn to_view(records: &[Record], viewer: &Viewer, json: bool) -> Result<(), String
                     tri_uvs: triangles.clone(),
                 };
                 let topo = Topology::build(&mesh).map_err(|e| format!("the recorded mesh: {e}"))?;
-                processor.set_mesh(&mesh, &topo);
-                processor.set_physics(&Physics {
+                let physics = Physics {
                     masses: if *mass > 0.0 {
                         Masses::Uniform(f64::from(*mass))
                     } else {
@@ -122,7 +126,13 @@ fn to_view(records: &[Record], viewer: &Viewer, json: bool) -> Result<(), String
                     } else {
                         SelfContact::Simulator
                     },
-                });
+                };
+                // The daemon's checks of a mesh message's physics.
+                physics
+                    .check(mesh.vertex_count())
+                    .map_err(|e| format!("the recorded mesh: {e}"))?;
+                processor.set_mesh(&mesh, &topo);
+                processor.set_physics(&physics);
                 held = Some((mesh, topo));
             }
             Record::Frame { frame, positions } => {
@@ -142,7 +152,14 @@ fn to_view(records: &[Record], viewer: &Viewer, json: bool) -> Result<(), String
                     }),
                     Err(e) => {
                         bad += 1;
-                        serde_json::json!({ "frame": frame, "status": e.status().name(), "error": e.to_string() })
+                        // As the daemon: the frame after a rejected one is not a step after
+                        // the last one answered.
+                        processor.motion_unknown();
+                        let line = serde_json::json!({ "frame": frame, "status": e.status().name(), "error": e.to_string() });
+                        if !json {
+                            eprintln!("untangle replay: {line}");
+                        }
+                        line
                     }
                 };
                 if json {
@@ -155,7 +172,7 @@ fn to_view(records: &[Record], viewer: &Viewer, json: bool) -> Result<(), String
     if !json {
         println!("untangle replay: {frames} frames into the view, {bad} bad");
     }
-    Ok(())
+    Ok(bad)
 }
 
 fn play(

@@ -182,10 +182,17 @@ fn run_resolver(
     let last = resolver.next_iteration();
     let outcome = resolver.finish();
     if let Some(v) = viewer {
-        // The mesh written (the best seen, polished when clean), one step after the last.
-        let topo = crate::mesh::Topology::build(&outcome.mesh)?;
-        let analysis = crate::gia::analyze_with_topology(&outcome.mesh, &topo)?;
-        v.resolve_iteration(last, &outcome.mesh, &analysis);
+        // The mesh written (the best seen, polished when clean), one step after the last; the
+        // view is no reason to fail the resolve.
+        let analysed = crate::mesh::Topology::build(&outcome.mesh)
+            .map_err(|e| e.to_string())
+            .and_then(|topo| {
+                crate::gia::analyze_with_topology(&outcome.mesh, &topo).map_err(|e| e.to_string())
+            });
+        match analysed {
+            Ok(analysis) => v.resolve_iteration(last, &outcome.mesh, &analysis),
+            Err(e) => tracing::warn!("the view has no last step: {e}"),
+        }
         v.flush();
     }
     Ok(outcome)

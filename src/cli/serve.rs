@@ -57,9 +57,7 @@ pub fn run(args: &ServeArgs) -> ExitCode {
         };
         serve::serve(&args.session, &settings, model.as_mut(), &shutdown)
     };
-    if let Some(v) = &viewer {
-        v.flush();
-    }
+    // (The view, if any, is closed as `viewer` goes: what it was given is written.)
     match result {
         Ok(c) => {
             eprintln!(

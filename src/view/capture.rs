@@ -107,10 +107,18 @@ impl Capture {
         )
     }
 
-    /// A new mesh generation: its first whole frame carries the triangles.
+    /// A new mesh generation: its first frame is logged whole, with the triangles, whatever
+    /// the throttle says (the view then shows the new cloth, not the last one's).
     pub(crate) fn new_generation(&mut self) {
         self.fresh = true;
-        self.last_had_paths = false;
+    }
+
+    /// The heavy parts of the last frame taken were dropped (the view was behind): the next
+    /// frame is logged whole, with the triangles if those were among them.
+    pub(crate) fn world_dropped(&mut self, had_generation: bool) {
+        self.fresh |= had_generation;
+        // (So the next frame is logged whole and replaces what the view still shows.)
+        self.last_had_paths = true;
     }
 
     /// What of frame `index` the view logs: `positions` as sent (x, y, z per vertex) of `mesh`,
@@ -124,10 +132,10 @@ impl Capture {
         output: Option<&FrameOutput>,
     ) -> FrameData {
         let has_paths = !analysis.paths.is_empty();
-        let whole = self
-            .throttle
-            .logs(self.count, has_paths, self.last_had_paths)
-            || (self.fresh && !self.throttle.paths_only);
+        let whole = self.fresh
+            || self
+                .throttle
+                .logs(self.count, has_paths, self.last_had_paths);
         self.count += 1;
         let world = whole.then(|| {
             self.last_had_paths = has_paths;

@@ -228,9 +228,7 @@ impl Stream {
         if let Some(s) = scale {
             scalar("force_arrow_scale", f64::from(s))?;
         }
-        if p.dropped > 0 {
-            scalar("view_dropped_frames", p.dropped as f64)?;
-        }
+        scalar("view_dropped_frames", p.dropped as f64)?;
         Ok(())
     }
 }

@@ -74,7 +74,17 @@ impl FrameProcessor for ViewProcessor {
             self.inner.last_analysis(),
             Some(self.inner.last_output()),
         );
-        self.outbox.send(f);
+        let had_generation = f.world.as_ref().is_some_and(|w| w.generation.is_some());
+        if !self.outbox.send(f) {
+            self.capture.world_dropped(had_generation);
+        }
         Ok(self.inner.last_output())
+    }
+}
+
+impl Drop for ViewProcessor {
+    /// The client left: the view's thread drops what it kept for its stream.
+    fn drop(&mut self) {
+        self.outbox.forget(self.capture.stream.clone());
     }
 }

@@ -12,6 +12,7 @@ use rustc_hash::FxHashMap;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 /// Messages queued for the view's thread (plots are small; heavy frames are bounded apart).
 const QUEUE: usize = 1024;
@@ -32,9 +33,15 @@ pub enum Delivery {
 enum Msg {
     Frame(Box<FrameData>),
     Flush(mpsc::Sender<()>),
+    /// A stream ended (its client left): drop what the thread keeps for it.
+    Forget(Arc<str>),
     /// Close the recording (a file gets its footer) and end the thread.
-    Close,
+    Close(mpsc::Sender<()>),
 }
+
+/// How long closing or flushing waits for the view's thread (a viewer that does not take the
+/// stream must not keep the daemon from stopping).
+const WAIT: Duration = Duration::from_secs(10);
 
 /// A caller's end of the queue to the view's thread.
 pub(crate) struct Outbox {
@@ -60,11 +67,17 @@ impl Outbox {
         }
     }
 
-    pub(crate) fn send(&mut self, mut f: FrameData) {
+    /// Hands `f` to the view's thread; false when its heavy parts were dropped (the view was
+    /// behind), so the caller can log its next frame whole.
+    pub(crate) fn send(&mut self, mut f: FrameData) -> bool {
+        let had_world = f.world.is_some();
         let bytes = f.world.as_ref().map_or(0, World::bytes);
+        let waiting = self.heavy.load(Ordering::Acquire);
+        // (A frame goes whole when nothing waits, however large it is.)
         if self.delivery == Delivery::DropWhenBehind
             && bytes > 0
-            && self.heavy.load(Ordering::Acquire) + bytes > HEAVY_BYTES_IN_FLIGHT
+            && waiting > 0
+            && waiting + bytes > HEAVY_BYTES_IN_FLIGHT
         {
             f.world = None;
             self.dropped += 1;
@@ -97,13 +110,20 @@ impl Outbox {
         } else {
             self.heavy.fetch_sub(bytes, Ordering::AcqRel);
         }
+        !had_world || (sent && bytes > 0)
     }
 
-    /// Waits until everything sent so far is written.
+    /// Tells the view's thread that stream `stream` ended.
+    pub(crate) fn forget(&self, stream: Arc<str>) {
+        let _ = self.tx.try_send(Msg::Forget(stream));
+    }
+
+    /// Waits until everything sent so far is written (at most [`WAIT`] for the queue, and as
+    /// long again for the sink).
     pub(crate) fn flush(&self) {
         let (ack, done) = mpsc::channel();
-        if self.tx.send(Msg::Flush(ack)).is_ok() {
-            let _ = done.recv();
+        if send_within(&self.tx, Msg::Flush(ack), WAIT) && done.recv_timeout(2 * WAIT).is_err() {
+            tracing::warn!("the Rerun view did not catch up within {WAIT:?}: it may be incomplete");
         }
     }
 }
@@ -123,15 +143,40 @@ fn write(rec: rerun::RecordingStream, rx: Receiver<Msg>, heavy: Arc<AtomicUsize>
                 heavy.fetch_sub(bytes, Ordering::AcqRel);
             }
             Msg::Flush(ack) => {
-                if let Err(e) = rec.flush_blocking() {
-                    tracing::warn!("the Rerun recording could not be flushed: {e}");
-                }
+                flush(&rec);
                 let _ = ack.send(());
             }
-            Msg::Close => break,
+            Msg::Forget(stream) => {
+                streams.remove(&stream);
+            }
+            Msg::Close(ack) => {
+                flush(&rec);
+                drop(rec);
+                let _ = ack.send(());
+                return;
+            }
         }
     }
-    if let Err(e) = rec.flush_blocking() {
+}
+
+/// Sends `msg`, waiting at most `wait` for room in the queue; false when it could not.
+fn send_within(tx: &SyncSender<Msg>, mut msg: Msg, wait: Duration) -> bool {
+    let deadline = std::time::Instant::now() + wait;
+    loop {
+        match tx.try_send(msg) {
+            Ok(()) => return true,
+            Err(TrySendError::Disconnected(_)) => return false,
+            Err(TrySendError::Full(m)) if std::time::Instant::now() < deadline => {
+                msg = m;
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err(TrySendError::Full(_)) => return false,
+        }
+    }
+}
+
+fn flush(rec: &rerun::RecordingStream) {
+    if let Err(e) = rec.flush_with_timeout(WAIT) {
         tracing::warn!("the Rerun recording could not be flushed: {e}");
     }
 }
@@ -139,7 +184,6 @@ fn write(rec: rerun::RecordingStream, rx: Receiver<Msg>, heavy: Arc<AtomicUsize>
 /// A Rerun recording being written (to a file or a viewer) by a thread of its own.
 pub struct Viewer {
     outbox: Mutex<Outbox>,
-    writer: Option<std::thread::JoinHandle<()>>,
     throttle: Throttle,
     /// The resolve's capture (one resolve a viewer).
     resolve: Mutex<Capture>,
@@ -176,7 +220,7 @@ impl Viewer {
         let (tx, rx) = mpsc::sync_channel(QUEUE);
         let heavy = Arc::new(AtomicUsize::new(0));
         let h = heavy.clone();
-        let writer = std::thread::Builder::new()
+        std::thread::Builder::new()
             .name("untangle-view".into())
             .spawn(move || write(rec, rx, h))
             .map_err(|e| ViewError::File {
@@ -184,7 +228,6 @@ impl Viewer {
                 message: e.to_string(),
             })?;
         Ok(Some(Viewer {
-            writer: Some(writer),
             outbox: Mutex::new(Outbox {
                 tx,
                 delivery: Delivery::Complete,
@@ -249,10 +292,12 @@ impl Drop for Viewer {
     /// Closes the recording: what was logged is written (a file gets its footer); frames that
     /// processors still alive log after this are not.
     fn drop(&mut self) {
-        if self.lock().tx.send(Msg::Close).is_ok() {
-            if let Some(w) = self.writer.take() {
-                let _ = w.join();
-            }
+        let (ack, done) = mpsc::channel();
+        let sent = send_within(&self.lock().tx, Msg::Close(ack), WAIT);
+        if !sent || done.recv_timeout(2 * WAIT).is_err() {
+            tracing::warn!(
+                "the Rerun view did not close within {WAIT:?}: the recording may be incomplete"
+            );
         }
     }
 }

@@ -63,11 +63,12 @@ def demo(tmp_path_factory):
               "--session", f"rr-view-{os.getpid()}", "--record", rec, "--rerun", rrd)
     lines = [json.loads(l) for l in out.stdout.splitlines() if l.startswith("{")]
     pairs = {l["frame"]: l["intersecting_pairs"] for l in lines if "frame" in l}
-    return rrd, rec, pairs
+    flagged = {l["frame"]: l["flagged_vertices"] for l in lines if "frame" in l}
+    return rrd, rec, pairs, flagged
 
 
 def test_a_demo_recording_has_the_cloth_paths_regions_and_arrows_of_every_tangled_frame(demo):
-    rrd, _, sent = demo
+    rrd, _, sent, _ = demo
     store, tbl = table(rrd, "frame")
     client = stream_of(store, "world")
     w, p = f"/world/{client}", f"/plots/{client}"
@@ -87,7 +88,7 @@ def test_a_demo_recording_has_the_cloth_paths_regions_and_arrows_of_every_tangle
 
     # The view kept up with the daemon (it drops a frame's heavy parts only when it is tens of
     # megabytes behind, and plots each drop).
-    assert f"{p}/view_dropped_frames:Scalars:scalars" not in tbl.column_names
+    assert set(scalars(tbl, f"{p}/view_dropped_frames", "frame").values()) == {0}
     strips = per_row(tbl, f"{w}/paths", "LineStrips3D:strips", "frame")
     arrows = per_row(tbl, f"{w}/forces", "Arrows3D:vectors", "frame")
     inside = per_row(tbl, f"{w}/inside", "Points3D:positions", "frame")
@@ -98,7 +99,7 @@ def test_a_demo_recording_has_the_cloth_paths_regions_and_arrows_of_every_tangle
         assert len(strips[f]) == n_paths, f
         assert all(len(s) >= 2 for s in strips[f]), f
         assert len(arrows[f]) > 0, f
-    # Some tangled frame has an inside region, and every region vertex is a cloth vertex's place.
+    # Some tangled frame has an inside region.
     assert any(len(inside[f]) > 0 for f in tangled)
     # A clean frame's paths are cleared (an empty batch), not left from the frame before.
     assert all(len(strips[f]) == 0 for f in clean)
@@ -107,23 +108,30 @@ def test_a_demo_recording_has_the_cloth_paths_regions_and_arrows_of_every_tangle
 
 
 def test_a_replay_into_the_view_needs_no_daemon_and_gives_the_daemons_answers(demo, tmp_path):
-    _, rec, sent = demo
+    _, rec, sent, flagged = demo
     rrd = tmp_path / "replay.rrd"
     out = run("replay", rec, "--rerun", rrd, "--rerun-every", 10, "--rerun-paths-only", "--json")
     lines = [json.loads(l) for l in out.stdout.splitlines()]
     assert {l["frame"]: l["intersecting_pairs"] for l in lines} == sent
+    # The response too (flags depend on the masses, time step and closed loop as declared).
+    assert {l["frame"]: l["flagged_vertices"] for l in lines} == flagged
     store, tbl = table(rrd, "frame")
     assert stream_of(store, "plots") == "replay"
     pairs = scalars(tbl, "/plots/replay/intersecting_pairs", "frame")
     assert pairs == sent
     # The throttle: the heavy parts only every 10th frame, and only with paths (or the first
-    # clean one after them).
+    # clean one after them), besides the mesh's first frame, which brings the triangles.
     logged = sorted(per_row(tbl, "/world/replay/paths", "LineStrips3D:strips", "frame"))
-    assert logged, "nothing logged whole"
     frames = sorted(sent)
-    assert all(frames.index(f) % 10 == 0 for f in logged)
+    assert logged[0] == frames[0]
+    tris = per_row(tbl, "/world/replay/cloth", "Mesh3D:triangle_indices", "frame")
+    assert sorted(tris) == [frames[0]]
+    assert all(frames.index(f) % 10 == 0 for f in logged[1:])
+    for before, f in zip(logged, logged[1:]):
+        assert sent[f] > 0 or sent[before] > 0, (before, f)
     assert any(sent[f] > 0 for f in logged)
-    assert len(logged) < len(frames) / 10 + 1
+    # Some clean 10th frame after the first is left out.
+    assert any(sent[f] == 0 and f not in logged for f in frames[10::10])
 
 
 def test_resolve_logs_one_step_per_iteration(tmp_path):
@@ -138,7 +146,8 @@ def test_resolve_logs_one_step_per_iteration(tmp_path):
     pairs = scalars(tbl, "/plots/resolve/intersecting_pairs", "iteration")
     # Each reported iteration, and the mesh written one step after the last.
     assert len(pairs) == len(iterations) + 1
-    assert pairs[0] == iterations[0]["intersecting_pairs"] > 0
+    assert iterations[0]["intersecting_pairs"] > 0
+    assert [pairs[r["iteration"]] for r in iterations] == [r["intersecting_pairs"] for r in iterations]
     assert pairs[max(pairs)] == 0
     strips = per_row(tbl, "/world/resolve/paths", "LineStrips3D:strips", "iteration")
     assert len(strips[0]) > 0 and len(strips[max(pairs)]) == 0
