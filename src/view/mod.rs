@@ -1,4 +1,4 @@
-//! A live view of the analysis in a Rerun viewer (`--rerun FILE.rrd`, `--rerun-connect [ADDR]`
+//! A live view of the analysis in a Rerun viewer (`--rerun FILE.rrd`, `--rerun-connect[=ADDR]`
 //! on `serve`, `demo`, `resolve` and `replay`): per frame the cloth, each path as a line strip in
 //! its kind's colour, the inside regions, the loop vertices, the corrections as arrows, the
 //! vertices with CCD switched off, and as plots the intersecting pairs, the paths by kind and
@@ -52,8 +52,9 @@ pub struct ViewArgs {
     /// Write a Rerun recording of the run (open it with `rerun FILE.rrd`, rerun-sdk 0.36.3).
     #[arg(long, value_name = "FILE.rrd", conflicts_with = "rerun_connect")]
     pub rerun: Option<PathBuf>,
-    /// Stream the run to a running Rerun viewer (default rerun+http://127.0.0.1:9876/proxy).
-    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = DEFAULT_VIEWER_ADDR)]
+    /// Stream the run to a running Rerun viewer: `--rerun-connect` for the default address
+    /// (rerun+http://127.0.0.1:9876/proxy), `--rerun-connect=ADDR` for another.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, require_equals = true, default_missing_value = DEFAULT_VIEWER_ADDR)]
     pub rerun_connect: Option<String>,
     /// Log the cloth, paths, regions, arrows and flags of every Nth frame only (the plots get
     /// every frame).
@@ -146,6 +147,26 @@ mod tests {
         // The first clean frame after a tangled one clears the paths in the view.
         assert!(paths.logs(2, false, true));
         assert!(!paths.logs(3, false, false));
+    }
+
+    #[test]
+    fn connect_takes_its_address_only_after_an_equals_sign() {
+        use clap::Parser;
+        #[derive(clap::Parser)]
+        struct Cli {
+            file: Option<String>,
+            #[command(flatten)]
+            view: ViewArgs,
+        }
+        let c = Cli::parse_from(["x", "--rerun-connect", "in.obj"]);
+        assert_eq!(c.view.rerun_connect.as_deref(), Some(DEFAULT_VIEWER_ADDR));
+        assert_eq!(c.file.as_deref(), Some("in.obj"));
+        let c = Cli::parse_from(["x", "--rerun-connect=rerun+http://h:1/proxy"]);
+        assert_eq!(
+            c.view.rerun_connect.as_deref(),
+            Some("rerun+http://h:1/proxy")
+        );
+        assert!(Cli::try_parse_from(["x", "--rerun", "a.rrd", "--rerun-connect"]).is_err());
     }
 
     #[test]
