@@ -24,8 +24,8 @@ pub(crate) struct FrameData {
 /// The heavy parts of a frame.
 pub(crate) struct World {
     pub positions: Vec<[f32; 3]>,
-    /// A new mesh generation's triangles and up axis (0, 1, 2), on its first logged frame.
-    pub generation: Option<(Arc<[[u32; 3]]>, usize)>,
+    /// A new mesh generation, on its first logged frame.
+    pub generation: Option<Generation>,
     pub paths: Vec<PathStrip>,
     /// Vertices at the paths' loop vertices.
     pub loop_vertices: Vec<u32>,
@@ -41,7 +41,10 @@ impl World {
     /// About the bytes it holds (the bound on what may wait for the view's thread).
     pub(crate) fn bytes(&self) -> usize {
         let points: usize = self.paths.iter().map(|p| p.points.len()).sum();
-        let generation = self.generation.as_ref().map_or(0, |(t, _)| t.len() * 12);
+        let generation = self
+            .generation
+            .as_ref()
+            .map_or(0, |g| g.triangles.len() * 12);
         std::mem::size_of::<World>()
             + 12 * (self.positions.len() + points + self.forces.len())
             + 4 * (self.loop_vertices.len()
@@ -50,6 +53,15 @@ impl World {
                 + self.flagged.len())
             + generation
     }
+}
+
+/// What a new mesh generation brings to the view.
+pub(crate) struct Generation {
+    pub triangles: Arc<[[u32; 3]]>,
+    /// The up axis (0, 1, 2), as the pictures pick it.
+    pub up: usize,
+    /// The mean edge length (the view's scale for radii and arrows); 1 for a degenerate mesh.
+    pub mean_edge: f32,
 }
 
 /// One path, as a strip.
@@ -139,8 +151,14 @@ impl Capture {
         self.count += 1;
         let world = whole.then(|| {
             self.last_had_paths = has_paths;
-            let generation = std::mem::take(&mut self.fresh)
-                .then(|| (Arc::from(mesh.triangles.as_slice()), up_axis(mesh)));
+            let generation = std::mem::take(&mut self.fresh).then(|| {
+                let m = mesh.mean_edge_length() as f32;
+                Generation {
+                    triangles: Arc::from(mesh.triangles.as_slice()),
+                    up: up_axis(mesh),
+                    mean_edge: if m.is_finite() && m > 0.0 { m } else { 1.0 },
+                }
+            });
             world(positions, generation, analysis, output)
         });
         let mut counts = [0; 7];
@@ -178,7 +196,7 @@ impl Capture {
 
 fn world(
     positions: &[f32],
-    generation: Option<(Arc<[[u32; 3]]>, usize)>,
+    generation: Option<Generation>,
     analysis: &Analysis,
     output: Option<&FrameOutput>,
 ) -> World {

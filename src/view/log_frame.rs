@@ -115,12 +115,13 @@ impl Stream {
             .inside
             .iter()
             .map(|&i| rgb(if i { INSIDE_COLOR } else { CLOTH_COLOR }));
-        if let Some((triangles, up)) = &w.generation {
+        if let Some(g) = &w.generation {
+            let triangles = &g.triangles;
             self.triangles = triangles.clone();
-            self.mean_edge = mean_edge(p, triangles);
+            self.mean_edge = g.mean_edge;
             vertex_normals(p, triangles, &mut self.normals);
             // Garments stand on y, flat or draped cloth on z, as in the pictures.
-            let up = match up {
+            let up = match g.up {
                 1 => ViewCoordinates::RIGHT_HAND_Y_UP(),
                 _ => ViewCoordinates::RIGHT_HAND_Z_UP(),
             };
@@ -273,25 +274,5 @@ fn vertex_normals(p: &[[f32; 3]], triangles: &[[u32; 3]], out: &mut Vec<[f32; 3]
         } else {
             [0.0; 3]
         };
-    }
-}
-
-/// The mean edge length of `triangles` (each interior edge counted twice, which does not
-/// matter for a scale), 1 for an empty or degenerate mesh.
-fn mean_edge(p: &[[f32; 3]], triangles: &[[u32; 3]]) -> f32 {
-    let (mut sum, mut n) = (0.0f64, 0u64);
-    for t in triangles {
-        for k in 0..3 {
-            if let (Some(a), Some(b)) = (p.get(t[k] as usize), p.get(t[(k + 1) % 3] as usize)) {
-                sum += f64::from(norm(sub(*a, *b)));
-                n += 1;
-            }
-        }
-    }
-    let m = if n > 0 { (sum / n as f64) as f32 } else { 0.0 };
-    if m.is_finite() && m > 0.0 {
-        m
-    } else {
-        1.0
     }
 }
