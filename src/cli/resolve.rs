@@ -245,7 +245,21 @@ fn print_summary(
     faces: Option<&[u32]>,
 ) -> Result<(), String> {
     if args.json {
-        let line = serde_json::json!({ "summary": s });
+        let mut summary = serde_json::to_value(s).map_err(|e| e.to_string())?;
+        // The intersecting pair of each path left, also as the file's faces (from 1).
+        if let (Some(f), Some(paths)) = (faces, summary.get_mut("left_paths")) {
+            for (path, left) in paths
+                .as_array_mut()
+                .into_iter()
+                .flatten()
+                .zip(&s.left_paths)
+            {
+                if let Some(pair) = left.pair {
+                    path["faces"] = serde_json::json!(pair.map(|t| face_of(t, f) + 1));
+                }
+            }
+        }
+        let line = serde_json::json!({ "summary": summary });
         super::write_stdout(&format!("{line}\n")).map_err(|e| e.to_string())?;
     } else {
         let line = format!(
@@ -266,6 +280,11 @@ fn print_summary(
         let line = match &s.left {
             Some(left) => format!("{line}; {left}"),
             None => line,
+        };
+        let line = if s.left_paths.is_empty() {
+            line
+        } else {
+            format!("{line}; where: {}", where_left(&s.left_paths, faces))
         };
         let line = match &s.thickness {
             Some(t) if t.met => format!(
@@ -292,16 +311,53 @@ fn distance_text(t: &crate::resolve::ThicknessReport) -> String {
     }
 }
 
+/// The input face (0-based) of triangle `t` of the analysed mesh.
+fn face_of(t: u32, faces: &[u32]) -> u32 {
+    faces.get(t as usize).copied().unwrap_or(t)
+}
+
 /// Triangle `t` of the analysed mesh as the file numbers it: an OBJ's face from 1 (a quad is
 /// one face), else the 0-based triangle.
 fn triangle_name(t: u32, faces: Option<&[u32]>) -> String {
     match faces {
-        Some(f) => format!(
-            "face {} (from 1)",
-            f.get(t as usize).copied().unwrap_or(t).saturating_add(1)
-        ),
+        Some(f) => format!("face {} (from 1)", face_of(t, f).saturating_add(1)),
         None => format!("triangle {t} (from 0)"),
     }
+}
+
+/// Vertex `v` as the file numbers it (from 1 in an OBJ).
+fn vertex_name(v: u32, faces: Option<&[u32]>) -> String {
+    match faces {
+        Some(_) => format!("{} (from 1)", v.saturating_add(1)),
+        None => format!("{v} (from 0)"),
+    }
+}
+
+/// Where each path left is: two of its intersecting triangles and its loop vertices.
+fn where_left(paths: &[crate::resolve::LeftPath], faces: Option<&[u32]>) -> String {
+    paths
+        .iter()
+        .map(|p| {
+            let mut at = format!("path {}", p.id);
+            if let Some([a, b]) = p.pair {
+                at += &format!(
+                    ": {} intersects {}",
+                    triangle_name(a, faces),
+                    triangle_name(b, faces)
+                );
+            }
+            if !p.loop_vertices.is_empty() {
+                let vs: Vec<String> = p
+                    .loop_vertices
+                    .iter()
+                    .map(|&v| vertex_name(v, faces))
+                    .collect();
+                at += &format!(", loop vertex {}", vs.join(" and "));
+            }
+            at
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// What a separation that did not meet its thickness got to.

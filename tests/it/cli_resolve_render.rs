@@ -116,6 +116,56 @@ fn resolve_writes_an_untangled_mesh_and_reports_json() {
     assert_eq!(after.uvs, before.uvs);
 }
 
+/// A resolve that cannot finish says where each path left is, in the file's numbering (an
+/// OBJ's faces and vertices from 1), and the faces are those `analyze` finds intersecting.
+#[test]
+fn a_resolve_that_runs_out_says_where_the_paths_left_are_as_the_file_counts() {
+    let input =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/garments/tshirt_collapsed.obj");
+    let output = tmp("left.obj");
+    let run = bin()
+        .args(["resolve", "--max-iters", "2", "-o"])
+        .arg(&output)
+        .arg(&input)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&run.stdout);
+    let at = text.find("where: path 0: face ").expect(&text);
+    let faces: Vec<u64> = text[at..]
+        .split(';')
+        .next()
+        .unwrap()
+        .split("face ")
+        .skip(1)
+        .map(|w| w.split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(faces.len(), 2, "{text}");
+    assert!(text[at..].contains("(from 1)"), "{text}");
+    let report = bin()
+        .args(["analyze", "--json"])
+        .arg(&output)
+        .output()
+        .unwrap();
+    let report: serde_json::Value = serde_json::from_slice(&report.stdout).unwrap();
+    let pairs = report["intersecting_faces"].as_array().unwrap();
+    assert!(
+        pairs.iter().any(|p| p[0] == faces[0] && p[1] == faces[1]),
+        "faces {faces:?} are not an intersecting pair of the output"
+    );
+    // The JSON summary gives the same pair as the file's faces.
+    let run = bin()
+        .args(["resolve", "--json", "--max-iters", "2", "-o"])
+        .arg(&output)
+        .arg(&input)
+        .output()
+        .unwrap();
+    let last = String::from_utf8_lossy(&run.stdout);
+    let summary: serde_json::Value = serde_json::from_str(last.lines().last().unwrap()).unwrap();
+    let first = &summary["summary"]["left_paths"][0];
+    assert_eq!(first["faces"], serde_json::json!(faces), "{first}");
+}
+
 #[test]
 fn resolve_exit_codes() {
     let (input, output) = (tmp("bump2.obj"), tmp("bump2-out.obj"));

@@ -374,11 +374,22 @@ fn a_resolve_that_runs_out_names_the_paths_left() {
         max_iters: 2,
         ..ResolveOptions::default()
     };
-    let s = resolve(&m, &opts, |_| {}).unwrap().summary;
+    let out = resolve(&m, &opts, |_| {}).unwrap();
+    let s = out.summary;
     assert!(!s.clean);
     let left = s.left.as_deref().unwrap_or("");
     assert!(left.contains("paths left at iteration 1"), "{left}");
     assert!(left.contains("when the iterations ran out"), "{left}");
     assert!(left.contains("CLOSED"), "{left}");
     assert!(left.contains("path 0 "), "{left}");
+    // Each path named is one of the returned mesh's, at a pair of triangles that intersect
+    // there, with its loop vertices.
+    let a = analyze(&out.mesh).unwrap();
+    assert_eq!(s.left_paths.len(), a.paths.len().min(8));
+    for (l, p) in s.left_paths.iter().zip(&a.paths) {
+        assert_eq!((l.id, l.kind, l.partner), (p.id, p.kind.name(), p.partner));
+        assert_eq!(l.loop_vertices, p.loop_vertices);
+        let pair = l.pair.expect("a path has a segment");
+        assert!(a.intersecting_pairs.contains(&pair), "{pair:?}");
+    }
 }

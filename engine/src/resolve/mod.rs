@@ -109,6 +109,23 @@ pub struct IterationReport {
     pub response_ms: f64,
 }
 
+/// A path the returned mesh still has, and where: vertices and triangles are those of the
+/// analysed mesh, counted from 0 (the command line says them as the file counts them).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LeftPath {
+    /// Its id in the analysis of the returned mesh.
+    pub id: usize,
+    pub kind: &'static str,
+    pub partner: usize,
+    /// How many inside vertices its region holds (0: only the corners of its intersecting
+    /// triangles can correct it).
+    pub inside_vertices: usize,
+    /// Its loop vertices (vertices shared by two of its intersecting triangles).
+    pub loop_vertices: Vec<u32>,
+    /// Two triangles of it that intersect (its first segment's).
+    pub pair: Option<[u32; 2]>,
+}
+
 /// The result of [`resolve`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ResolveOutcome {
@@ -142,6 +159,9 @@ pub struct ResolveSummary {
     /// and the first of them (id, kind, partner, inside vertices).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub left: Option<String>,
+    /// The same first paths, each with where it is (empty when the mesh came clean).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub left_paths: Vec<LeftPath>,
     /// The separation to a thickness, when one was asked for (`None` in `--json` when the mesh
     /// did not come clean, so there was nothing to separate, or none was asked for).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -255,6 +275,7 @@ struct Progress {
     /// The paths of the best mesh: how many, at which iteration, by kind; and the first few.
     best_paths: String,
     best_path_list: String,
+    best_left: Vec<LeftPath>,
 }
 
 impl<'a> Resolver<'a> {
@@ -328,6 +349,7 @@ impl<'a> Resolver<'a> {
                 stopped: None,
                 best_paths: String::new(),
                 best_path_list: String::new(),
+                best_left: Vec::new(),
             },
             thickness: None,
             next: 0,
@@ -479,6 +501,7 @@ impl<'a> Resolver<'a> {
                 self.analysis.kinds_text()
             );
             p.best_path_list = path_list(&self.analysis);
+            p.best_left = left_paths(&self.analysis);
         }
         if p.growing >= GROWTH_STOP {
             p.stopped = Some(format!(
@@ -765,6 +788,11 @@ impl<'a> Resolver<'a> {
                     p.best_path_list
                 )
             }),
+            left_paths: if clean {
+                Vec::new()
+            } else {
+                p.best_left.clone()
+            },
             thickness: self.thickness.clone(),
         }
     }
@@ -777,15 +805,38 @@ fn flip_stalled(opts: &ResolveOptions, since_best: usize) -> bool {
     stall > 0 && since_best >= stall
 }
 
+/// Paths listed in the summary of a mesh that did not come clean.
+const SHOWN_PATHS: usize = 8;
+
+/// The first paths of `a` with where they are, for the summary of a mesh that did not come
+/// clean.
+fn left_paths(a: &Analysis) -> Vec<LeftPath> {
+    a.paths
+        .iter()
+        .take(SHOWN_PATHS)
+        .map(|p| LeftPath {
+            id: p.id,
+            kind: p.kind.name(),
+            partner: p.partner,
+            inside_vertices: p.inside_vertices.len(),
+            loop_vertices: p.loop_vertices.clone(),
+            pair: p
+                .segments
+                .first()
+                .and_then(|&s| a.segments.get(s as usize))
+                .map(|s| s.tris),
+        })
+        .collect()
+}
+
 /// The first paths of `a`, for the summary of a mesh that did not come clean: id, kind, and
 /// inside vertices (`no inside vertex` for a region that holds none, which only the corners of
 /// its intersecting triangles can correct).
 fn path_list(a: &Analysis) -> String {
-    const SHOWN: usize = 8;
     let mut out: Vec<String> = a
         .paths
         .iter()
-        .take(SHOWN)
+        .take(SHOWN_PATHS)
         .map(|p| {
             let inside = match p.inside_vertices.len() {
                 0 => "no inside vertex".to_string(),
@@ -799,8 +850,8 @@ fn path_list(a: &Analysis) -> String {
             )
         })
         .collect();
-    if a.paths.len() > SHOWN {
-        out.push(format!("and {} more", a.paths.len() - SHOWN));
+    if a.paths.len() > SHOWN_PATHS {
+        out.push(format!("and {} more", a.paths.len() - SHOWN_PATHS));
     }
     out.join("; ")
 }
