@@ -24,69 +24,156 @@ pub(crate) struct FlatFans {
     pub(crate) flat: Vec<bool>,
     /// Per vertex, the radius (0 when the flag is not kept).
     radius: Vec<f64>,
-    /// Per vertex, the fan's rim vertices (two a fan triangle, in fan order), then the vertex
-    /// itself, each with where it was when the flag was found.
-    reference: Vec<Vec<(u32, [f64; 3])>>,
+    /// Per sector (see [`Fans`]), where its two rim vertices were when its vertex's flag was
+    /// found; per vertex, where it was.
+    sector_ref: Vec<[[f64; 3]; 2]>,
+    vertex_ref: Vec<[f64; 3]>,
+    fans: Fans,
+}
+
+/// The fans as the mesh's topology makes them, built once per topology: each vertex's sectors
+/// (for each triangle at the vertex, in [`Topology::vertex_tris`] order, its other two corners
+/// `(a, b)` in the triangle's order), and whether the fan can be flat at all (at least three
+/// triangles, no boundary edge, oriented alike).
+#[derive(Default)]
+struct Fans {
+    /// What the fans were built for: vertex and triangle counts and a hash of the triangles.
+    key: Option<(usize, usize, u64)>,
+    /// CSR offsets into `sectors`, `vertex_count + 1` long.
+    start: Vec<u32>,
+    sectors: Vec<[u32; 2]>,
+    eligible: Vec<bool>,
+}
+
+impl Fans {
+    /// Builds the fans unless they were built for this topology; returns whether it built them.
+    fn build(&mut self, mesh: &Mesh, topo: &Topology) -> bool {
+        let key = (
+            mesh.vertex_count(),
+            mesh.triangle_count(),
+            hash_triangles(mesh),
+        );
+        if self.key == Some(key) {
+            return false;
+        }
+        let nv = mesh.vertex_count();
+        self.start.clear();
+        self.sectors.clear();
+        self.start.push(0);
+        for v in 0..nv as u32 {
+            self.sectors.extend(topo.vertex_tris(v).iter().map(|&t| {
+                let tri = mesh.triangles[t as usize];
+                let r = tri.iter().position(|&x| x == v).unwrap_or(0);
+                [tri[(r + 1) % 3], tri[(r + 2) % 3]]
+            }));
+            self.start.push(self.sectors.len() as u32);
+        }
+        let (start, sectors) = (&self.start, &self.sectors);
+        self.eligible.clear();
+        self.eligible
+            .par_extend((0..nv as u32).into_par_iter().with_min_len(1024).map(|v| {
+                let fan = &sectors[start[v as usize] as usize..start[v as usize + 1] as usize];
+                fan.len() >= 3
+                    && !topo
+                        .vertex_edges(v)
+                        .iter()
+                        .any(|&e| topo.is_boundary_edge(e))
+                    && consistently_oriented(fan)
+            }));
+        self.key = Some(key);
+        true
+    }
+
+    /// The sectors of `v`'s fan.
+    #[inline]
+    fn of(&self, v: u32) -> &[[u32; 2]] {
+        &self.sectors[self.start[v as usize] as usize..self.start[v as usize + 1] as usize]
+    }
+}
+
+/// A hash of the triangles' vertex ids (FNV-1a over the words), to tell topologies apart.
+fn hash_triangles(mesh: &Mesh) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for t in &mesh.triangles {
+        for &v in t {
+            h = (h ^ v as u64).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
 }
 
 impl FlatFans {
-    /// Every vertex's flag, from scratch (no flag is kept for the next frame; call it first for a
-    /// new topology).
+    /// Every vertex's flag, from scratch (no flag is kept for the next frame).
     pub(crate) fn compute(&mut self, mesh: &Mesh, topo: &Topology) {
+        self.fans.build(mesh, topo);
         let nv = mesh.vertex_count();
+        let fans = &self.fans;
         self.flat.clear();
         self.flat.par_extend(
             (0..nv as u32)
                 .into_par_iter()
                 .with_min_len(1024)
-                .map(|v| flat_axes(mesh, topo, v).is_some()),
+                .map(|v| flat_axes(mesh, fans, v).is_some()),
         );
         self.radius.clear();
         self.radius.resize(nv, 0.0);
-        // The fans' rims are rebuilt at the next update (the topology may be a new one).
-        self.reference.clear();
     }
 
     /// Recomputes the flags of the vertices marked in `touched` (a triangle of their fan moved),
     /// keeping those whose fan stayed within its radius; a flag found anew gets its radius.
     pub(crate) fn update(&mut self, mesh: &Mesh, topo: &Topology, touched: &[bool]) {
         let nv = mesh.vertex_count();
-        if self.flat.len() != nv || self.radius.len() != nv {
+        // Radii and references of another topology's fans are not kept.
+        if self.fans.build(mesh, topo) || self.flat.len() != nv || self.radius.len() != nv {
             return self.compute(mesh, topo);
         }
-        if self.reference.len() != nv {
-            self.reference = (0..nv as u32)
-                .map(|v| fan_rim(mesh, topo, v).map(|w| (w, [0.0; 3])).collect())
-                .collect();
-        }
+        let fans = &self.fans;
+        self.sector_ref.resize(fans.sectors.len(), [[0.0; 3]; 2]);
+        self.vertex_ref.resize(nv, [0.0; 3]);
         let pos = &mesh.positions;
+        // Each vertex's slice of the sector references, split off in vertex order.
+        let mut refs: Vec<&mut [[[f64; 3]; 2]]> = Vec::with_capacity(nv);
+        let mut rest = self.sector_ref.as_mut_slice();
+        for v in 0..nv {
+            let len = (fans.start[v + 1] - fans.start[v]) as usize;
+            let (head, tail) = rest.split_at_mut(len);
+            refs.push(head);
+            rest = tail;
+        }
         self.flat
             .par_iter_mut()
             .zip(self.radius.par_iter_mut())
-            .zip(self.reference.par_iter_mut())
+            .zip(refs.into_par_iter().zip(self.vertex_ref.par_iter_mut()))
             .enumerate()
             .with_min_len(512)
             .filter(|(v, _)| touched[*v])
-            .for_each(|(v, ((f, r), refs))| {
+            .for_each(|(v, ((f, r), (sref, vref)))| {
+                let fan = fans.of(v as u32);
                 if *r > 0.0 {
                     // |p - q| computed is within u of the true one: compare with room for it.
                     let lim = *r * (1.0 - 4.0 * f64::EPSILON);
-                    let near = refs.iter().all(|(w, q)| {
-                        let p = pos[*w as usize];
+                    let near_to = |w: u32, q: &[f64; 3]| {
+                        let p = pos[w as usize];
                         (p[0] - q[0]).abs() <= lim
                             && (p[1] - q[1]).abs() <= lim
                             && (p[2] - q[2]).abs() <= lim
-                    });
+                    };
+                    let near = near_to(v as u32, vref)
+                        && fan
+                            .iter()
+                            .zip(sref.iter())
+                            .all(|(&[a, b], [qa, qb])| near_to(a, qa) && near_to(b, qb));
                     if near {
                         return;
                     }
                 }
-                match flat_axes(mesh, topo, v as u32) {
+                match flat_axes(mesh, fans, v as u32) {
                     Some(axes) => {
                         *f = true;
-                        *r = flat_radius(mesh, topo, v as u32, axes);
-                        for (w, q) in refs.iter_mut() {
-                            *q = pos[*w as usize];
+                        *r = flat_radius(mesh, fan, v as u32, axes);
+                        *vref = pos[v];
+                        for (&[a, b], q) in fan.iter().zip(sref.iter_mut()) {
+                            *q = [pos[a as usize], pos[b as usize]];
                         }
                     }
                     None => (*f, *r) = (false, 0.0),
@@ -95,34 +182,17 @@ impl FlatFans {
     }
 }
 
-/// The rim vertices of `v`'s fan (two a triangle, in fan order), then `v`.
-fn fan_rim<'a>(mesh: &'a Mesh, topo: &'a Topology, v: u32) -> impl Iterator<Item = u32> + 'a {
-    topo.vertex_tris(v)
-        .iter()
-        .flat_map(move |&t| {
-            let tri = mesh.triangles[t as usize];
-            let r = tri.iter().position(|&x| x == v).unwrap_or(0);
-            [tri[(r + 1) % 3], tri[(r + 2) % 3]]
-        })
-        .chain(std::iter::once(v))
-}
-
 /// How far every vertex of the flat fan of `v` may move (in each coordinate) with every sector
 /// keeping a positive orientation in the projection `axes`: for a sector with `u = a - v`,
 /// `w = b - v` and orientation `D`, moving each point by at most `r` changes `D` by at most
 /// `2 r S + 8 r^2` with `S = |u_x| + |u_y| + |w_x| + |w_y|`, which stays below `D` for
 /// `r <= min(D / 4S, sqrt(D / 32))`. `D` and `S` are bounded with their rounding errors.
-fn flat_radius(mesh: &Mesh, topo: &Topology, v: u32, (i, j): (usize, usize)) -> f64 {
+fn flat_radius(mesh: &Mesh, fan: &[[u32; 2]], v: u32, (i, j): (usize, usize)) -> f64 {
     let pos = &mesh.positions;
     let pv = pos[v as usize];
     let mut radius = f64::INFINITY;
-    for &t in topo.vertex_tris(v) {
-        let tri = mesh.triangles[t as usize];
-        let r = tri.iter().position(|&x| x == v).unwrap_or(0);
-        let (a, b) = (
-            pos[tri[(r + 1) % 3] as usize],
-            pos[tri[(r + 2) % 3] as usize],
-        );
+    for &[a, b] in fan {
+        let (a, b) = (pos[a as usize], pos[b as usize]);
         let (ux, uy) = (a[i] - pv[i], a[j] - pv[j]);
         let (wx, wy) = (b[i] - pv[i], b[j] - pv[j]);
         let (p, q) = (ux * wy, uy * wx);
@@ -143,24 +213,20 @@ fn flat_radius(mesh: &Mesh, topo: &Topology, v: u32, (i, j): (usize, usize)) -> 
 }
 
 /// The projection axes in which `v`'s fan is flat, if it is.
-fn flat_axes(mesh: &Mesh, topo: &Topology, v: u32) -> Option<(usize, usize)> {
-    let tris = topo.vertex_tris(v);
-    if tris.len() < 3
-        || topo
-            .vertex_edges(v)
-            .iter()
-            .any(|&e| topo.is_boundary_edge(e))
-        || !consistently_oriented(mesh, topo, v)
-    {
+fn flat_axes(mesh: &Mesh, fans: &Fans, v: u32) -> Option<(usize, usize)> {
+    if !fans.eligible[v as usize] {
         return None;
     }
+    let fan = fans.of(v);
     // Projection axis: the dominant component of the fan's summed normal (any axis would be
     // correct; this one is the most likely to pass).
+    let pos = &mesh.positions;
+    let pv = pos[v as usize];
     let mut n = [0.0f64; 3];
-    for &t in tris {
-        let [a, b, c] = mesh.triangle_points(t as usize);
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let w = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    for &[a, b] in fan {
+        let (a, b) = (pos[a as usize], pos[b as usize]);
+        let u = [a[0] - pv[0], a[1] - pv[1], a[2] - pv[2]];
+        let w = [b[0] - pv[0], b[1] - pv[1], b[2] - pv[2]];
         n[0] += u[1] * w[2] - u[2] * w[1];
         n[1] += u[2] * w[0] - u[0] * w[2];
         n[2] += u[0] * w[1] - u[1] * w[0];
@@ -173,7 +239,7 @@ fn flat_axes(mesh: &Mesh, topo: &Topology, v: u32) -> Option<(usize, usize)> {
     } else {
         ((k + 2) % 3, (k + 1) % 3)
     };
-    flat_in(mesh, topo, v, (i, j)).then_some((i, j))
+    flat_in(mesh, fan, v, (i, j)).then_some((i, j))
 }
 
 /// Whether the fan's triangles are oriented alike (every edge at `v` run in opposite directions
@@ -181,27 +247,17 @@ fn flat_axes(mesh: &Mesh, topo: &Topology, v: u32) -> Option<(usize, usize)> {
 /// winding test in [`flat_in`] proves a fan flat only then: a triangle of the fan turned the
 /// other way round is a counter-clockwise sector too, and it can overlap its neighbours while the
 /// sectors still wind once in all.
-fn consistently_oriented(mesh: &Mesh, topo: &Topology, v: u32) -> bool {
-    let tris = topo.vertex_tris(v);
-    let corners = |t: u32| {
-        let tri = mesh.triangles[t as usize];
-        let r = tri.iter().position(|&x| x == v).unwrap_or(0);
-        (tri[(r + 1) % 3], tri[(r + 2) % 3])
-    };
+fn consistently_oriented(fan: &[[u32; 2]]) -> bool {
     // The map from each sector's `a` to its `b` must be a permutation of the rim: the `a`s are
     // distinct, the `b`s are distinct, and every `b` is an `a`. Its cycles are chains of
     // sectors, each winding at least once, so a winding of one in all is one cycle turning once.
-    tris.iter().enumerate().all(|(i, &t)| {
-        let (a, b) = corners(t);
-        tris[..i].iter().all(|&u| {
-            let (c, d) = corners(u);
-            c != a && d != b
-        }) && tris.iter().any(|&u| corners(u).0 == b)
+    fan.iter().enumerate().all(|(i, &[a, b])| {
+        fan[..i].iter().all(|&[c, d]| c != a && d != b) && fan.iter().any(|&[c, _]| c == b)
     })
 }
 
 /// Whether `v`'s fan projects to counter-clockwise sectors winding once in `axes`.
-fn flat_in(mesh: &Mesh, topo: &Topology, v: u32, (i, j): (usize, usize)) -> bool {
+fn flat_in(mesh: &Mesh, fan: &[[u32; 2]], v: u32, (i, j): (usize, usize)) -> bool {
     let pos = &mesh.positions;
     let pr = |x: u32| {
         let p = pos[x as usize];
@@ -209,10 +265,8 @@ fn flat_in(mesh: &Mesh, topo: &Topology, v: u32, (i, j): (usize, usize)) -> bool
     };
     let pv = pr(v);
     let mut winding = 0;
-    for &t in topo.vertex_tris(v) {
-        let tri = mesh.triangles[t as usize];
-        let r = tri.iter().position(|&x| x == v).unwrap_or(0);
-        let (a, b) = (pr(tri[(r + 1) % 3]), pr(tri[(r + 2) % 3]));
+    for &[a, b] in fan {
+        let (a, b) = (pr(a), pr(b));
         if orient2d(pv, a, b) <= 0.0 {
             return false;
         }
@@ -254,7 +308,7 @@ mod tests {
             // belongs to allows), at random.
             let mut limit = vec![f64::INFINITY; nv];
             for &v in &kept {
-                for w in fan_rim(&mesh, &topo, v) {
+                for &w in fans.fans.of(v).iter().flatten().chain([&v]) {
                     limit[w as usize] = limit[w as usize].min(fans.radius[v as usize]);
                 }
             }
@@ -268,8 +322,8 @@ mod tests {
             }
             for &v in &kept {
                 // In the projection the flag was found in (any projection proves it).
-                let axes = flat_axes(&mesh, &topo, v).unwrap();
-                assert!(flat_in(&moved, &topo, v, axes), "vertex {v}");
+                let axes = flat_axes(&mesh, &fans.fans, v).unwrap();
+                assert!(flat_in(&moved, fans.fans.of(v), v, axes), "vertex {v}");
             }
         }
     }
