@@ -134,6 +134,7 @@ impl Analyzer {
     /// Forgets everything kept for the current mesh generation; call it when the topology changes.
     pub fn reset(&mut self) {
         self.broad.reset();
+        self.flat.reset();
         self.prev_kind = PrevKind::None;
         self.stamp = self.stamp.wrapping_add(1);
         self.segments.clear();

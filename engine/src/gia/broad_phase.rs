@@ -29,7 +29,7 @@ use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 use rayon::prelude::*;
-use wide::f32x8;
+use wide::{f32x8, u32x8};
 
 /// Triangles a BVH leaf.
 pub(crate) const CLUSTER: usize = 8;
@@ -45,6 +45,8 @@ pub(crate) struct BroadPhase {
     /// The same boxes per cluster, coordinate-major, padded with empty boxes: the layout the
     /// eight-wide box test vectorizes over.
     soa: Vec<ClusterBoxes>,
+    /// The vertex ids of each cluster's triangles, the same way (padded with `u32::MAX`).
+    soa_tris: Vec<ClusterTris>,
     cluster_aabbs: Vec<Aabb>,
     /// Clusters holding a triangle that moved this frame.
     cluster_moved: Vec<bool>,
@@ -120,6 +122,39 @@ fn f32_up(x: f64) -> f32 {
         f.next_up()
     } else {
         f
+    }
+}
+
+/// The vertex ids of one cluster's triangles, one eight-lane vector a corner, padded with
+/// `u32::MAX` (no vertex): which of them share a vertex with a triangle is three times three
+/// lane comparisons.
+#[derive(Clone, Copy)]
+struct ClusterTris {
+    v: [u32x8; 3],
+}
+
+impl ClusterTris {
+    fn new(tris: &[[u32; 3]]) -> Self {
+        let mut lanes = [[u32::MAX; CLUSTER]; 3];
+        for (k, t) in tris.iter().enumerate() {
+            for c in 0..3 {
+                lanes[c][k] = t[c];
+            }
+        }
+        ClusterTris {
+            v: lanes.map(u32x8::from),
+        }
+    }
+
+    /// Bit `k` set when triangle `k` shares a vertex with `t`.
+    #[inline]
+    fn sharing(&self, t: &[u32; 3]) -> u32 {
+        let mut m = u32x8::splat(0);
+        for &x in t {
+            let x = u32x8::splat(x);
+            m |= self.v[0].simd_eq(x) | self.v[1].simd_eq(x) | self.v[2].simd_eq(x);
+        }
+        m.to_bitmask()
     }
 }
 
@@ -231,6 +266,7 @@ impl BroadPhase {
             .iter()
             .map(|&t| mesh.triangles[t as usize])
             .collect();
+        self.soa_tris = self.tris.chunks(CLUSTER).map(ClusterTris::new).collect();
         self.bvh = None;
         self.made_for = n;
         self.mean_edge = None;
@@ -428,6 +464,7 @@ impl BroadPhase {
             tris: &self.tris,
             boxes: &self.boxes,
             soa: &self.soa,
+            soa_tris: &self.soa_tris,
             cboxes: &self.cluster_aabbs,
         };
         self.fresh.clear();
@@ -632,6 +669,7 @@ struct ClusterView<'a> {
     tris: &'a [[u32; 3]],
     boxes: &'a [[f32; 6]],
     soa: &'a [ClusterBoxes],
+    soa_tris: &'a [ClusterTris],
     cboxes: &'a [Aabb],
 }
 
@@ -649,6 +687,7 @@ fn scan_cluster_pairs(
         tris,
         boxes,
         soa,
+        soa_tris,
         cboxes,
     } = *view;
     let as6 = |a: &Aabb| [a.mins.x, a.mins.y, a.mins.z, a.maxs.x, a.maxs.y, a.maxs.z];
@@ -664,8 +703,9 @@ fn scan_cluster_pairs(
                     if ca != cb && !boxes_overlap(&boxes[i], &boxb) {
                         continue;
                     }
-                    let mut mask = soa[cb].overlaps(&boxes[i]);
                     let ta = &tris[i];
+                    // Box overlaps with no shared vertex (pairs sharing one come from the fans).
+                    let mut mask = soa[cb].overlaps(&boxes[i]) & !soa_tris[cb].sharing(ta);
                     if ca == cb {
                         // Within a cluster, each pair once.
                         let k = i - ca * CLUSTER;
@@ -675,7 +715,7 @@ fn scan_cluster_pairs(
                         let k = mask.trailing_zeros() as usize;
                         mask &= mask - 1;
                         let j = cb * CLUSTER + k;
-                        if ta.iter().any(|x| tris[j].contains(x)) || !want(i, j) {
+                        if !want(i, j) {
                             continue;
                         }
                         let (a, b) = (order[i], order[j]);
@@ -766,4 +806,31 @@ fn separated_along(d: &[f64; 3], a: &[CentreRadius; 3], b: &[CentreRadius; 3]) -
     scale > 1e-280
         && [lo_a, hi_a, lo_b, hi_b].iter().all(|x| x.is_finite())
         && (hi_a < lo_b || hi_b < lo_a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The eight-lane shared-vertex mask agrees with comparing the corners one by one, padding
+    /// lanes included (they share nothing).
+    #[test]
+    fn sharing_mask_matches_the_corners() {
+        let tris: Vec<[u32; 3]> = (0..7u32).map(|k| [k, k + 1, 2 * k + 9]).collect();
+        let lanes = ClusterTris::new(&tris);
+        for t in [
+            [0, 1, 2],
+            [3, 30, 40],
+            [9, 100, 101],
+            [50, 60, 70],
+            [6, 7, 21],
+        ] {
+            let want = tris
+                .iter()
+                .enumerate()
+                .filter(|(_, u)| t.iter().any(|x| u.contains(x)))
+                .fold(0u32, |m, (k, _)| m | 1 << k);
+            assert_eq!(lanes.sharing(&t), want, "{t:?}");
+        }
+    }
 }

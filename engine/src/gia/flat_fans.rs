@@ -24,21 +24,22 @@ pub(crate) struct FlatFans {
     pub(crate) flat: Vec<bool>,
     /// Per vertex, the radius (0 when the flag is not kept).
     radius: Vec<f64>,
-    /// Per sector (see [`Fans`]), where its two rim vertices were when its vertex's flag was
-    /// found; per vertex, where it was.
-    sector_ref: Vec<[[f64; 3]; 2]>,
+    /// Per vertex, where the two rim vertices of each of its sectors (see [`Fans`]) were when
+    /// its flag was found, and where it was.
+    sector_ref: Vec<Vec<[[f64; 3]; 2]>>,
     vertex_ref: Vec<[f64; 3]>,
     fans: Fans,
 }
 
-/// The fans as the mesh's topology makes them, built once per topology: each vertex's sectors
-/// (for each triangle at the vertex, in [`Topology::vertex_tris`] order, its other two corners
-/// `(a, b)` in the triangle's order), and whether the fan can be flat at all (at least three
-/// triangles, no boundary edge, oriented alike).
+/// The fans as the mesh's topology makes them, built once per mesh generation (like the broad
+/// phase's clusters; [`FlatFans::reset`] forgets them): each vertex's sectors (for each triangle
+/// at the vertex, in [`Topology::vertex_tris`] order, its other two corners `(a, b)` in the
+/// triangle's order), and whether the fan can be flat at all (at least three triangles, no
+/// boundary edge, oriented alike).
 #[derive(Default)]
 struct Fans {
-    /// What the fans were built for: vertex and triangle counts and a hash of the triangles.
-    key: Option<(usize, usize, u64)>,
+    /// What the fans were built for: the vertex and triangle counts.
+    key: Option<(usize, usize)>,
     /// CSR offsets into `sectors`, `vertex_count + 1` long.
     start: Vec<u32>,
     sectors: Vec<[u32; 2]>,
@@ -48,11 +49,7 @@ struct Fans {
 impl Fans {
     /// Builds the fans unless they were built for this topology; returns whether it built them.
     fn build(&mut self, mesh: &Mesh, topo: &Topology) -> bool {
-        let key = (
-            mesh.vertex_count(),
-            mesh.triangle_count(),
-            hash_triangles(mesh),
-        );
+        let key = (mesh.vertex_count(), mesh.triangle_count());
         if self.key == Some(key) {
             return false;
         }
@@ -91,21 +88,18 @@ impl Fans {
     }
 }
 
-/// A hash of the triangles' vertex ids (FNV-1a over the words), to tell topologies apart.
-fn hash_triangles(mesh: &Mesh) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for t in &mesh.triangles {
-        for &v in t {
-            h = (h ^ v as u64).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    h
-}
-
 impl FlatFans {
+    /// Forgets the fans (for a new mesh generation).
+    pub(crate) fn reset(&mut self) {
+        *self = FlatFans::default();
+    }
+
     /// Every vertex's flag, from scratch (no flag is kept for the next frame).
     pub(crate) fn compute(&mut self, mesh: &Mesh, topo: &Topology) {
-        self.fans.build(mesh, topo);
+        if self.fans.build(mesh, topo) {
+            // References of another topology's fans (rebuilt at the next update).
+            self.sector_ref.clear();
+        }
         let nv = mesh.vertex_count();
         let fans = &self.fans;
         self.flat.clear();
@@ -124,26 +118,29 @@ impl FlatFans {
     pub(crate) fn update(&mut self, mesh: &Mesh, topo: &Topology, touched: &[bool]) {
         let nv = mesh.vertex_count();
         // Radii and references of another topology's fans are not kept.
-        if self.fans.build(mesh, topo) || self.flat.len() != nv || self.radius.len() != nv {
+        if self.fans.build(mesh, topo) {
+            self.sector_ref.clear();
+            return self.compute(mesh, topo);
+        }
+        if self.flat.len() != nv || self.radius.len() != nv {
             return self.compute(mesh, topo);
         }
         let fans = &self.fans;
-        self.sector_ref.resize(fans.sectors.len(), [[0.0; 3]; 2]);
+        if self.sector_ref.len() != nv {
+            self.sector_ref = (0..nv as u32)
+                .map(|v| vec![[[0.0; 3]; 2]; fans.of(v).len()])
+                .collect();
+        }
         self.vertex_ref.resize(nv, [0.0; 3]);
         let pos = &mesh.positions;
-        // Each vertex's slice of the sector references, split off in vertex order.
-        let mut refs: Vec<&mut [[[f64; 3]; 2]]> = Vec::with_capacity(nv);
-        let mut rest = self.sector_ref.as_mut_slice();
-        for v in 0..nv {
-            let len = (fans.start[v + 1] - fans.start[v]) as usize;
-            let (head, tail) = rest.split_at_mut(len);
-            refs.push(head);
-            rest = tail;
-        }
         self.flat
             .par_iter_mut()
             .zip(self.radius.par_iter_mut())
-            .zip(refs.into_par_iter().zip(self.vertex_ref.par_iter_mut()))
+            .zip(
+                self.sector_ref
+                    .par_iter_mut()
+                    .zip(self.vertex_ref.par_iter_mut()),
+            )
             .enumerate()
             .with_min_len(512)
             .filter(|(v, _)| touched[*v])
