@@ -483,6 +483,12 @@ impl BroadPhase {
                 .iter()
                 .all(|&v| !fast[v as usize])
         };
+        if full && fast.iter().all(|&f| f) {
+            // No vertex has a margin (a full run): every pair is awake, none asleep.
+            std::mem::swap(&mut self.disjoint, &mut self.fresh);
+            self.sleeping.clear();
+            return;
+        }
         let (asleep, awake): (Vec<[u32; 2]>, Vec<[u32; 2]>) =
             self.fresh.par_drain(..).partition(|&[a, b]| {
                 if !slow(a) || !slow(b) {
@@ -694,7 +700,7 @@ fn scan_cluster_pairs(
     let chunks: Vec<Vec<[u32; 2]>> = pairs
         .par_chunks(256)
         .map(|chunk| {
-            let mut found = Vec::new();
+            let mut found = Vec::with_capacity(4 * chunk.len());
             for &(ca, cb) in chunk {
                 let (ca, cb) = (ca as usize, cb as usize);
                 let ra = ca * CLUSTER..((ca + 1) * CLUSTER).min(n);
