@@ -196,11 +196,6 @@ impl ClusterBoxes {
     }
 }
 
-#[inline]
-fn boxes_overlap(a: &[f32; 6], b: &[f32; 6]) -> bool {
-    a[0] <= b[3] && b[0] <= a[3] && a[1] <= b[4] && b[1] <= a[4] && a[2] <= b[5] && b[2] <= a[5]
-}
-
 /// Interleaves the low 16 bits of `x` and `y`.
 fn morton(x: u32, y: u32) -> u32 {
     fn spread(mut v: u32) -> u32 {
@@ -459,7 +454,6 @@ impl BroadPhase {
         let pairs = self.cluster_pairs(bvh, rescan);
         let (order, reboxed) = (&self.order, &self.reboxed);
         let view = ClusterView {
-            n: mesh.triangle_count(),
             order,
             tris: &self.tris,
             boxes: &self.boxes,
@@ -669,8 +663,6 @@ fn fan_pairs<'a>(
 
 /// The clusters as [`scan_cluster_pairs`] reads them (arrays in cluster order).
 struct ClusterView<'a> {
-    /// Triangle count.
-    n: usize,
     order: &'a [u32],
     tris: &'a [[u32; 3]],
     boxes: &'a [[f32; 6]],
@@ -688,7 +680,6 @@ fn scan_cluster_pairs(
     out: &mut Vec<[u32; 2]>,
 ) {
     let ClusterView {
-        n,
         order,
         tris,
         boxes,
@@ -703,18 +694,17 @@ fn scan_cluster_pairs(
             let mut found = Vec::with_capacity(4 * chunk.len());
             for &(ca, cb) in chunk {
                 let (ca, cb) = (ca as usize, cb as usize);
-                let ra = ca * CLUSTER..((ca + 1) * CLUSTER).min(n);
-                let boxb = as6(&cboxes[cb]);
-                for i in ra {
-                    if ca != cb && !boxes_overlap(&boxes[i], &boxb) {
-                        continue;
-                    }
+                // The triangles of `ca` whose boxes overlap `cb`'s (padding lanes never do).
+                let mut rows = soa[ca].overlaps(&as6(&cboxes[cb]));
+                while rows != 0 {
+                    let k = rows.trailing_zeros() as usize;
+                    rows &= rows - 1;
+                    let i = ca * CLUSTER + k;
                     let ta = &tris[i];
                     // Box overlaps with no shared vertex (pairs sharing one come from the fans).
                     let mut mask = soa[cb].overlaps(&boxes[i]) & !soa_tris[cb].sharing(ta);
                     if ca == cb {
                         // Within a cluster, each pair once.
-                        let k = i - ca * CLUSTER;
                         mask &= !((2u32 << k) - 1);
                     }
                     while mask != 0 {
