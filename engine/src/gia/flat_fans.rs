@@ -94,12 +94,19 @@ impl FlatFans {
         *self = FlatFans::default();
     }
 
-    /// Every vertex's flag, from scratch (no flag is kept for the next frame).
-    pub(crate) fn compute(&mut self, mesh: &Mesh, topo: &Topology) {
-        if self.fans.build(mesh, topo) {
-            // References of another topology's fans (rebuilt at the next update).
+    /// Builds the fans unless they were built for this topology, dropping the references made
+    /// for the old ones (rebuilt at the next update); returns whether it built them.
+    fn build_fans(&mut self, mesh: &Mesh, topo: &Topology) -> bool {
+        let built = self.fans.build(mesh, topo);
+        if built {
             self.sector_ref.clear();
         }
+        built
+    }
+
+    /// Every vertex's flag, from scratch (no flag is kept for the next frame).
+    pub(crate) fn compute(&mut self, mesh: &Mesh, topo: &Topology) {
+        self.build_fans(mesh, topo);
         let nv = mesh.vertex_count();
         let fans = &self.fans;
         self.flat.clear();
@@ -117,12 +124,8 @@ impl FlatFans {
     /// keeping those whose fan stayed within its radius; a flag found anew gets its radius.
     pub(crate) fn update(&mut self, mesh: &Mesh, topo: &Topology, touched: &[bool]) {
         let nv = mesh.vertex_count();
-        // Radii and references of another topology's fans are not kept.
-        if self.fans.build(mesh, topo) {
-            self.sector_ref.clear();
-            return self.compute(mesh, topo);
-        }
-        if self.flat.len() != nv || self.radius.len() != nv {
+        // Radii of another topology's fans are not kept.
+        if self.build_fans(mesh, topo) || self.flat.len() != nv || self.radius.len() != nv {
             return self.compute(mesh, topo);
         }
         let fans = &self.fans;
