@@ -4,8 +4,8 @@
 use super::correct::{Corners, Corrector, CouplingReport, Outputs, Pull};
 use super::track::PathTrack;
 use super::{
-    boundary_push, displace, forces, masks, rbf, targets, unfold, BoundaryField, Physics, RbfError,
-    RbfFit, ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
+    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, RbfError, RbfFit,
+    ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
 };
 use crate::gia::{Analysis, Path, PathKind};
 use crate::mesh::{Mesh, Topology};
@@ -615,14 +615,6 @@ impl Responder {
             out.displacements[v] = [0.0; 3];
         }
         self.target_pulls(mesh, settings, physics);
-        if analysis.paths.iter().any(|p| !p.loop_vertices.is_empty()) {
-            let gap = if physics.thickness > 0.0 {
-                physics.thickness
-            } else {
-                settings.settle_gap * mesh.mean_edge_length()
-            };
-            unfold::unfold_pulls(mesh, topo, analysis, gap, &mut self.pulls);
-        }
         self.loop_gains(mesh, analysis, settings, physics);
         let mut report = CouplingReport::default();
         if physics.self_contact == SelfContact::Daemon {
