@@ -197,6 +197,37 @@ impl ClusterBoxes {
 }
 
 /// Interleaves the low 16 bits of `x` and `y`.
+/// The indices of `keys` in the order of their keys, equal keys in index order: a stable
+/// least-significant-digit radix sort, 16 bits a pass, over the bits the largest key uses.
+fn radix_order(keys: &[u64]) -> Vec<u32> {
+    let n = keys.len();
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    let bits = 64 - keys.iter().copied().max().unwrap_or(0).leading_zeros();
+    let mut tmp = vec![0u32; n];
+    let mut shift = 0;
+    while shift < bits {
+        let digit = |i: u32| ((keys[i as usize] >> shift) & 0xffff) as usize;
+        let mut count = vec![0usize; 1 << 16];
+        for &i in &order {
+            count[digit(i)] += 1;
+        }
+        let mut sum = 0;
+        for c in count.iter_mut() {
+            let k = *c;
+            *c = sum;
+            sum += k;
+        }
+        for &i in &order {
+            let d = digit(i);
+            tmp[count[d]] = i;
+            count[d] += 1;
+        }
+        std::mem::swap(&mut order, &mut tmp);
+        shift += 16;
+    }
+    order
+}
+
 fn morton(x: u32, y: u32) -> u32 {
     fn spread(mut v: u32) -> u32 {
         v &= 0xffff;
@@ -236,7 +267,7 @@ impl BroadPhase {
                 hi[c][k] = hi[c][k].max(p[k]);
             }
         }
-        let mut keyed: Vec<(u64, u32)> = (0..n)
+        let keys: Vec<u64> = (0..n)
             .into_par_iter()
             .map(|t| {
                 let c = topo.tri_component[t] as usize;
@@ -250,12 +281,12 @@ impl BroadPhase {
                     };
                     (f.clamp(0.0, 1.0) * 65535.0) as u32
                 };
-                (((c as u64) << 32) | morton(q(0), q(1)) as u64, t as u32)
+                ((c as u64) << 32) | morton(q(0), q(1)) as u64
             })
             .collect();
-        // Keys are unique per triangle (the id breaks ties), so the order is deterministic.
-        keyed.par_sort_unstable();
-        self.order = keyed.into_iter().map(|(_, t)| t).collect();
+        // A stable sort: triangles with the same key stay in id order, so the order is
+        // deterministic.
+        self.order = radix_order(&keys);
         self.tris = self
             .order
             .iter()
@@ -810,6 +841,29 @@ mod tests {
 
     /// The eight-lane shared-vertex mask agrees with comparing the corners one by one, padding
     /// lanes included (they share nothing).
+    #[test]
+    fn radix_order_is_a_stable_sort_by_key() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for (n, mask) in [
+            (0usize, 0u64),
+            (1, 7),
+            (1000, 0xff),
+            (5000, (3 << 32) | 0xffff_ffff),
+        ] {
+            let keys: Vec<u64> = (0..n).map(|_| next() & mask).collect();
+            let mut want: Vec<(u64, u32)> = keys.iter().zip(0u32..).map(|(&k, i)| (k, i)).collect();
+            want.sort_unstable();
+            let want: Vec<u32> = want.into_iter().map(|(_, i)| i).collect();
+            assert_eq!(radix_order(&keys), want, "n {n}");
+        }
+    }
+
     #[test]
     fn sharing_mask_matches_the_corners() {
         let tris: Vec<[u32; 3]> = (0..7u32).map(|k| [k, k + 1, 2 * k + 9]).collect();

@@ -54,17 +54,21 @@ impl Fans {
             return false;
         }
         let nv = mesh.vertex_count();
-        self.start.clear();
+        // One sector per triangle at the vertex, in the topology's order (its offsets are ours).
+        self.start.clone_from(&topo.vertex_tris_start);
         self.sectors.clear();
-        self.start.push(0);
-        for v in 0..nv as u32 {
-            self.sectors.extend(topo.vertex_tris(v).iter().map(|&t| {
-                let tri = mesh.triangles[t as usize];
-                let r = tri.iter().position(|&x| x == v).unwrap_or(0);
-                [tri[(r + 1) % 3], tri[(r + 2) % 3]]
-            }));
-            self.start.push(self.sectors.len() as u32);
-        }
+        self.sectors.par_extend(
+            (0..nv as u32)
+                .into_par_iter()
+                .with_min_len(1024)
+                .flat_map_iter(|v| {
+                    topo.vertex_tris(v).iter().map(move |&t| {
+                        let tri = mesh.triangles[t as usize];
+                        let r = tri.iter().position(|&x| x == v).unwrap_or(0);
+                        [tri[(r + 1) % 3], tri[(r + 2) % 3]]
+                    })
+                }),
+        );
         let (start, sectors) = (&self.start, &self.sectors);
         self.eligible.clear();
         self.eligible
