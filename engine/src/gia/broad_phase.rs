@@ -196,7 +196,6 @@ impl ClusterBoxes {
     }
 }
 
-/// Interleaves the low 16 bits of `x` and `y`.
 /// The indices of `keys` in the order of their keys, equal keys in index order: a stable
 /// least-significant-digit radix sort, 16 bits a pass, over the bits the largest key uses.
 fn radix_order(keys: &[u64]) -> Vec<u32> {
@@ -204,10 +203,11 @@ fn radix_order(keys: &[u64]) -> Vec<u32> {
     let mut order: Vec<u32> = (0..n as u32).collect();
     let bits = 64 - keys.iter().copied().max().unwrap_or(0).leading_zeros();
     let mut tmp = vec![0u32; n];
+    let mut count = vec![0usize; 1 << 16];
     let mut shift = 0;
     while shift < bits {
         let digit = |i: u32| ((keys[i as usize] >> shift) & 0xffff) as usize;
-        let mut count = vec![0usize; 1 << 16];
+        count.fill(0);
         for &i in &order {
             count[digit(i)] += 1;
         }
@@ -228,6 +228,7 @@ fn radix_order(keys: &[u64]) -> Vec<u32> {
     order
 }
 
+/// Interleaves the low 16 bits of `x` and `y`.
 fn morton(x: u32, y: u32) -> u32 {
     fn spread(mut v: u32) -> u32 {
         v &= 0xffff;
@@ -839,8 +840,7 @@ fn separated_along(d: &[f64; 3], a: &[CentreRadius; 3], b: &[CentreRadius; 3]) -
 mod tests {
     use super::*;
 
-    /// The eight-lane shared-vertex mask agrees with comparing the corners one by one, padding
-    /// lanes included (they share nothing).
+    /// The cluster order's radix sort equals sorting by (key, index).
     #[test]
     fn radix_order_is_a_stable_sort_by_key() {
         let mut state = 0x2545_f491_4f6c_dd1du64;
@@ -864,6 +864,8 @@ mod tests {
         }
     }
 
+    /// The eight-lane shared-vertex mask agrees with comparing the corners one by one, padding
+    /// lanes included (they share nothing).
     #[test]
     fn sharing_mask_matches_the_corners() {
         let tris: Vec<[u32; 3]> = (0..7u32).map(|k| [k, k + 1, 2 * k + 9]).collect();
