@@ -35,9 +35,11 @@ impl Resolver<'_> {
     }
 
     /// Further relaxation rounds over the region the corrections touched, to bring edge lengths
-    /// back toward the input's. A round is kept only if the mesh stays intersection-free and its
-    /// edge-length error goes down; otherwise the step is halved (and doubled again, up to a
-    /// full round, after a kept one).
+    /// back toward the input's. Where a round's moves make triangles intersect, those
+    /// triangles' vertices stay where they were ([`keep_clean_part`]) and the rest of the round
+    /// is kept if its edge-length error is lower; otherwise the step is halved (and doubled
+    /// again, up to a full round, after a kept one). [`POLISH_GIVE_UP`] rejected rounds in a
+    /// row end the polish.
     ///
     /// The input's edge lengths describe the tangled shape, so plain relaxation pulls corrected
     /// cloth back through. During polishing, every vertex a correction moved is held on the far
@@ -57,8 +59,11 @@ impl Resolver<'_> {
         let (topo, rest) = (&self.topo, &self.rest[..]);
         let (input, targets) = (self.input, &self.last_target[..]);
         let mut error = edge_error(&self.cur.positions, topo, rest);
-        let mut t = 1.0f64;
+        let (mut t, mut rejected) = (1.0f64, 0);
         for _ in 0..self.opts.settings.polish_rounds {
+            if rejected == POLISH_GIVE_UP {
+                break;
+            }
             let trial = &mut self.trial.positions;
             trial.clone_from(&self.cur.positions);
             for _ in 0..self.relax_passes.max(1) {
@@ -81,13 +86,21 @@ impl Resolver<'_> {
                     }
                 }
             }
-            let e = edge_error(trial, topo, rest);
-            if e < error && self.analyzer.run(&self.trial, topo)?.is_clean() {
+            let clean = keep_clean_part(
+                &mut self.trial,
+                &self.cur.positions,
+                topo,
+                &mut self.analyzer,
+            )?;
+            let e = edge_error(&self.trial.positions, topo, rest);
+            if clean && e < error {
                 std::mem::swap(&mut self.cur.positions, &mut self.trial.positions);
                 error = e;
                 t = (2.0 * t).min(1.0);
+                rejected = 0;
             } else {
                 t *= 0.5;
+                rejected += 1;
             }
         }
         Ok(())
@@ -111,6 +124,47 @@ impl Resolver<'_> {
             })
             .collect()
     }
+}
+
+/// Polish rounds rejected in a row (the step halved each time, to 1/64 of a round) after which
+/// the polish stops: the relaxation no longer finds anything it may move.
+const POLISH_GIVE_UP: u32 = 6;
+
+/// Rounds of [`keep_clean_part`] before it gives up on a trial.
+const REVERT_ROUNDS: usize = 8;
+
+/// Makes `trial` clean by putting back, where it intersects, what it moved: every vertex of an
+/// intersecting triangle goes back to its position in the clean `cur`, and the analysis runs
+/// again, up to [`REVERT_ROUNDS`] times. A pair whose six corners are all back is as in `cur`,
+/// so it does not intersect; the moves elsewhere are kept. Returns whether `trial` ends clean.
+fn keep_clean_part(
+    trial: &mut Mesh,
+    cur: &[[f64; 3]],
+    topo: &Topology,
+    analyzer: &mut Analyzer,
+) -> Result<bool, ResolveError> {
+    for _ in 0..REVERT_ROUNDS {
+        let analysis = analyzer.run(trial, topo)?;
+        if analysis.is_clean() {
+            return Ok(true);
+        }
+        let mut changed = false;
+        for pair in &analysis.intersecting_pairs {
+            for &t in pair {
+                for &v in &trial.triangles[t as usize] {
+                    let v = v as usize;
+                    if trial.positions[v] != cur[v] {
+                        trial.positions[v] = cur[v];
+                        changed = true;
+                    }
+                }
+            }
+        }
+        if !changed {
+            return Ok(false);
+        }
+    }
+    Ok(analyzer.run(trial, topo)?.is_clean())
 }
 
 /// The point a corrected vertex `v`'s floor is measured from, in positions `x`: its last target
@@ -231,5 +285,33 @@ fn vertex_normal(mesh: &Mesh, topo: &Topology, v: u32) -> [f64; 3] {
         n.map(|c| c / len)
     } else {
         [0.0; 3]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::response::test_meshes::two_sheets;
+
+    #[test]
+    fn a_move_that_would_intersect_goes_back_and_the_others_stay() {
+        // Sheet A's bump (z = 0.5) under sheet B (z = 1): clean.
+        let n = 9;
+        let cur = two_sheets(n, 0.5);
+        let topo = Topology::build(&cur).unwrap();
+        let mut analyzer = Analyzer::default();
+        assert!(analyzer.run(&cur, &topo).unwrap().is_clean());
+        let centre = (n / 2) * n + n / 2;
+        let mut trial = cur.clone();
+        trial.positions[centre][2] = 1.5; // through sheet B
+        trial.positions[0][0] += 0.01; // a corner of A, far from B's cloth
+        trial.positions[n * n][2] += 0.01; // a corner of B, lifted away from A
+        assert!(!analyzer.run(&trial, &topo).unwrap().is_clean());
+        let clean = keep_clean_part(&mut trial, &cur.positions, &topo, &mut analyzer).unwrap();
+        assert!(clean);
+        assert!(analyzer.run(&trial, &topo).unwrap().is_clean());
+        assert_eq!(trial.positions[centre], cur.positions[centre]);
+        assert_ne!(trial.positions[0], cur.positions[0]);
+        assert_ne!(trial.positions[n * n], cur.positions[n * n]);
     }
 }

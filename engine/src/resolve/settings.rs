@@ -44,8 +44,9 @@ pub struct ResolveSettings {
     /// After this many iterations without fewer intersecting pairs, the corrected vertices are
     /// pinned during relaxation (`moved_mobility` 0).
     pub stall_iterations: usize,
-    /// Once intersection-free, this many more relaxation rounds, each kept only if the mesh
-    /// stays intersection-free (halving the step after a rejected one).
+    /// Once intersection-free, at most this many more relaxation rounds, each kept where it
+    /// leaves the mesh intersection-free (the vertices of triangles it would make intersect stay
+    /// put) and only if the edge-length error drops (halving the step after a rejected one).
     pub polish_rounds: u32,
     /// The relaxation moves vertices within this many edge rings of a corrected or flagged
     /// vertex freely; beyond, `far_mobility` applies.
