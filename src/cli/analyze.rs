@@ -21,6 +21,7 @@ pub struct AnalyzeArgs {
 /// not), 2 on bad input, 1 if the analysis itself fails (an internal error, reported, never a
 /// panic).
 pub fn run(args: &AnalyzeArgs) -> ExitCode {
+    super::start_thread_pool();
     let (mesh, topo, faces) = match load_mesh_faces(&args.mesh) {
         Ok(m) => m,
         Err(e) => return fail(e, EXIT_BAD_INPUT),

@@ -66,6 +66,13 @@ pub fn run(cli: Cli) -> ExitCode {
     }
 }
 
+/// Starts the analysis's thread pool (rayon's global one) before a command reads its input, so
+/// that its threads come up while the file is parsed instead of on the analysis's first
+/// parallel step.
+pub(crate) fn start_thread_pool() {
+    rayon::spawn(|| {});
+}
+
 /// Prints `error: <message>` as one line on stderr and returns `code`.
 pub fn fail(message: impl std::fmt::Display, code: u8) -> ExitCode {
     let one_line = message.to_string().replace(['\n', '\r'], " ");

@@ -30,6 +30,7 @@ pub fn run(args: &RenderArgs) -> ExitCode {
 }
 
 fn run_inner(args: &RenderArgs) -> Result<(), String> {
+    super::start_thread_pool();
     let (mesh, topo) = crate::io::load_mesh(&args.input).map_err(|e| e.to_string())?;
     let analysis = crate::gia::analyze_with_topology(&mesh, &topo).map_err(|e| e.to_string())?;
     let png = render_png(

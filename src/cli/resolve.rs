@@ -79,6 +79,7 @@ pub fn run(args: &ResolveArgs) -> ExitCode {
 }
 
 fn run_inner(args: &ResolveArgs) -> Result<bool, String> {
+    super::start_thread_pool();
     if let Some(h) = args.thickness.filter(|h| !(h.is_finite() && *h > 0.0)) {
         return Err(format!("--thickness must be a finite number > 0, got {h}"));
     }

@@ -287,6 +287,22 @@ impl Analyzer {
         incremental: bool,
         loaded: bool,
     ) -> Result<(), GiaError> {
+        // Called from outside the thread pool, the analysis moves into it as one job: its
+        // parallel steps then split on a worker instead of each waking the pool and waiting.
+        if rayon::current_thread_index().is_some() {
+            return self.analyse_in_pool(mesh, topo, incremental, loaded);
+        }
+        rayon::scope(|_| self.analyse_in_pool(mesh, topo, incremental, loaded))
+    }
+
+    /// [`Self::analyse`], on a worker thread of the pool.
+    fn analyse_in_pool(
+        &mut self,
+        mesh: &Mesh,
+        topo: &Topology,
+        incremental: bool,
+        loaded: bool,
+    ) -> Result<(), GiaError> {
         self.stamp = self.stamp.wrapping_add(1);
         // The last frame's segments are where this mesh keeps them, or the frame is a full one.
         let cut_open = topo.sheets.is_some();

@@ -196,17 +196,23 @@ impl ClusterBoxes {
     }
 }
 
+/// Bits a pass of [`radix_order`]: its count array (16 KiB) stays in the first-level cache, and
+/// three passes cover a component and a 32-bit Morton code.
+const RADIX_BITS: u32 = 11;
+
 /// The indices of `keys` in the order of their keys, equal keys in index order: a stable
-/// least-significant-digit radix sort, 16 bits a pass, over the bits the largest key uses.
+/// least-significant-digit radix sort, [`RADIX_BITS`] bits a pass, over the bits the largest
+/// key uses.
 fn radix_order(keys: &[u64]) -> Vec<u32> {
+    const MASK: u64 = (1 << RADIX_BITS) - 1;
     let n = keys.len();
     let mut order: Vec<u32> = (0..n as u32).collect();
     let bits = 64 - keys.iter().copied().max().unwrap_or(0).leading_zeros();
     let mut tmp = vec![0u32; n];
-    let mut count = vec![0usize; 1 << 16];
+    let mut count = vec![0usize; 1 << RADIX_BITS];
     let mut shift = 0;
     while shift < bits {
-        let digit = |i: u32| ((keys[i as usize] >> shift) & 0xffff) as usize;
+        let digit = |i: u32| ((keys[i as usize] >> shift) & MASK) as usize;
         count.fill(0);
         for &i in &order {
             count[digit(i)] += 1;
@@ -223,7 +229,7 @@ fn radix_order(keys: &[u64]) -> Vec<u32> {
             count[d] += 1;
         }
         std::mem::swap(&mut order, &mut tmp);
-        shift += 16;
+        shift += RADIX_BITS;
     }
     order
 }
