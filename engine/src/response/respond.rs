@@ -227,7 +227,9 @@ impl Responder {
 
     /// Computes the response to `analysis` for a simulator with `physics`: in physical units
     /// when it declares masses and a time step ([`Physics::is_physical`]), with the closed loop
-    /// of [`super::track`] across the frames of one responder; else as [`Responder::run`].
+    /// across the frames of one responder (each path followed from frame to frame, its gain
+    /// rising while it does not shrink, a cleared path held apart until it settles); else as
+    /// [`Responder::run`].
     pub fn run_with(
         &mut self,
         mesh: &Mesh,
