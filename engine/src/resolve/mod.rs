@@ -22,11 +22,12 @@
 //! The mesh with the fewest intersecting pairs seen is kept and returned (the last one wins
 //! ties, since it has been relaxed more).
 //!
-//! Once the analysis finds the mesh clean, the polish relaxes it further (each round kept only
-//! if it stays clean), then moves apart the vertices the resolve touched that sit exactly on
-//! another vertex (the exact analysis breaks such ties symbolically, so a touching contact is no
-//! intersection; a tolerance-based checker counts them), and last returns the vertices the
-//! relaxation moved only by vanishing amounts to their exact input positions.
+//! Once the analysis finds the mesh clean, the polish relaxes it further (each round kept where
+//! it leaves the mesh clean: the vertices of triangles it would make intersect stay put), then
+//! moves apart the vertices the resolve touched that sit exactly on another vertex (the exact
+//! analysis breaks such ties symbolically, so a touching contact is no intersection; a
+//! tolerance-based checker counts them), and last returns the vertices the relaxation moved
+//! only by vanishing amounts to their exact input positions.
 //!
 //! With [`ResolveOptions::thickness`], the clean mesh is last pushed apart until every pair of
 //! triangles sharing no vertex is at least that far apart (see [`ThicknessReport`]), each push
