@@ -26,4 +26,6 @@ pub mod mesh;
 pub mod resolve;
 pub mod response;
 pub mod scenes;
+#[cfg(test)]
+mod test_rng;
 pub mod vec3;

@@ -849,20 +849,14 @@ mod tests {
     /// The cluster order's radix sort equals sorting by (key, index).
     #[test]
     fn radix_order_is_a_stable_sort_by_key() {
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut rng = crate::test_rng::XorShift(0x2545_f491_4f6c_dd1d);
         for (n, mask) in [
             (0usize, 0u64),
             (1, 7),
             (1000, 0xff),
             (5000, (3 << 32) | 0xffff_ffff),
         ] {
-            let keys: Vec<u64> = (0..n).map(|_| next() & mask).collect();
+            let keys: Vec<u64> = (0..n).map(|_| rng.next_u64() & mask).collect();
             let mut want: Vec<(u64, u32)> = keys.iter().zip(0u32..).map(|(&k, i)| (k, i)).collect();
             want.sort_unstable();
             let want: Vec<u32> = want.into_iter().map(|(_, i)| i).collect();

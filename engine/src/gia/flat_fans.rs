@@ -291,13 +291,8 @@ mod tests {
     fn flags_hold_for_every_placement_within_their_radius() {
         let mesh = crate::scenes::build("tangled_sheet", Some(36)).unwrap();
         let topo = Topology::build(&mesh).unwrap();
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rand = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::test_rng::XorShift(0x9e37_79b9_7f4a_7c15);
+        let mut rand = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
         let nv = mesh.vertex_count();
         let mut fans = FlatFans::default();
         fans.compute(&mesh, &topo);

@@ -290,13 +290,8 @@ mod tests {
 
     #[test]
     fn filter_is_consistent_with_exact() {
-        let mut state = 12345u64;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state % 2001) as f64 / 1000.0 - 1.0
-        };
+        let mut rng = crate::test_rng::XorShift(12345);
+        let mut rnd = || (rng.next_u64() % 2001) as f64 / 1000.0 - 1.0;
         for _ in 0..20000 {
             let a = [rnd(), rnd(), rnd()];
             let b = [rnd(), rnd(), rnd()];
