@@ -303,7 +303,7 @@ def render(
         "| simulator | scene | mass | dt | frames | hold | final pairs | baseline final | baseline peak | to 0 (frames / s) | worse |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    held = total = worse = done = tangled = held_tangled = 0
+    held = total = worse = done = tangled = held_tangled = failed = 0
     rep_runs = rep_held = rep_always = 0
     for sim, sc, m, dt in cells:
         t = times[family(sim)]
@@ -343,6 +343,7 @@ def render(
             note += f" ({on['bad']} bad: {','.join(on.get('bad_statuses') or []) or 'NaN'})"
         if on.get("rc") not in (0,):
             note += f" (rc {on.get('rc')})"
+        failed += on.get("rc") not in (0,) or base.get("rc") not in (0,)
         if no_tangle:
             note += " (no tangle)"
         lines.append(
@@ -354,6 +355,8 @@ def render(
         f"cells held {held} / {done} run ({total} selected); tangled cells held "
         f"{held_tangled} / {tangled}; cells worse than baseline {worse}"
     )
+    if failed:
+        summary += f"; cells with a run that did not finish {failed} (see the run lines)"
     if repeats > 1:
         summary += (
             f"; over {repeats} mass-perturbed repeats of each tangled cell: runs held "
