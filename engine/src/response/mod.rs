@@ -18,9 +18,6 @@
 //!   apart ([`PathTrack`]).
 //! - `keep_apart`: for a simulator without cloth-cloth collision ([`SelfContact::Daemon`]),
 //!   vertices about to come closer than the gap to a triangle are kept on their side.
-//! - `unfold`: a crease folded through itself (neighbouring triangles crossing at a loop
-//!   vertex) whose path has stalled at the largest gain is bent back, each crossing corner
-//!   pulled across the other triangle's plane.
 //!
 //! Gains live in [`ResponseSettings`].
 //!
@@ -53,7 +50,6 @@ pub(crate) mod sampling;
 pub(crate) mod settings;
 pub(crate) mod targets;
 pub(crate) mod track;
-pub(crate) mod unfold;
 
 /// Small hand-built meshes and analyses, for tests here and in the crates above (feature
 /// `test-support`).

@@ -4,8 +4,8 @@
 use super::correct::{Corners, Corrector, CouplingReport, Outputs, Pull};
 use super::track::PathTrack;
 use super::{
-    boundary_push, displace, forces, masks, rbf, targets, unfold, BoundaryField, Physics, RbfError,
-    RbfFit, ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
+    boundary_push, displace, forces, masks, rbf, targets, BoundaryField, Physics, RbfError, RbfFit,
+    ResponseSettings, SelfContact, Target, UvLocator, BOUNDARY_PUSH, SETTLING,
 };
 use crate::gia::{Analysis, Path, PathKind};
 use crate::mesh::{Mesh, Topology};
@@ -617,7 +617,7 @@ impl Responder {
             out.displacements[v] = [0.0; 3];
         }
         self.target_pulls(mesh, settings, physics);
-        self.loop_gains(mesh, topo, analysis, settings, physics);
+        self.loop_gains(mesh, analysis, settings, physics);
         let mut report = CouplingReport::default();
         if physics.self_contact == SelfContact::Daemon {
             let (flags, held) = (&self.response.flags, &self.held);
@@ -689,37 +689,17 @@ impl Responder {
         }
     }
 
-    /// The closed loop: paths followed from the last frames, the unfolding pulls of stalled
-    /// creases, each pull scaled by its path's gain, and the settling pulls of cleared paths
-    /// (their vertices into `held`, sorted).
+    /// The closed loop: paths followed from the last frames, each pull scaled by its path's
+    /// gain, and the settling pulls of cleared paths (their vertices into `held`, sorted).
     fn loop_gains(
         &mut self,
         mesh: &Mesh,
-        topo: &Topology,
         analysis: &Analysis,
         settings: &ResponseSettings,
         physics: &Physics,
     ) {
         let tracker = &mut self.corrector.tracker;
         tracker.update(analysis, &self.targets, settings);
-        if physics.self_contact == SelfContact::Simulator
-            && analysis.paths.iter().any(|p| !p.loop_vertices.is_empty())
-        {
-            let gap = if physics.thickness > 0.0 {
-                physics.thickness
-            } else {
-                settings.settle_gap * mesh.mean_edge_length()
-            };
-            let t: &super::track::Tracker = tracker;
-            unfold::unfold_pulls(
-                mesh,
-                topo,
-                analysis,
-                gap,
-                |p| t.gain(p) >= settings.gain_max,
-                &mut self.pulls,
-            );
-        }
         for p in &mut self.pulls {
             let g = tracker.gain(p.path);
             p.goal = p.goal.map(|x| x * g);
@@ -799,55 +779,6 @@ mod tests {
     use super::*;
     use crate::response::test_meshes::closed_pair;
     use crate::response::{INSIDE, NEAR_PATH};
-
-    /// A crease folded through itself whose path does not shrink: the unfolding pulls join the
-    /// path's own only once its gain has risen to `gain_max`, and then move the crossing corner
-    /// back across the other triangle's plane.
-    #[test]
-    fn a_stalled_crease_is_unfolded_once_its_gain_is_at_the_largest() {
-        let mesh = crate::response::test_meshes::folded_fan();
-        let topo = Topology::build(&mesh).unwrap();
-        let a = crate::gia::analyze_with_topology(&mesh, &topo).unwrap();
-        assert!(a.paths.iter().any(|p| !p.loop_vertices.is_empty()));
-        let s = ResponseSettings::default();
-        let physics = Physics {
-            masses: crate::response::Masses::Uniform(1e-3),
-            dt: 1e-2,
-            thickness: 0.0,
-            self_contact: SelfContact::Simulator,
-        };
-        let unfolding = |r: &Responder| {
-            r.pulls
-                .iter()
-                .filter(|p| p.a.n == 1 && p.b.n == 3 && p.path != u32::MAX)
-                .filter(|p| !r.targets.iter().any(|t| t.vertex == p.a.v[0]))
-                .count()
-        };
-        // The fold's two far corners straddle the first triangle's plane (z = 0): 4 above, 5
-        // below. Unfolding brings them to one side: their relative move along z.
-        let closing = |r: &Responder| {
-            let d = &r.response().displacements;
-            d[5][2] as f64 - d[4][2] as f64
-        };
-        let mut r = Responder::default();
-        let mut frames_before = 0;
-        let mut before = 0.0;
-        loop {
-            r.run_with(&mesh, &topo, &a, &s, &physics).unwrap();
-            let at_max = r.path_tracks().iter().all(|t| t.gain >= s.gain_max);
-            if at_max {
-                break;
-            }
-            before = closing(&r);
-            assert_eq!(unfolding(&r), 0, "frame {frames_before}");
-            frames_before += 1;
-            assert!(frames_before < 20, "the gain never reached gain_max");
-        }
-        assert!(frames_before >= 2, "{frames_before}");
-        assert!(unfolding(&r) > 0);
-        let after = closing(&r);
-        assert!(after > 10.0 * f64::abs(before), "{before} -> {after}");
-    }
 
     fn total(f: &[[f32; 3]]) -> [f64; 3] {
         let mut s = [0.0; 3];

@@ -94,10 +94,7 @@ pub struct ResponseSettings {
     pub gain_rise: f64,
     /// Physical units: a path smaller than when last seen has its gain multiplied by this.
     pub gain_fall: f64,
-    /// Physical units: the gains stay within `gain_min..=gain_max`. With the simulator handling
-    /// its own self-contact, a path at `gain_max` whose pairs are neighbouring triangles
-    /// crossing at a loop vertex (a crease folded through itself) is also unfolded (see
-    /// `response::unfold`).
+    /// Physical units: the gains stay within `gain_min..=gain_max`.
     pub gain_min: f64,
     /// Physical units: see `gain_min`.
     pub gain_max: f64,

@@ -120,29 +120,3 @@ pub fn closed_pair(n: usize) -> (Mesh, Topology, Analysis) {
     };
     (mesh, topo, analysis)
 }
-
-/// An open fan of four triangles around vertex 0 folded through itself: the edge 4-5 of its
-/// last triangle passes through its first triangle (they share only vertex 0).
-pub fn folded_fan() -> Mesh {
-    let triangles = vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 5]];
-    Mesh {
-        positions: vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [0.3, 0.3, 0.5],
-            [0.3, 0.2, -0.5],
-        ],
-        uvs: vec![
-            [0.0, 0.0],
-            [1.0, 0.0],
-            [0.0, 1.0],
-            [-1.0, 0.0],
-            [0.0, -1.0],
-            [0.7, -0.7],
-        ],
-        tri_uvs: triangles.clone(),
-        triangles,
-    }
-}
