@@ -341,9 +341,10 @@ def render(
         note = ""
         if on.get("bad"):
             note += f" ({on['bad']} bad: {','.join(on.get('bad_statuses') or []) or 'NaN'})"
-        if on.get("rc") not in (0,):
+        on_failed = on.get("rc") not in (0,)
+        if on_failed:
             note += f" (rc {on.get('rc')})"
-        failed += on.get("rc") not in (0,) or base.get("rc") not in (0,)
+        failed += on_failed or base.get("rc") not in (0,)
         if no_tangle:
             note += " (no tangle)"
         lines.append(
