@@ -51,9 +51,18 @@ fn bench(c: &mut Criterion) {
         if n != 224 {
             continue;
         }
-        for (name, self_contact) in [
-            ("physical_simulator", SelfContact::Simulator),
-            ("physical_daemon", SelfContact::Daemon),
+        let unspread = ResponseSettings {
+            spread_rings: 0,
+            ..settings.clone()
+        };
+        for (name, self_contact, settings) in [
+            ("physical_simulator", SelfContact::Simulator, &settings),
+            (
+                "physical_simulator_unspread",
+                SelfContact::Simulator,
+                &unspread,
+            ),
+            ("physical_daemon", SelfContact::Daemon, &settings),
         ] {
             let physics = Physics {
                 masses: Masses::Uniform(1e-3),
@@ -63,7 +72,7 @@ fn bench(c: &mut Criterion) {
             };
             let mut r = Responder::default();
             let resp = r
-                .run_with(&mesh, &topo, &analysis, &settings, &physics)
+                .run_with(&mesh, &topo, &analysis, settings, &physics)
                 .expect("response");
             eprintln!(
                 "{name}: {} vertices kept apart, {} settling",
@@ -74,7 +83,7 @@ fn bench(c: &mut Criterion) {
                 &(),
                 |b, _| {
                     b.iter(|| {
-                        r.run_with(&mesh, &topo, &analysis, &settings, &physics)
+                        r.run_with(&mesh, &topo, &analysis, settings, &physics)
                             .expect("response")
                             .coupling
                             .kept_apart

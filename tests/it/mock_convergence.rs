@@ -190,9 +190,23 @@ fn offset_16_untangles_and_stays_untangled() {
     untangles_and_stays("offset", 16, &[]);
 }
 
+/// Without collision of its own the mock declares `self_contact` daemon, and the daemon also
+/// keeps its layers apart, so a cell may never tangle at all: it must end clean and stay clean
+/// over the last 20%, where without the daemon it ends tangled in each of those frames.
+fn holds_where_it_stays_tangled_without_the_daemon(scene: &str, size: usize) {
+    let (pairs, summary) = run(scene, size, true, NO_COLLISION);
+    assert_eq!(summary["final_intersecting_pairs"], 0, "{summary}");
+    let tail = &pairs[FRAMES - TAIL..];
+    assert!(
+        tail.iter().all(|&p| p == 0),
+        "{scene} {size} without collision: tangles in the last {TAIL} frames: {tail:?}"
+    );
+    stays_tangled_without_the_daemon(scene, size, NO_COLLISION);
+}
+
 #[test]
-fn drape_8_untangles_without_collision() {
-    untangles_and_stays("drape", 8, NO_COLLISION);
+fn drape_8_holds_without_collision() {
+    holds_where_it_stays_tangled_without_the_daemon("drape", 8);
 }
 
 /// The in-process harness sees its frames exactly.
@@ -203,20 +217,21 @@ fn drape_24_untangles_without_collision() {
 }
 
 #[test]
-fn offset_12_untangles_without_collision() {
-    untangles_and_stays("offset", 12, NO_COLLISION);
+fn offset_12_holds_without_collision() {
+    holds_where_it_stays_tangled_without_the_daemon("offset", 12);
 }
 
 #[test]
-fn offset_16_untangles_without_collision() {
-    untangles_and_stays("offset", 16, NO_COLLISION);
+fn offset_16_holds_without_collision() {
+    holds_where_it_stays_tangled_without_the_daemon("offset", 16);
 }
 
 /// A tangle is chaotic: a cell that holds at 1/60 s by luck fails a little off it. Each cell
 /// asserted above also holds at time steps 0.3% shorter and longer (in one process: the same
 /// frames as the two-process run, see [`the_in_process_harness_sees_the_same`]). A perturbed run
-/// may be kept from tangling at all; it must end clean and stay clean over the last 20%, and at
-/// least one of the two must have tangled.
+/// may be kept from tangling at all; it must end clean and stay clean over the last 20%. With
+/// collision at least one of the two must have tangled; without, the same run without the
+/// daemon must end tangled.
 fn holds_off_the_default_time_step(collision: bool, cells: &[(&str, usize)]) {
     for &(scene, size) in cells {
         let mut peak = 0;
@@ -228,7 +243,7 @@ fn holds_off_the_default_time_step(collision: bool, cells: &[(&str, usize)]) {
                 dt,
                 ..base
             };
-            let mut sc = untangle::mock::build_scene_with(scene, size, cloth).unwrap();
+            let mut sc = untangle::mock::build_scene_with(scene, size, cloth.clone()).unwrap();
             let settings = untangle::response::ResponseSettings::default();
             let pairs =
                 untangle::mock::run_in_process(&mut sc, FRAMES as u64, true, &settings).unwrap();
@@ -239,9 +254,19 @@ fn holds_off_the_default_time_step(collision: bool, cells: &[(&str, usize)]) {
                  frames: {tail:?}"
             );
             peak = peak.max(pairs.iter().copied().max().unwrap_or(0));
+            if !collision {
+                let mut sc = untangle::mock::build_scene_with(scene, size, cloth).unwrap();
+                let alone =
+                    untangle::mock::run_in_process(&mut sc, FRAMES as u64, false, &settings)
+                        .unwrap();
+                assert!(
+                    alone.last().is_some_and(|&p| p > 0),
+                    "{scene} {size}, dt {dt} s: untangled without the daemon too"
+                );
+            }
         }
         assert!(
-            peak > 0,
+            !collision || peak > 0,
             "{scene} {size}, collision {collision}: never tangled at either step"
         );
     }

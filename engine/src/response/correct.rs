@@ -18,12 +18,15 @@
 //!   the mass-weighted sum of the moves is `lambda - lambda = 0`: momentum is conserved. A pinned
 //!   vertex (`w = 0`) never moves, its partner takes the whole correction, and the momentum the
 //!   pinned vertex would have taken is not given to anyone.
-//! - The step bound: with `G_v` the sum of the magnitudes of every pull's move of vertex `v`,
-//!   taken corner by corner (a vertex among both points' corners counts once for each, so `G_v`
-//!   can exceed the vertex's net move: the bound is then stricter than it need be), and
-//!   `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length), every pull is
-//!   scaled by
-//!   `min(1, min over its vertices of B_v / G_v)`. By the triangle inequality no vertex moves
+//! - Spreading: each pull's moves are spread over [`ResponseSettings::spread_rings`] edge rings
+//!   (see `spread_moves`): the momentum of every vertex it moves is handed on in equal shares
+//!   to the vertex and its free neighbours, once a ring, and the result is scaled back to the
+//!   pull's largest move. The sum of `m dx` is unchanged, pinned vertices take nothing, and the
+//!   two sides of the pull move as patches instead of single vertices against their neighbours
+//!   (which asks the cloth to stretch, and stiff edges undo it within the step).
+//! - The step bound: with `G_v` the sum of the magnitudes of every pull's (spread) move of
+//!   vertex `v` and `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length),
+//!   every pull is scaled by `min(1, min over its vertices of B_v / G_v)`. By the triangle inequality no vertex moves
 //!   more than `B_v`, whatever the masses, the time step and the number of pulls on it; and a
 //!   pull scaled as a whole still conserves momentum.
 //!
@@ -163,8 +166,14 @@ pub(crate) struct Corrector {
     gross: FxHashMap<u32, f64>,
     moves: FxHashMap<u32, [f64; 3]>,
     h: FxHashMap<u32, f64>,
-    /// Per pull: its unscaled moves of `a`'s and `b`'s corners.
-    lambdas: Vec<[f64; 3]>,
+    /// Per pull: its unscaled, spread moves (`ranges[i]` of `spread` for pull `i`).
+    spread: Vec<(u32, [f64; 3])>,
+    ranges: Vec<std::ops::Range<usize>>,
+    /// Scratch of one pull's spreading: its own moves, and the momentum of the ring being
+    /// handed on and of the next.
+    own: FxHashMap<u32, [f64; 3]>,
+    share: FxHashMap<u32, [f64; 6]>,
+    next_share: FxHashMap<u32, [f64; 6]>,
 }
 
 impl Corrector {
@@ -213,7 +222,8 @@ impl Corrector {
         self.gross.clear();
         self.moves.clear();
         self.h.clear();
-        self.lambdas.clear();
+        self.spread.clear();
+        self.ranges.clear();
         self.next_prev.clear();
         let pos = |v: u32| mesh.positions[v as usize];
         for p in pulls {
@@ -246,35 +256,51 @@ impl Corrector {
             } else {
                 [0.0; 3]
             };
-            let ll = Vec3(lambda).norm();
+            // The pull's own moves (a vertex among both points' corners merged), spread.
+            let start = self.spread.len();
+            self.own.clear();
             for &(v, c) in coef {
-                let g = c.abs() * physics.inv_mass(v as usize) * ll;
-                *self.gross.entry(v).or_insert(0.0) += g;
+                let wi = c * physics.inv_mass(v as usize);
+                let m = self.own.entry(v).or_insert([0.0; 3]);
+                for k in 0..3 {
+                    m[k] += wi * lambda[k];
+                }
             }
-            self.lambdas.push(lambda);
+            spread_moves(
+                topo,
+                physics,
+                settings.spread_rings,
+                &self.own,
+                &mut self.share,
+                &mut self.next_share,
+                &mut self.spread,
+            );
+            for &(v, dx) in &self.spread[start..] {
+                *self.gross.entry(v).or_insert(0.0) += Vec3(dx).norm();
+            }
+            self.ranges.push(start..self.spread.len());
+            for &(v, _) in coef {
+                self.next_prev.insert(v, pos(v));
+            }
         }
         // Scale each pull so that no vertex's moves add up past its bound.
         let limit = settings.step_limit(physics.dt);
-        for (i, p) in pulls.iter().enumerate() {
-            let (coef, n) = p.coefficients();
-            let coef = &coef[..n];
-            let lambda = self.lambdas[i];
+        for i in 0..self.ranges.len() {
+            let range = self.ranges[i].clone();
             let mut scale: f64 = 1.0;
-            for &(v, _) in coef {
+            for j in range.clone() {
+                let v = self.spread[j].0;
                 let g = self.gross.get(&v).copied().unwrap_or(0.0);
                 if g > 0.0 {
                     let bound = limit * self.local_edge(mesh, topo, v);
                     scale = scale.min(bound / g);
                 }
             }
-            let lambda = lambda.map(|x| x * scale);
-            for &(v, c) in coef {
-                let wi = c * physics.inv_mass(v as usize);
+            for &(v, dx) in &self.spread[range] {
                 let m = self.moves.entry(v).or_insert([0.0; 3]);
                 for k in 0..3 {
-                    m[k] += wi * lambda[k];
+                    m[k] += scale * dx[k];
                 }
-                self.next_prev.insert(v, pos(v));
             }
         }
         let dt = physics.dt;
@@ -297,6 +323,120 @@ impl Corrector {
         std::mem::swap(&mut self.prev, &mut self.next_prev);
         max_step
     }
+}
+
+/// Appends to `out` the moves `own` (one pull's, unscaled) spread over `rings` edge rings: the
+/// momentum `m dx` of each moved vertex is handed on, `rings` times, in equal shares to the
+/// vertex and its neighbours that can move (pinned ones take none), so the sum of `m dx` is
+/// kept; the spread moves are then scaled so that the largest is the largest of `own`. With a
+/// uniform mass the result does not depend on the mass.
+///
+/// Where the two sides of a pull share their neighbourhood (two triangles at a vertex, pulled
+/// apart), their spread momenta cancel. When everything left is within the rounding error of
+/// the spreading (bounded from the spread of the momenta's magnitudes), there is no spread form
+/// of the pull, and its own moves are given unspread.
+fn spread_moves(
+    topo: &Topology,
+    physics: &Physics,
+    rings: u32,
+    own: &FxHashMap<u32, [f64; 3]>,
+    share: &mut FxHashMap<u32, [f64; 6]>,
+    next: &mut FxHashMap<u32, [f64; 6]>,
+    out: &mut Vec<(u32, [f64; 3])>,
+) {
+    let unspread = |out: &mut Vec<(u32, [f64; 3])>| {
+        let mut moves: Vec<_> = own.iter().map(|(&v, &d)| (v, d)).collect();
+        moves.sort_unstable_by_key(|&(v, _)| v);
+        out.extend(moves.into_iter().filter(|(_, d)| *d != [0.0; 3]));
+    };
+    let peak = own.values().map(|&d| Vec3(d).norm()).fold(0.0, f64::max);
+    if rings == 0 || !(peak > 0.0 && peak.is_finite()) {
+        unspread(out);
+        return;
+    }
+    // Per vertex: the momentum handed on (3) and the sum of its magnitudes (3), which bounds
+    // the rounding error of the first.
+    share.clear();
+    let mut p0 = [0.0; 3];
+    for (&v, &d) in own {
+        let m = physics.mass(v as usize);
+        if physics.inv_mass(v as usize) > 0.0 {
+            let p = d.map(|x| x * m);
+            for c in 0..3 {
+                p0[c] += p[c];
+            }
+            share.insert(v, [p[0], p[1], p[2], p[0].abs(), p[1].abs(), p[2].abs()]);
+        }
+    }
+    let free = |v: u32| physics.inv_mass(v as usize) > 0.0;
+    let mut most = 1usize;
+    for _ in 0..rings {
+        next.clear();
+        for (&v, &p) in share.iter() {
+            let edges = topo.vertex_edges(v);
+            let n = 1 + edges
+                .iter()
+                .filter(|&&e| free(topo.other_vertex(e, v)))
+                .count();
+            most = most.max(n);
+            let q = p.map(|x| x / n as f64);
+            let mut give = |u: u32| {
+                let t = next.entry(u).or_insert([0.0; 6]);
+                for k in 0..6 {
+                    t[k] += q[k];
+                }
+            };
+            give(v);
+            for &e in edges {
+                let u = topo.other_vertex(e, v);
+                if free(u) {
+                    give(u);
+                }
+            }
+        }
+        std::mem::swap(share, next);
+    }
+    // Each ring divides once and adds at most `most` shares into a vertex (and the shares of
+    // the magnitudes bound every partial sum): the error of a momentum component is at most
+    // `rings (most + 2) eps` times its magnitude share, doubled for safety.
+    let gamma = 2.0 * f64::from(rings) * (most as f64 + 2.0) * f64::EPSILON;
+    let mut moves: Vec<(u32, [f64; 3])> = Vec::with_capacity(share.len());
+    let (mut spread_peak, mut certain): (f64, bool) = (0.0, false);
+    for (&v, p) in share.iter() {
+        let w = physics.inv_mass(v as usize);
+        let d = [p[0] * w, p[1] * w, p[2] * w];
+        spread_peak = spread_peak.max(Vec3(d).norm());
+        certain |= (0..3).any(|k| p[k].abs() > gamma * p[k + 3]);
+        moves.push((v, d));
+    }
+    if !(certain && spread_peak > 0.0 && spread_peak.is_finite()) {
+        unspread(out);
+        return;
+    }
+    moves.sort_unstable_by_key(|&(v, _)| v);
+    // Scaled back to the pull's largest move, and the momentum the rounding added (which the
+    // scaling grows where the sides nearly cancelled) taken out evenly by mass.
+    let k = peak / spread_peak;
+    let (mut p, mut mass) = ([0.0; 3], 0.0);
+    for (v, d) in moves.iter_mut() {
+        let m = physics.mass(*v as usize);
+        for c in 0..3 {
+            d[c] *= k;
+            p[c] += m * d[c];
+        }
+        mass += m;
+    }
+    let drift = if mass > 0.0 {
+        [0, 1, 2].map(|c| (p[c] - k * p0[c]) / mass)
+    } else {
+        [0.0; 3]
+    };
+    out.extend(
+        moves
+            .into_iter()
+            .map(|(v, d)| (v, [d[0] - drift[0], d[1] - drift[1], d[2] - drift[2]]))
+            .filter(|(_, d)| *d != [0.0; 3]),
+    );
 }
 
 /// The per-vertex output buffers the corrector writes, and the list of vertices written.
@@ -343,6 +483,92 @@ mod tests {
             })
             .sum::<f64>()
             / e.len() as f64
+    }
+
+    /// Vertices within `rings` edge rings of `v`, along edges between vertices other than
+    /// `pinned`.
+    fn ring(topo: &Topology, v: u32, rings: u32, pinned: u32) -> Vec<u32> {
+        let mut seen = vec![v];
+        for _ in 0..rings {
+            let mut next = seen.clone();
+            for &u in &seen {
+                for &e in topo.vertex_edges(u) {
+                    let w = topo.other_vertex(e, u);
+                    if w != pinned {
+                        next.push(w);
+                    }
+                }
+            }
+            next.sort_unstable();
+            next.dedup();
+            seen = next;
+        }
+        seen
+    }
+
+    #[test]
+    fn a_spread_pull_moves_a_patch_keeps_its_momentum_and_spares_pinned_vertices() {
+        let mesh = two_sheets(9, 0.0);
+        let topo = Topology::build(&mesh).unwrap();
+        let (a, b) = (4 * 9 + 4, 9 * 9 + 4 * 9 + 4);
+        let pinned = topo.other_vertex(topo.vertex_edges(a)[0], a);
+        let mut masses = vec![2e-3; mesh.vertex_count()];
+        masses[a as usize] = 1e-3;
+        masses[pinned as usize] = 0.0;
+        let physics = Physics {
+            masses: Masses::PerVertex(masses.clone()),
+            dt: 2e-3,
+            thickness: 0.0,
+            self_contact: crate::response::SelfContact::Simulator,
+        };
+        // One pull's own moves: `a` up, `b` (on the other sheet) down, momentum balanced.
+        let mut own = rustc_hash::FxHashMap::default();
+        own.insert(a, [0.0, 0.0, 4e-3]);
+        own.insert(b, [0.0, 0.0, -2e-3]);
+        for rings in 0..=4 {
+            let mut out = Vec::new();
+            super::spread_moves(
+                &topo,
+                &physics,
+                rings,
+                &own,
+                &mut Default::default(),
+                &mut Default::default(),
+                &mut out,
+            );
+            let inside_a = ring(&topo, a, rings, pinned);
+            let inside_b = ring(&topo, b, rings, pinned);
+            let mut p = [0.0; 3];
+            let mut peak: f64 = 0.0;
+            for &(v, d) in &out {
+                assert!(
+                    inside_a.contains(&v) || inside_b.contains(&v),
+                    "rings {rings}: {v} moved, farther than {rings} rings or pinned"
+                );
+                for k in 0..3 {
+                    p[k] += masses[v as usize] * d[k];
+                }
+                peak = peak.max(Vec3(d).norm());
+                // Each sheet moves the way its own vertex was asked to.
+                let up = inside_a.contains(&v);
+                assert!(
+                    if up { d[2] > 0.0 } else { d[2] < 0.0 },
+                    "rings {rings}: {v} {d:?}"
+                );
+            }
+            assert!(
+                p.iter().all(|x| x.abs() < 1e-15),
+                "rings {rings}: momentum {p:?}"
+            );
+            assert!(
+                (peak - 4e-3).abs() < 1e-15,
+                "rings {rings}: largest move {peak}"
+            );
+            let moved = |of: &[u32]| out.iter().filter(|(v, _)| of.contains(v)).count();
+            // Every free vertex within the rings moves (momentum does not pass a pinned one).
+            assert_eq!(moved(&inside_a), inside_a.len());
+            assert_eq!(moved(&inside_b), inside_b.len());
+        }
     }
 
     #[test]

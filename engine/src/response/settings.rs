@@ -104,6 +104,13 @@ pub struct ResponseSettings {
     /// apart to when the simulator declared no thickness; with `SelfContact::Daemon`, the gap
     /// (in mean edge lengths) every layer is kept at.
     pub settle_gap: f64,
+    /// Physical units: each pull's moves are spread over this many edge rings around the
+    /// vertices it moves (momentum handed on in equal shares to a vertex and its free
+    /// neighbours, once a ring), then scaled back to the pull's largest move. A pull on one
+    /// vertex alone asks the cloth to stretch around it, which a simulator's stiff or
+    /// inextensible edges undo; spread, the same pull moves a patch. `0`: each pull moves only
+    /// its own corners.
+    pub spread_rings: u32,
 }
 
 impl Default for ResponseSettings {
@@ -134,9 +141,13 @@ impl Default for ResponseSettings {
             gain_max: 1.0,
             settle_frames: 30,
             settle_gap: 0.1,
+            spread_rings: 3,
         }
     }
 }
+
+/// The largest [`ResponseSettings::spread_rings`] (the cost of a pull grows with its square).
+pub const MAX_SPREAD_RINGS: u32 = 8;
 
 /// Why settings could not be loaded.
 #[derive(Debug, thiserror::Error)]
@@ -217,6 +228,12 @@ impl ResponseSettings {
             return Err(SettingsError::Range {
                 field: "gain_max",
                 why: "must be at least gain_min",
+            });
+        }
+        if self.spread_rings > MAX_SPREAD_RINGS {
+            return Err(SettingsError::Range {
+                field: "spread_rings",
+                why: "must be at most 8",
             });
         }
         if self.step_bound > 1.0 {
