@@ -21,8 +21,8 @@
 //! - Spreading: each pull's moves are spread over [`ResponseSettings::spread_rings`] edge rings
 //!   (see `spread_moves`): the momentum of every vertex it moves is handed on in equal shares
 //!   to the vertex and its free neighbours, once a ring, and the result is scaled back to the
-//!   pull's largest move. The sum of `m dx` is unchanged, pinned vertices take nothing, and the
-//!   two sides of the pull move as patches instead of single vertices against their neighbours
+//!   pull's largest move. A pull whose moves sum to zero momentum still does, pinned vertices
+//!   take nothing, and the two sides of the pull move as patches instead of single vertices against their neighbours
 //!   (which asks the cloth to stretch, and stiff edges undo it within the step).
 //! - The step bound: with `G_v` the sum of the magnitudes of every pull's (spread) move of
 //!   vertex `v` and `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length),
@@ -327,14 +327,17 @@ impl Corrector {
 
 /// Appends to `out` the moves `own` (one pull's, unscaled) spread over `rings` edge rings: the
 /// momentum `m dx` of each moved vertex is handed on, `rings` times, in equal shares to the
-/// vertex and its neighbours that can move (pinned ones take none), so the sum of `m dx` is
-/// kept; the spread moves are then scaled so that the largest is the largest of `own`. With a
+/// vertex and its neighbours that can move (pinned ones take none), which keeps the sum of
+/// `m dx`; the spread moves are then scaled so that the largest is the largest of `own`. With a
 /// uniform mass the result does not depend on the mass.
 ///
 /// Where the two sides of a pull share their neighbourhood (two triangles at a vertex, pulled
-/// apart), their spread momenta cancel. When everything left is within the rounding error of
-/// the spreading (bounded from the spread of the momenta's magnitudes), there is no spread form
-/// of the pull, and its own moves are given unspread.
+/// apart), their spread momenta cancel. When the largest spread move is not known to 10 bits
+/// (from a bound on the spreading's rounding error, itself from the spread of the momenta's
+/// magnitudes), there is no spread form of the pull, and its own moves are given unspread.
+///
+/// A pull that conserves momentum still does; one with a pinned corner (whose share nobody
+/// takes) has its momentum scaled with its moves.
 fn spread_moves(
     topo: &Topology,
     physics: &Physics,
@@ -396,20 +399,28 @@ fn spread_moves(
         }
         std::mem::swap(share, next);
     }
+    // A vertex of the last ring takes at most its degree + 1 shares.
+    for &v in share.keys() {
+        most = most.max(1 + topo.vertex_edges(v).len());
+    }
     // Each ring divides once and adds at most `most` shares into a vertex (and the shares of
-    // the magnitudes bound every partial sum): the error of a momentum component is at most
-    // `rings (most + 2) eps` times its magnitude share, doubled for safety.
-    let gamma = 2.0 * f64::from(rings) * (most as f64 + 2.0) * f64::EPSILON;
+    // the magnitudes bound every partial sum), after the one product `m dx`: the error of a
+    // momentum component is at most `(rings (most + 2) + 1) eps` times its magnitude share,
+    // doubled for safety.
+    let gamma = 2.0 * (f64::from(rings) * (most as f64 + 2.0) + 1.0) * f64::EPSILON;
     let mut moves: Vec<(u32, [f64; 3])> = Vec::with_capacity(share.len());
-    let (mut spread_peak, mut certain): (f64, bool) = (0.0, false);
+    let (mut spread_peak, mut error): (f64, f64) = (0.0, 0.0);
     for (&v, p) in share.iter() {
         let w = physics.inv_mass(v as usize);
         let d = [p[0] * w, p[1] * w, p[2] * w];
         spread_peak = spread_peak.max(Vec3(d).norm());
-        certain |= (0..3).any(|k| p[k].abs() > gamma * p[k + 3]);
+        error = error.max(gamma * w * Vec3([p[3], p[4], p[5]]).norm());
         moves.push((v, d));
     }
-    if !(certain && spread_peak > 0.0 && spread_peak.is_finite()) {
+    // The spread form is used only when its largest move is known to 10 bits (its error at most
+    // 1/1024 of it), so scaling it back to the pull's largest move cannot blow rounding up into
+    // a move of its own.
+    if !(spread_peak > 1024.0 * error && spread_peak.is_finite()) {
         unspread(out);
         return;
     }
@@ -568,6 +579,45 @@ mod tests {
             // Every free vertex within the rings moves (momentum does not pass a pinned one).
             assert_eq!(moved(&inside_a), inside_a.len());
             assert_eq!(moved(&inside_b), inside_b.len());
+        }
+    }
+
+    #[test]
+    fn a_pull_whose_spread_cancels_is_given_unspread() {
+        // One triangle: its corners share one neighbourhood, so two of them pulled apart
+        // spread to exactly nothing.
+        let mesh = crate::mesh::Mesh {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            uvs: vec![[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]],
+            triangles: vec![[0, 1, 2]],
+            tri_uvs: vec![[0, 1, 2]],
+        };
+        let topo = Topology::build(&mesh).unwrap();
+        let physics = Physics {
+            masses: Masses::Uniform(1e-3),
+            dt: 2e-3,
+            thickness: 0.0,
+            self_contact: crate::response::SelfContact::Simulator,
+        };
+        let mut own = rustc_hash::FxHashMap::default();
+        own.insert(0, [0.0, 0.0, 1e-3]);
+        own.insert(1, [0.0, 0.0, -1e-3]);
+        for rings in 1..=3 {
+            let mut out = Vec::new();
+            super::spread_moves(
+                &topo,
+                &physics,
+                rings,
+                &own,
+                &mut Default::default(),
+                &mut Default::default(),
+                &mut out,
+            );
+            assert_eq!(
+                out,
+                vec![(0, [0.0, 0.0, 1e-3]), (1, [0.0, 0.0, -1e-3])],
+                "rings {rings}"
+            );
         }
     }
 
