@@ -496,6 +496,26 @@ mod tests {
             / e.len() as f64
     }
 
+    /// `own` spread over `rings` rings, with fresh scratch maps.
+    fn spread(
+        topo: &Topology,
+        physics: &Physics,
+        rings: u32,
+        own: &rustc_hash::FxHashMap<u32, [f64; 3]>,
+    ) -> Vec<(u32, [f64; 3])> {
+        let mut out = Vec::new();
+        super::spread_moves(
+            topo,
+            physics,
+            rings,
+            own,
+            &mut Default::default(),
+            &mut Default::default(),
+            &mut out,
+        );
+        out
+    }
+
     /// Vertices within `rings` edge rings of `v`, along edges between vertices other than
     /// `pinned`.
     fn ring(topo: &Topology, v: u32, rings: u32, pinned: u32) -> Vec<u32> {
@@ -537,16 +557,7 @@ mod tests {
         own.insert(a, [0.0, 0.0, 4e-3]);
         own.insert(b, [0.0, 0.0, -2e-3]);
         for rings in 0..=4 {
-            let mut out = Vec::new();
-            super::spread_moves(
-                &topo,
-                &physics,
-                rings,
-                &own,
-                &mut Default::default(),
-                &mut Default::default(),
-                &mut out,
-            );
+            let out = spread(&topo, &physics, rings, &own);
             let inside_a = ring(&topo, a, rings, pinned);
             let inside_b = ring(&topo, b, rings, pinned);
             let mut p = [0.0; 3];
@@ -603,16 +614,7 @@ mod tests {
         own.insert(0, [0.0, 0.0, 1e-3]);
         own.insert(1, [0.0, 0.0, -1e-3]);
         for rings in 1..=3 {
-            let mut out = Vec::new();
-            super::spread_moves(
-                &topo,
-                &physics,
-                rings,
-                &own,
-                &mut Default::default(),
-                &mut Default::default(),
-                &mut out,
-            );
+            let out = spread(&topo, &physics, rings, &own);
             assert_eq!(
                 out,
                 vec![(0, [0.0, 0.0, 1e-3]), (1, [0.0, 0.0, -1e-3])],
