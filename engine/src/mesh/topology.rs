@@ -111,6 +111,12 @@ impl Topology {
         ))
     }
 
+    /// The number of vertices.
+    #[inline]
+    pub fn vertex_count(&self) -> usize {
+        self.vertex_edges_start.len().saturating_sub(1)
+    }
+
     /// The triangles around vertex `v`.
     #[inline]
     pub fn vertex_tris(&self, v: u32) -> &[u32] {

@@ -35,6 +35,7 @@
 
 use super::keep_apart::Keeper;
 use super::track::Tracker;
+use super::vertex_map::VertexMap;
 use super::{Location, Physics, ResponseSettings, Touched};
 use crate::mesh::{Mesh, Topology};
 use crate::vec3::Vec3;
@@ -163,17 +164,17 @@ pub(crate) struct Corrector {
     pub(crate) tracker: Tracker,
     pub(crate) keeper: Keeper,
     /// Per-vertex scratch: sum of move magnitudes, the move, the local edge length.
-    gross: FxHashMap<u32, f64>,
-    moves: FxHashMap<u32, [f64; 3]>,
-    h: FxHashMap<u32, f64>,
+    gross: VertexMap<f64>,
+    moves: VertexMap<[f64; 3]>,
+    h: VertexMap<f64>,
     /// Per pull: its unscaled, spread moves (`ranges[i]` of `spread` for pull `i`).
     spread: Vec<(u32, [f64; 3])>,
     ranges: Vec<std::ops::Range<usize>>,
     /// Scratch of one pull's spreading: its own moves, and the momentum of the ring being
     /// handed on and of the next.
-    own: FxHashMap<u32, [f64; 3]>,
-    share: FxHashMap<u32, [f64; 6]>,
-    next_share: FxHashMap<u32, [f64; 6]>,
+    own: VertexMap<[f64; 3]>,
+    share: VertexMap<[f64; 6]>,
+    next_share: VertexMap<[f64; 6]>,
 }
 
 impl Corrector {
@@ -191,21 +192,24 @@ impl Corrector {
 
     /// The mean length of the edges at `v` in the current positions.
     fn local_edge(&mut self, mesh: &Mesh, topo: &Topology, v: u32) -> f64 {
-        *self.h.entry(v).or_insert_with(|| {
-            let edges = topo.vertex_edges(v);
-            let sum: f64 = edges
-                .iter()
-                .map(|&e| {
-                    let [a, b] = topo.edges[e as usize];
-                    (Vec3(mesh.positions[a as usize]) - Vec3(mesh.positions[b as usize])).norm()
-                })
-                .sum();
-            if edges.is_empty() {
-                0.0
-            } else {
-                sum / edges.len() as f64
-            }
-        })
+        if let Some(h) = self.h.get(v) {
+            return h;
+        }
+        let edges = topo.vertex_edges(v);
+        let sum: f64 = edges
+            .iter()
+            .map(|&e| {
+                let [a, b] = topo.edges[e as usize];
+                (Vec3(mesh.positions[a as usize]) - Vec3(mesh.positions[b as usize])).norm()
+            })
+            .sum();
+        let h = if edges.is_empty() {
+            0.0
+        } else {
+            sum / edges.len() as f64
+        };
+        *self.h.entry(v) = h;
+        h
     }
 
     /// Solves `pulls` into one move per vertex and writes the three forms of it for every
@@ -219,9 +223,13 @@ impl Corrector {
         settings: &ResponseSettings,
         out: &mut Outputs,
     ) -> f64 {
-        self.gross.clear();
-        self.moves.clear();
-        self.h.clear();
+        let nv = mesh.vertex_count();
+        self.gross.clear(nv);
+        self.moves.clear(nv);
+        self.h.clear(nv);
+        self.own.clear(nv);
+        self.share.clear(nv);
+        self.next_share.clear(nv);
         self.spread.clear();
         self.ranges.clear();
         self.next_prev.clear();
@@ -258,10 +266,10 @@ impl Corrector {
             };
             // The pull's own moves (a vertex among both points' corners merged), spread.
             let start = self.spread.len();
-            self.own.clear();
+            self.own.clear(nv);
             for &(v, c) in coef {
                 let wi = c * physics.inv_mass(v as usize);
-                let m = self.own.entry(v).or_insert([0.0; 3]);
+                let m = self.own.entry(v);
                 for k in 0..3 {
                     m[k] += wi * lambda[k];
                 }
@@ -276,7 +284,7 @@ impl Corrector {
                 &mut self.spread,
             );
             for &(v, dx) in &self.spread[start..] {
-                *self.gross.entry(v).or_insert(0.0) += Vec3(dx).norm();
+                *self.gross.entry(v) += Vec3(dx).norm();
             }
             self.ranges.push(start..self.spread.len());
             for &(v, _) in coef {
@@ -290,14 +298,14 @@ impl Corrector {
             let mut scale: f64 = 1.0;
             for j in range.clone() {
                 let v = self.spread[j].0;
-                let g = self.gross.get(&v).copied().unwrap_or(0.0);
+                let g = self.gross.get(v).unwrap_or(0.0);
                 if g > 0.0 {
                     let bound = limit * self.local_edge(mesh, topo, v);
                     scale = scale.min(bound / g);
                 }
             }
             for &(v, dx) in &self.spread[range] {
-                let m = self.moves.entry(v).or_insert([0.0; 3]);
+                let m = self.moves.entry(v);
                 for k in 0..3 {
                     m[k] += scale * dx[k];
                 }
@@ -305,10 +313,10 @@ impl Corrector {
         }
         let dt = physics.dt;
         let mut max_step: f64 = 0.0;
-        for (&v, &dx) in &self.moves {
+        for (v, dx) in self.moves.iter() {
             let i = v as usize;
             out.touched.touch(v);
-            let h = self.h.get(&v).copied().unwrap_or(0.0);
+            let h = self.h.get(v).unwrap_or(0.0);
             let len = Vec3(dx).norm();
             if h > 0.0 {
                 max_step = max_step.max(len / h);
@@ -342,40 +350,39 @@ fn spread_moves(
     topo: &Topology,
     physics: &Physics,
     rings: u32,
-    own: &FxHashMap<u32, [f64; 3]>,
-    share: &mut FxHashMap<u32, [f64; 6]>,
-    next: &mut FxHashMap<u32, [f64; 6]>,
+    own: &VertexMap<[f64; 3]>,
+    share: &mut VertexMap<[f64; 6]>,
+    next: &mut VertexMap<[f64; 6]>,
     out: &mut Vec<(u32, [f64; 3])>,
 ) {
     let unspread = |out: &mut Vec<(u32, [f64; 3])>| {
-        let mut moves: Vec<_> = own.iter().map(|(&v, &d)| (v, d)).collect();
-        moves.sort_unstable_by_key(|&(v, _)| v);
-        out.extend(moves.into_iter().filter(|(_, d)| *d != [0.0; 3]));
+        out.extend(own.iter().filter(|(_, d)| *d != [0.0; 3]));
     };
-    let peak = own.values().map(|&d| Vec3(d).norm()).fold(0.0, f64::max);
+    let peak = own.iter().map(|(_, d)| Vec3(d).norm()).fold(0.0, f64::max);
     if rings == 0 || !(peak > 0.0 && peak.is_finite()) {
         unspread(out);
         return;
     }
+    let nv = topo.vertex_count();
     // Per vertex: the momentum handed on (3) and the sum of its magnitudes (3), which bounds
     // the rounding error of the first.
-    share.clear();
+    share.clear(nv);
     let mut p0 = [0.0; 3];
-    for (&v, &d) in own {
+    for (v, d) in own.iter() {
         let m = physics.mass(v as usize);
         if physics.inv_mass(v as usize) > 0.0 {
             let p = d.map(|x| x * m);
             for c in 0..3 {
                 p0[c] += p[c];
             }
-            share.insert(v, [p[0], p[1], p[2], p[0].abs(), p[1].abs(), p[2].abs()]);
+            *share.entry(v) = [p[0], p[1], p[2], p[0].abs(), p[1].abs(), p[2].abs()];
         }
     }
     let free = |v: u32| physics.inv_mass(v as usize) > 0.0;
     let mut most = 1usize;
     for _ in 0..rings {
-        next.clear();
-        for (&v, &p) in share.iter() {
+        next.clear(nv);
+        for (v, p) in share.iter() {
             let edges = topo.vertex_edges(v);
             let n = 1 + edges
                 .iter()
@@ -384,7 +391,7 @@ fn spread_moves(
             most = most.max(n);
             let q = p.map(|x| x / n as f64);
             let mut give = |u: u32| {
-                let t = next.entry(u).or_insert([0.0; 6]);
+                let t = next.entry(u);
                 for k in 0..6 {
                     t[k] += q[k];
                 }
@@ -408,28 +415,28 @@ fn spread_moves(
     // momentum component is at most `(rings (most + 2) + 1) eps` times its magnitude share,
     // doubled for safety.
     let gamma = 2.0 * (f64::from(rings) * (most as f64 + 2.0) + 1.0) * f64::EPSILON;
-    let mut moves: Vec<(u32, [f64; 3])> = Vec::with_capacity(share.len());
+    let start = out.len();
     let (mut spread_peak, mut error): (f64, f64) = (0.0, 0.0);
-    for (&v, p) in share.iter() {
+    for (v, p) in share.iter() {
         let w = physics.inv_mass(v as usize);
         let d = [p[0] * w, p[1] * w, p[2] * w];
         spread_peak = spread_peak.max(Vec3(d).norm());
         error = error.max(gamma * w * Vec3([p[3], p[4], p[5]]).norm());
-        moves.push((v, d));
+        out.push((v, d));
     }
     // The spread form is used only when its largest move is known to 10 bits (its error at most
     // 1/1024 of it), so scaling it back to the pull's largest move cannot blow rounding up into
     // a move of its own.
     if !(spread_peak > 1024.0 * error && spread_peak.is_finite()) {
+        out.truncate(start);
         unspread(out);
         return;
     }
-    moves.sort_unstable_by_key(|&(v, _)| v);
     // Scaled back to the pull's largest move, and the momentum the rounding added (which the
     // scaling grows where the sides nearly cancelled) taken out evenly by mass.
     let k = peak / spread_peak;
     let (mut p, mut mass) = ([0.0; 3], 0.0);
-    for (v, d) in moves.iter_mut() {
+    for (v, d) in out[start..].iter_mut() {
         let m = physics.mass(*v as usize);
         for c in 0..3 {
             d[c] *= k;
@@ -442,12 +449,19 @@ fn spread_moves(
     } else {
         [0.0; 3]
     };
-    out.extend(
-        moves
-            .into_iter()
-            .map(|(v, d)| (v, [d[0] - drift[0], d[1] - drift[1], d[2] - drift[2]]))
-            .filter(|(_, d)| *d != [0.0; 3]),
-    );
+    for (_, d) in out[start..].iter_mut() {
+        for c in 0..3 {
+            d[c] -= drift[c];
+        }
+    }
+    let mut kept = start;
+    for j in start..out.len() {
+        if out[j].1 != [0.0; 3] {
+            out[kept] = out[j];
+            kept += 1;
+        }
+    }
+    out.truncate(kept);
 }
 
 /// The per-vertex output buffers the corrector writes, and the list of vertices written.
@@ -501,14 +515,19 @@ mod tests {
         topo: &Topology,
         physics: &Physics,
         rings: u32,
-        own: &rustc_hash::FxHashMap<u32, [f64; 3]>,
+        own: &[(u32, [f64; 3])],
     ) -> Vec<(u32, [f64; 3])> {
+        let mut map = super::VertexMap::default();
+        map.clear(topo.vertex_count());
+        for &(v, d) in own {
+            *map.entry(v) = d;
+        }
         let mut out = Vec::new();
         super::spread_moves(
             topo,
             physics,
             rings,
-            own,
+            &map,
             &mut Default::default(),
             &mut Default::default(),
             &mut out,
@@ -553,9 +572,7 @@ mod tests {
             self_contact: crate::response::SelfContact::Simulator,
         };
         // One pull's own moves: `a` up, `b` (on the other sheet) down, momentum balanced.
-        let mut own = rustc_hash::FxHashMap::default();
-        own.insert(a, [0.0, 0.0, 4e-3]);
-        own.insert(b, [0.0, 0.0, -2e-3]);
+        let own = [(a, [0.0, 0.0, 4e-3]), (b, [0.0, 0.0, -2e-3])];
         for rings in 0..=4 {
             let out = spread(&topo, &physics, rings, &own);
             let inside_a = ring(&topo, a, rings, pinned);
@@ -610,9 +627,7 @@ mod tests {
             thickness: 0.0,
             self_contact: crate::response::SelfContact::Simulator,
         };
-        let mut own = rustc_hash::FxHashMap::default();
-        own.insert(0, [0.0, 0.0, 1e-3]);
-        own.insert(1, [0.0, 0.0, -1e-3]);
+        let own = [(0, [0.0, 0.0, 1e-3]), (1, [0.0, 0.0, -1e-3])];
         for rings in 1..=3 {
             let out = spread(&topo, &physics, rings, &own);
             assert_eq!(

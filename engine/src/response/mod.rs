@@ -50,6 +50,7 @@ pub(crate) mod sampling;
 pub(crate) mod settings;
 pub(crate) mod targets;
 pub(crate) mod track;
+pub(crate) mod vertex_map;
 
 /// Small hand-built meshes and analyses, for tests here and in the crates above (feature
 /// `test-support`).
