@@ -18,6 +18,8 @@
 //!   apart ([`PathTrack`]).
 //! - `keep_apart`: for a simulator without cloth-cloth collision ([`SelfContact::Daemon`]),
 //!   vertices about to come closer than the gap to a triangle are kept on their side.
+//! - `vertex_map`: per-vertex scratch for the few vertices a step touches (dense, cleared at
+//!   the cost of what was set).
 //!
 //! Gains live in [`ResponseSettings`].
 //!
