@@ -454,6 +454,7 @@ fn spread_moves(
             d[c] -= drift[c];
         }
     }
+    // Keep the nonzero moves of `out[start..]`, in order.
     let mut kept = start;
     for j in start..out.len() {
         if out[j].1 != [0.0; 3] {

@@ -25,7 +25,7 @@ impl<T: Copy + Default> VertexMap<T> {
     }
 
     /// The value of `v`, set to `T::default()` first if it was not set. `v` must be below the
-    /// `n` of the last [`VertexMap::clear`].
+    /// room made by [`VertexMap::clear`] (the largest `n` passed to it).
     #[inline]
     pub(crate) fn entry(&mut self, v: u32) -> &mut T {
         let i = v as usize;
