@@ -22,8 +22,9 @@
 //!   (see `spread_moves`): the momentum of every vertex it moves is handed on in equal shares
 //!   to the vertex and its free neighbours, once a ring, and the result is scaled back to the
 //!   pull's largest move. A pull whose moves sum to zero momentum still does, pinned vertices
-//!   take nothing, and the two sides of the pull move as patches instead of single vertices against their neighbours
-//!   (which asks the cloth to stretch, and stiff edges undo it within the step).
+//!   take nothing, and the two sides of the pull move as patches instead of single vertices
+//!   against their neighbours (which asks the cloth to stretch, and stiff edges undo it within
+//!   the step).
 //! - The step bound: with `G_v` the sum of the magnitudes of every pull's (spread) move of
 //!   vertex `v` and `B_v = min(step_bound, max_speed dt) * h_v` (`h_v` its local edge length),
 //!   every pull is scaled by `min(1, min over its vertices of B_v / G_v)`. By the triangle inequality no vertex moves
@@ -163,9 +164,11 @@ pub(crate) struct Corrector {
     next_prev: FxHashMap<u32, [f64; 3]>,
     pub(crate) tracker: Tracker,
     pub(crate) keeper: Keeper,
-    /// Per-vertex scratch: sum of move magnitudes, the move, the local edge length.
+    /// Per vertex: the sum of the magnitudes of its (spread) moves over all pulls.
     gross: VertexMap<f64>,
+    /// Per vertex: its move, the pulls' scaled moves summed.
     moves: VertexMap<[f64; 3]>,
+    /// Per vertex: its local edge length, computed when first needed.
     h: VertexMap<f64>,
     /// Per pull: its unscaled, spread moves (`ranges[i]` of `spread` for pull `i`).
     spread: Vec<(u32, [f64; 3])>,
@@ -227,9 +230,6 @@ impl Corrector {
         self.gross.clear(nv);
         self.moves.clear(nv);
         self.h.clear(nv);
-        self.own.clear(nv);
-        self.share.clear(nv);
-        self.next_share.clear(nv);
         self.spread.clear();
         self.ranges.clear();
         self.next_prev.clear();
@@ -449,16 +449,13 @@ fn spread_moves(
     } else {
         [0.0; 3]
     };
-    for (_, d) in out[start..].iter_mut() {
-        for c in 0..3 {
-            d[c] -= drift[c];
-        }
-    }
-    // Keep the nonzero moves of `out[start..]`, in order.
+    // The drift taken out, and only the nonzero moves of `out[start..]` kept, in order.
     let mut kept = start;
     for j in start..out.len() {
-        if out[j].1 != [0.0; 3] {
-            out[kept] = out[j];
+        let (v, d) = out[j];
+        let d = [d[0] - drift[0], d[1] - drift[1], d[2] - drift[2]];
+        if d != [0.0; 3] {
+            out[kept] = (v, d);
             kept += 1;
         }
     }
