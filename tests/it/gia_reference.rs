@@ -4,6 +4,9 @@
 //!   the intersecting pairs of `analyze` are exactly the pairs found by testing every pair of
 //!   triangles that share no edge with the public exact test `gia::intersect_triangles`, and
 //!   each pair's segment has the same end point features.
+//! - Reference at scale: the same on sheets of thousands of triangles, from scratch and frame by
+//!   frame on a kept analyzer while the sheet drifts and folds through itself (the reference there
+//!   sweeps exact boxes instead of testing every pair).
 //! - Symmetry: `intersect_triangles(a, b)` and `(b, a)` give the same segment up to order.
 //! - Invariance: the same intersecting pairs and the same multiset of path kinds under exactly
 //!   representable rigid motions (axis permutations, sign flips, translations by powers of
@@ -293,4 +296,91 @@ fn scenes_are_invariant_under_exact_motions_and_renumbering() {
         );
         assert_eq!(kinds(&a), kinds(&b), "{name}: renumbered kinds");
     }
+}
+
+/// Every pair of triangles that share no edge and cross: exact box overlap (a sweep along x),
+/// then the public exact test.
+fn brute_pairs(m: &Mesh, topo: &Topology) -> Vec<[u32; 2]> {
+    let n = m.triangle_count();
+    let boxes: Vec<([f64; 3], [f64; 3])> = (0..n)
+        .map(|t| {
+            let p = m.triangle_points(t);
+            let lo = [0, 1, 2].map(|k| p[0][k].min(p[1][k]).min(p[2][k]));
+            let hi = [0, 1, 2].map(|k| p[0][k].max(p[1][k]).max(p[2][k]));
+            (lo, hi)
+        })
+        .collect();
+    let mut by_x: Vec<usize> = (0..n).collect();
+    by_x.sort_by(|&a, &b| boxes[a].0[0].total_cmp(&boxes[b].0[0]));
+    let mut pairs = Vec::new();
+    for (k, &i) in by_x.iter().enumerate() {
+        for &j in &by_x[k + 1..] {
+            if boxes[j].0[0] > boxes[i].1[0] {
+                break;
+            }
+            let apart =
+                (1..3).any(|a| boxes[j].0[a] > boxes[i].1[a] || boxes[i].0[a] > boxes[j].1[a]);
+            if apart || shares_edge(m, i, j) {
+                continue;
+            }
+            let (a, b) = (i.min(j) as u32, i.max(j) as u32);
+            if intersect_triangles(m, topo, a, b).is_some() {
+                pairs.push([a, b]);
+            }
+        }
+    }
+    pairs.sort_unstable();
+    pairs
+}
+
+/// On sheets of thousands of triangles the analysis finds exactly the crossing pairs of the
+/// brute-force reference: on built-in tangled scenes, and frame by frame on one kept analyzer
+/// while the whole sheet drifts and a bump of it rises through the flap above it and sinks below
+/// (vertices staying in their boxes, leaving them, and pairs asleep that must wake).
+#[test]
+fn analysis_matches_brute_force_on_large_sheets_and_moving_folds() {
+    for (name, size) in [
+        ("tangled_sheet", 64),
+        ("default", 60),
+        ("fold_through_itself", 60),
+        ("two_layers_same_grid", 60),
+    ] {
+        let m = scenes::build(name, Some(size)).unwrap();
+        let topo = Topology::build(&m).unwrap();
+        let a = analyze(&m).unwrap();
+        let want = brute_pairs(&m, &topo);
+        assert_eq!(a.intersecting_pairs, want, "{name}");
+    }
+    let mut m = scenes::build("tangled_sheet", Some(64)).unwrap();
+    let topo = Topology::build(&m).unwrap();
+    let rest = m.positions.clone();
+    let lo = rest
+        .iter()
+        .fold([f64::INFINITY; 2], |l, p| [l[0].min(p[0]), l[1].min(p[1])]);
+    let hi = rest.iter().fold([f64::NEG_INFINITY; 2], |h, p| {
+        [h[0].max(p[0]), h[1].max(p[1])]
+    });
+    let centre = [0.5 * (lo[0] + hi[0]), 0.3 * lo[1] + 0.7 * hi[1]];
+    let radius = 0.2 * (hi[0] - lo[0]);
+    let mut analyzer = untangle::gia::Analyzer::default();
+    let mut counts = BTreeSet::new();
+    for frame in 0..24 {
+        scenes::drift(&mut m, frame);
+        // A bump that rises to more than the flap's height, then sinks as far below.
+        let height = 0.2 * (frame as f64 * std::f64::consts::PI / 12.0).sin();
+        for (p, r) in m.positions.iter_mut().zip(&rest) {
+            let d = ((r[0] - centre[0]).powi(2) + (r[1] - centre[1]).powi(2)).sqrt() / radius;
+            if d < 1.0 && r[2].abs() < 1e-9 {
+                p[2] = r[2] + height * (1.0 - d * d).powi(2);
+            }
+        }
+        let got = analyzer.run(&m, &topo).unwrap();
+        let want = brute_pairs(&m, &topo);
+        assert_eq!(got.intersecting_pairs, want, "frame {frame}");
+        counts.insert(want.len());
+    }
+    assert!(
+        counts.len() > 5,
+        "the bump changes what crosses: {counts:?}"
+    );
 }
