@@ -126,6 +126,20 @@ fn continuation_lines_and_crlf_are_read() {
     assert_eq!(e.location(), Some(&Location::Lines(vec![1])));
 }
 
+/// Bytes that are not UTF-8 (a Latin-1 material name or comment) do not stop a file from
+/// loading; in a statement that matters they are an error on their line. The last line needs no
+/// line end.
+#[test]
+fn bytes_that_are_not_utf8_are_read_where_they_carry_nothing() {
+    let mut text = b"# caf\xe9\nmtllib m.mtl\nusemtl caf\xe9\nv 0 0 0\nv 1 0 0\nv 0 1 0\n".to_vec();
+    text.extend_from_slice(b"vt 0 0\nvt 1 0\nvt 0 1 # \xff\nf 1/1 2/2 3/3");
+    let m = read_obj(&text[..], "t.obj").unwrap();
+    assert_eq!(m.triangles, vec![[0, 1, 2]]);
+    let bad = b"v 0 0 0\nv 1 0 \xe90\n";
+    let e = read_obj(&bad[..], "t.obj").unwrap_err();
+    assert_eq!(e.location(), Some(&Location::Lines(vec![2])), "{e}");
+}
+
 fn assert_bit_identical(a: &Mesh, b: &Mesh) {
     let bits3 = |v: &[[f64; 3]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();
     let bits2 = |v: &[[f64; 2]]| v.iter().flatten().map(|x| x.to_bits()).collect::<Vec<_>>();

@@ -14,6 +14,7 @@ use std::io::{BufRead, Write};
 
 /// One face corner: vertex index, uv index, both resolved to 0-based but not yet range-checked
 /// against the final counts (positive indices may refer ahead).
+#[derive(Debug, PartialEq)]
 struct Corner {
     v: u64,
     vt: Option<u64>,
@@ -22,9 +23,9 @@ struct Corner {
 /// Parses OBJ text into a mesh and the lines its elements came from. The mesh is not validated
 /// beyond what parsing needs (index ranges); see [`super::read_obj`].
 pub(crate) fn parse_obj<R: BufRead>(reader: R, file: &str) -> Result<(Mesh, SourceMap), ReadError> {
-    let mut lines = LogicalLines::new(reader);
+    let mut lines = LogicalLines::new(reader, file)?;
     let mut b = Builder::new(file);
-    while let Some(line) = lines.next_line(file)? {
+    while let Some(line) = lines.next_line() {
         let mut tok = lines.content().split_ascii_whitespace();
         let Some(keyword) = tok.next() else {
             continue;
@@ -47,72 +48,100 @@ pub(crate) fn parse_obj<R: BufRead>(reader: R, file: &str) -> Result<(Mesh, Sour
     b.finish()
 }
 
-/// The logical lines of OBJ text: physical lines joined where one ends in `\`.
-struct LogicalLines<R> {
-    reader: R,
-    buf: Vec<u8>,
+/// The logical lines of OBJ text: physical lines joined where one ends in `\`. The text is read
+/// whole and each line is looked at where it lies; only a line joined from several, or one with
+/// bytes that are not UTF-8 (shown as U+FFFD), is copied.
+struct LogicalLines {
+    data: Vec<u8>,
+    /// The same text, when it is all UTF-8 (checked once; lines are then cut from it as they are).
+    whole: Option<String>,
+    /// Where the next physical line starts.
+    pos: usize,
+    /// The current line where it lies in the text, its line end cut off...
+    cur: std::ops::Range<usize>,
+    /// ...or, when `copied`, here.
     text: String,
+    copied: bool,
     /// Physical lines read so far.
     line_no: usize,
-    eof: bool,
 }
 
-impl<R: BufRead> LogicalLines<R> {
-    fn new(reader: R) -> Self {
-        LogicalLines {
-            reader,
-            buf: Vec::new(),
+impl LogicalLines {
+    fn new(mut reader: impl BufRead, file: &str) -> Result<Self, ReadError> {
+        let mut data = Vec::new();
+        reader.read_to_end(&mut data).map_err(|e| ReadError::Io {
+            file: file.to_string(),
+            source: e,
+        })?;
+        let (data, whole) = match String::from_utf8(data) {
+            Ok(text) => (Vec::new(), Some(text)),
+            Err(e) => (e.into_bytes(), None),
+        };
+        Ok(LogicalLines {
+            data,
+            whole,
+            pos: 0,
+            cur: 0..0,
             text: String::new(),
+            copied: false,
             line_no: 0,
-            eof: false,
-        }
+        })
     }
 
     /// Reads the next logical line; returns its first physical line's number (1-based), or
     /// `None` at the end of the text.
-    fn next_line(&mut self, file: &str) -> Result<Option<usize>, ReadError> {
-        if self.eof {
-            return Ok(None);
+    fn next_line(&mut self) -> Option<usize> {
+        let data = match &self.whole {
+            Some(text) => text.as_bytes(),
+            None => &self.data[..],
+        };
+        if self.pos >= data.len() {
+            return None;
         }
-        self.text.clear();
         let start_line = self.line_no + 1;
-        loop {
-            self.buf.clear();
-            let n = self
-                .reader
-                .read_until(b'\n', &mut self.buf)
-                .map_err(|e| ReadError::Io {
-                    file: file.to_string(),
-                    source: e,
-                })?;
-            if n == 0 {
-                self.eof = true;
-                break;
-            }
+        self.text.clear();
+        self.copied = false;
+        while self.pos < data.len() {
+            let rest = &data[self.pos..];
+            let len = memchr::memchr(b'\n', rest).unwrap_or(rest.len());
+            let mut line = self.pos..self.pos + len;
+            self.pos += (len + 1).min(rest.len());
             self.line_no += 1;
-            while matches!(self.buf.last(), Some(b'\n' | b'\r')) {
-                self.buf.pop();
+            while line.end > line.start && matches!(data[line.end - 1], b'\n' | b'\r') {
+                line.end -= 1;
             }
-            let s = String::from_utf8_lossy(&self.buf);
-            if let Some(head) = s.strip_suffix('\\') {
-                self.text.push_str(head);
+            let bytes = &data[line.clone()];
+            if let Some(head) = bytes.strip_suffix(b"\\") {
+                self.text.push_str(&String::from_utf8_lossy(head));
                 self.text.push(' ');
+                self.copied = true;
                 continue;
             }
-            self.text.push_str(&s);
+            if self.copied {
+                self.text.push_str(&String::from_utf8_lossy(bytes));
+            } else if self.whole.is_some() || std::str::from_utf8(bytes).is_ok() {
+                self.cur = line;
+            } else {
+                self.text.push_str(&String::from_utf8_lossy(bytes));
+                self.copied = true;
+            }
             break;
         }
-        if self.eof && self.text.is_empty() {
-            return Ok(None);
-        }
-        Ok(Some(start_line))
+        Some(start_line)
     }
 
     /// The current logical line without its comment.
     fn content(&self) -> &str {
-        match self.text.find('#') {
-            Some(i) => &self.text[..i],
-            None => &self.text[..],
+        let line: &str = match (&self.whole, self.copied) {
+            (_, true) => &self.text,
+            // Cut at ASCII bytes (line ends), so at character boundaries.
+            (Some(text), false) => &text[self.cur.clone()],
+            // Checked to be UTF-8 by `next_line`.
+            (None, false) => std::str::from_utf8(&self.data[self.cur.clone()]).unwrap_or(""),
+        };
+        match memchr::memchr(b'#', line.as_bytes()) {
+            Some(i) => &line[..i],
+            None => line,
         }
     }
 }
@@ -340,6 +369,20 @@ fn parse_corner(
     line: usize,
     syntax: &dyn Fn(usize, String) -> ReadError,
 ) -> Result<Corner, ReadError> {
+    match quick_corner(t.as_bytes(), nv, nuv) {
+        Some(c) => Ok(c),
+        None => general_corner(t, nv, nuv, line, syntax),
+    }
+}
+
+/// [`parse_corner`] for every corner, with the errors.
+fn general_corner(
+    t: &str,
+    nv: usize,
+    nuv: usize,
+    line: usize,
+    syntax: &dyn Fn(usize, String) -> ReadError,
+) -> Result<Corner, ReadError> {
     let mut parts = t.split('/');
     let v = parts.next().unwrap_or("");
     let vt = parts.next();
@@ -372,6 +415,54 @@ fn parse_corner(
         }
     }
     Ok(Corner { v, vt })
+}
+
+/// [`parse_corner`] for the corners garment files are made of (plain decimal indices in
+/// range), in one pass over the bytes; `None` for anything else, which the general path then
+/// reads or reports the same as ever.
+#[inline]
+fn quick_corner(t: &[u8], nv: usize, nuv: usize) -> Option<Corner> {
+    /// Up to 18 decimal digits after an optional `-`, as an index resolved against `count`;
+    /// `Some(None)` for an empty field.
+    fn index(b: &[u8], count: usize) -> Option<Option<u64>> {
+        if b.is_empty() {
+            return Some(None);
+        }
+        let (neg, digits) = match b[0] {
+            b'-' => (true, &b[1..]),
+            _ => (false, b),
+        };
+        if digits.is_empty() || digits.len() > 18 {
+            return None;
+        }
+        let mut i: u64 = 0;
+        for &d in digits {
+            if !d.is_ascii_digit() {
+                return None;
+            }
+            i = i * 10 + u64::from(d - b'0');
+        }
+        match (i, neg) {
+            (0, _) => None,
+            (i, false) => Some(Some(i - 1)),
+            (i, true) if i <= count as u64 => Some(Some(count as u64 - i)),
+            _ => None,
+        }
+    }
+    let mut fields = t.splitn(4, |&b| b == b'/');
+    let v = index(fields.next()?, nv)??;
+    let vt = match fields.next() {
+        Some(f) => index(f, nuv)?,
+        None => None,
+    };
+    if let Some(vn) = fields.next() {
+        // A normal index only has to be an integer.
+        index(vn, usize::MAX)?;
+    }
+    if fields.next().is_some() {
+        return None;
+    }
+    Some(Corner { v, vt })
 }
 
 /// A 1-based or negative (relative) index to 0-based; `None` for an empty field (`v//vn`).
@@ -453,4 +544,68 @@ pub fn write_obj<W: Write>(mesh: &Mesh, out: W) -> std::io::Result<()> {
         }
     }
     out.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The quick corner reader gives what the general one gives, and leaves to it every corner
+    /// it cannot read (so the errors stay the general path's).
+    #[test]
+    fn quick_corners_agree_with_the_general_reader() {
+        let syntax = |l: usize, m: String| syntax_error("t.obj", l, m);
+        let samples = [
+            "1",
+            "7",
+            "12/3",
+            "12/3/9",
+            "12//9",
+            "-1",
+            "-7",
+            "-8",
+            "-3/-2",
+            "-3/-2/-1",
+            "0",
+            "0/1",
+            "1/0",
+            "",
+            "/",
+            "//",
+            "1/",
+            "1//",
+            "1/2/",
+            "+1",
+            "01/002",
+            "1/2/3/4",
+            "a",
+            "1/b",
+            "1/2/c",
+            "-",
+            "--1",
+            "1-",
+            "99999999999999999999",
+            "123456789012345678",
+            "1234567890123456789",
+            "5/-9",
+            "5/-3/0",
+            "1 ",
+            "\u{e9}",
+        ];
+        let mut quick = 0;
+        for t in samples {
+            let general = general_corner(t, 7, 3, 1, &syntax);
+            match quick_corner(t.as_bytes(), 7, 3) {
+                Some(c) => {
+                    quick += 1;
+                    assert_eq!(general.ok(), Some(c), "`{t}`");
+                }
+                None => assert!(
+                    general.is_err() || matches!(t, "+1" | "5/-3/0" | "1234567890123456789"),
+                    "`{t}` is left to the general reader, which reads it"
+                ),
+            }
+        }
+        assert!(quick >= 10, "{quick}");
+    }
 }
