@@ -49,21 +49,25 @@ pub(crate) fn parse_obj<R: BufRead>(reader: R, file: &str) -> Result<(Mesh, Sour
 }
 
 /// The logical lines of OBJ text: physical lines joined where one ends in `\`. The text is read
-/// whole and each line is looked at where it lies; only a line joined from several, or one with
-/// bytes that are not UTF-8 (shown as U+FFFD), is copied.
+/// whole and, when it is all UTF-8, each line is looked at where it lies; only a line joined from
+/// several, or a line of a text that is not all UTF-8 (shown with U+FFFD), is copied.
 struct LogicalLines {
-    data: Vec<u8>,
-    /// The same text, when it is all UTF-8 (checked once; lines are then cut from it as they are).
-    whole: Option<String>,
+    source: Source,
     /// Where the next physical line starts.
     pos: usize,
-    /// The current line where it lies in the text, its line end cut off...
+    /// The current line where it lies in the text (`Source::Utf8`), its line end cut off...
     cur: std::ops::Range<usize>,
     /// ...or, when `copied`, here.
     text: String,
     copied: bool,
     /// Physical lines read so far.
     line_no: usize,
+}
+
+/// The whole text: UTF-8 (checked once), or bytes that are not.
+enum Source {
+    Utf8(String),
+    Bytes(Vec<u8>),
 }
 
 impl LogicalLines {
@@ -73,13 +77,12 @@ impl LogicalLines {
             file: file.to_string(),
             source: e,
         })?;
-        let (data, whole) = match String::from_utf8(data) {
-            Ok(text) => (Vec::new(), Some(text)),
-            Err(e) => (e.into_bytes(), None),
+        let source = match String::from_utf8(data) {
+            Ok(text) => Source::Utf8(text),
+            Err(e) => Source::Bytes(e.into_bytes()),
         };
         Ok(LogicalLines {
-            data,
-            whole,
+            source,
             pos: 0,
             cur: 0..0,
             text: String::new(),
@@ -91,9 +94,9 @@ impl LogicalLines {
     /// Reads the next logical line; returns its first physical line's number (1-based), or
     /// `None` at the end of the text.
     fn next_line(&mut self) -> Option<usize> {
-        let data = match &self.whole {
-            Some(text) => text.as_bytes(),
-            None => &self.data[..],
+        let (data, utf8) = match &self.source {
+            Source::Utf8(text) => (text.as_bytes(), true),
+            Source::Bytes(bytes) => (&bytes[..], false),
         };
         if self.pos >= data.len() {
             return None;
@@ -117,13 +120,11 @@ impl LogicalLines {
                 self.copied = true;
                 continue;
             }
-            if self.copied {
-                self.text.push_str(&String::from_utf8_lossy(bytes));
-            } else if self.whole.is_some() || std::str::from_utf8(bytes).is_ok() {
-                self.cur = line;
-            } else {
+            if self.copied || !utf8 {
                 self.text.push_str(&String::from_utf8_lossy(bytes));
                 self.copied = true;
+            } else {
+                self.cur = line;
             }
             break;
         }
@@ -132,12 +133,10 @@ impl LogicalLines {
 
     /// The current logical line without its comment.
     fn content(&self) -> &str {
-        let line: &str = match (&self.whole, self.copied) {
-            (_, true) => &self.text,
+        let line: &str = match (&self.source, self.copied) {
             // Cut at ASCII bytes (line ends), so at character boundaries.
-            (Some(text), false) => &text[self.cur.clone()],
-            // Checked to be UTF-8 by `next_line`.
-            (None, false) => std::str::from_utf8(&self.data[self.cur.clone()]).unwrap_or(""),
+            (Source::Utf8(text), false) => &text[self.cur.clone()],
+            _ => &self.text,
         };
         match memchr::memchr(b'#', line.as_bytes()) {
             Some(i) => &line[..i],
